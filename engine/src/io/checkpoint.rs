@@ -1,0 +1,1 @@
+//! Versioned, checksummed binary checkpoints (grains, contact history, step).

@@ -1,0 +1,1 @@
+//! LAMMPS text dumps: read (columns found by name) and atomic write.
