@@ -1,1 +1,320 @@
-//! (placeholder)
+//! The step pipeline: one time step as explicit, timed phases (after rapier's `step_inner`).
+//!
+//! Phases, in order: kick + drift → (neighbour rebuild, when a grain moved more than skin/2) →
+//! pair loads → gather + kick. [`PhaseTimes`] accumulates the wall time of each, like the
+//! Pair/Neigh/Modify table of a LAMMPS log.
+//!
+//! Determinism: every phase is element-wise over grains or pairs (no shared accumulators), the
+//! per-grain sums run over the incidence list in a fixed order, and reductions are either max
+//! (order-free) or chunked with a fixed chunk size. Results are bit-identical for any number of
+//! threads.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+
+use crate::contact::{ContactLaw, ContactOptions, PairEnergy, PairLoad, Vec3};
+use crate::domain::Domain;
+use crate::error::ParamError;
+use crate::grains::Grains;
+use crate::integrate::{self, MIN_PARALLEL_LEN};
+use crate::material::Material;
+use crate::neighbor::PairList;
+
+/// Numerical settings of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StepSettings {
+    /// Time step Δt (s). [P §2.1]: 50 ps.
+    pub dt_s: f64,
+    /// Verlet skin (m): the list holds pairs closer than 2R + skin. physics.md §4 suggests 0.1 R.
+    pub skin_m: f64,
+}
+
+impl Default for StepSettings {
+    fn default() -> Self {
+        Self { dt_s: 5e-11, skin_m: 0.1 * 0.76e-6 }
+    }
+}
+
+impl StepSettings {
+    /// Refuses non-physical settings.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        crate::material::positive("dt_s", self.dt_s)?;
+        crate::material::positive("skin_m", self.skin_m)?;
+        Ok(())
+    }
+}
+
+/// Accumulated wall time per phase.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PhaseTimes {
+    /// Neighbour-list rebuilds (binning, pair search, history carry-over).
+    pub neighbor: Duration,
+    /// Pair loads (the contact law).
+    pub pair: Duration,
+    /// Per-grain gather of loads and the second half kick.
+    pub gather: Duration,
+    /// First half kick and drift.
+    pub integrate: Duration,
+}
+
+impl PhaseTimes {
+    /// Sum of all phases.
+    pub fn total(&self) -> Duration {
+        self.neighbor + self.pair + self.gather + self.integrate
+    }
+}
+
+/// A system of grains advancing in time.
+pub struct Simulation {
+    /// Grain material.
+    pub material: Material,
+    /// The contact law built from it.
+    pub law: ContactLaw,
+    /// The periodic box.
+    pub domain: Domain,
+    /// Numerical settings.
+    pub settings: StepSettings,
+    /// Grain state.
+    pub grains: Grains,
+    /// Pair list with contact history.
+    pub pairs: PairList,
+    /// Steps taken.
+    pub step: u64,
+    /// Wall time per phase.
+    pub times: PhaseTimes,
+    /// Constant external force per grain (N), added in the gather; empty for none (impacts have
+    /// no external force [P §1]; tests use it to load single contacts).
+    pub external_force: Vec<Vec3>,
+    /// Constant external torque per grain (N m); empty for none.
+    pub external_torque: Vec<Vec3>,
+    half_dt_over_mass: f64,
+    half_dt_over_inertia: f64,
+    max_disp_sq: f64,
+}
+
+impl Simulation {
+    /// A simulation of `grains`; builds the pair list and evaluates the initial forces (without
+    /// advancing any spring: like LAMMPS `setup`, the initial evaluation uses Δt = 0 for history).
+    pub fn new(
+        material: Material,
+        options: ContactOptions,
+        domain: Domain,
+        grains: Grains,
+        settings: StepSettings,
+    ) -> Result<Self, ParamError> {
+        settings.validate()?;
+        let law = ContactLaw::new(&material, &options)?;
+        let mut sim = Self::assemble(material, law, domain, grains, settings);
+        sim.rebuild_neighbors();
+        sim.compute_forces(0.0);
+        Ok(sim)
+    }
+
+    /// The parts without any evaluation (used by checkpoint restore).
+    pub(crate) fn assemble(material: Material, law: ContactLaw, domain: Domain, grains: Grains, settings: StepSettings) -> Self {
+        let mass = material.grain_mass_kg();
+        let inertia = material.moment_of_inertia_kg_m2();
+        Self {
+            material,
+            law,
+            domain,
+            settings,
+            grains,
+            pairs: PairList::default(),
+            step: 0,
+            times: PhaseTimes::default(),
+            external_force: Vec::new(),
+            external_torque: Vec::new(),
+            half_dt_over_mass: 0.5 * settings.dt_s / mass,
+            half_dt_over_inertia: 0.5 * settings.dt_s / inertia,
+            max_disp_sq: 0.0,
+        }
+    }
+
+    /// The pair-list cutoff 2R + skin (m).
+    pub fn cutoff_m(&self) -> f64 {
+        2.0 * self.material.grain_radius_m + self.settings.skin_m
+    }
+
+    /// Advances one time step Δt.
+    pub fn step(&mut self) {
+        let t0 = Instant::now();
+        let g = &mut self.grains;
+        self.max_disp_sq = integrate::kick_drift(
+            &mut g.pos,
+            &mut g.vel,
+            &mut g.omega,
+            &g.force,
+            &g.torque,
+            &self.pairs.reference_pos,
+            self.half_dt_over_mass,
+            self.half_dt_over_inertia,
+            self.settings.dt_s,
+        );
+        self.times.integrate += t0.elapsed();
+        let half_skin = 0.5 * self.settings.skin_m;
+        if self.max_disp_sq > half_skin * half_skin {
+            self.rebuild_neighbors();
+        }
+        self.compute_forces(self.settings.dt_s);
+        self.step += 1;
+    }
+
+    /// Advances `n` steps.
+    pub fn run(&mut self, n: u64) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    /// Wraps positions into the box and rebuilds the pair list (history carried over).
+    pub fn rebuild_neighbors(&mut self) {
+        let t0 = Instant::now();
+        let domain = self.domain;
+        self.grains.pos.par_iter_mut().with_min_len(MIN_PARALLEL_LEN).for_each(|p| domain.wrap(p));
+        self.pairs.rebuild(&self.grains.pos, &self.domain, self.cutoff_m());
+        self.max_disp_sq = 0.0;
+        self.times.neighbor += t0.elapsed();
+    }
+
+    /// Pair loads with spring increments over `history_dt_s`, then the per-grain gather and
+    /// (when `history_dt_s > 0`) the second half kick.
+    fn compute_forces(&mut self, history_dt_s: f64) {
+        let t0 = Instant::now();
+        self.pair_loads::<false>(history_dt_s, &mut []);
+        let t1 = Instant::now();
+        self.times.pair += t1 - t0;
+        self.gather(history_dt_s > 0.0);
+        self.times.gather += t1.elapsed();
+    }
+
+    /// Evaluates the contact law for every listed pair (parallel over pairs; each pair writes
+    /// only its own history and load slot).
+    fn pair_loads<const TRACK: bool>(&mut self, dt_s: f64, energy: &mut [PairEnergy]) {
+        let law = &self.law;
+        let domain = &self.domain;
+        let g = &self.grains;
+        let PairList { pairs, history, load, .. } = &mut self.pairs;
+        let kernel = |(pair, h): (&crate::neighbor::Pair, &mut crate::contact::ContactHistory), e: &mut PairEnergy| {
+            let (i, j) = (pair.i as usize, pair.j as usize);
+            let r = PairList::separation(&g.pos, pair, domain);
+            let v = g.vel[i] - g.vel[j];
+            law.evaluate::<TRACK>(r, v, g.omega[i], g.omega[j], dt_s, h, e).unwrap_or_default()
+        };
+        if TRACK {
+            pairs
+                .par_iter()
+                .zip(history.par_iter_mut())
+                .zip(load.par_iter_mut().zip(energy.par_iter_mut()))
+                .with_min_len(MIN_PARALLEL_LEN)
+                .for_each(|(ph, (l, e))| {
+                    *e = PairEnergy::default();
+                    *l = kernel(ph, e);
+                });
+        } else {
+            pairs
+                .par_iter()
+                .zip(history.par_iter_mut())
+                .zip(load.par_iter_mut())
+                .with_min_len(MIN_PARALLEL_LEN)
+                .for_each(|(ph, l)| *l = kernel(ph, &mut PairEnergy::default()));
+        }
+    }
+
+    /// Sums the pair loads onto each grain in incidence order; optionally applies the second
+    /// half kick in the same pass.
+    fn gather(&mut self, kick: bool) {
+        let PairList { load, offsets, incidence, .. } = &self.pairs;
+        let (hm, hi) = (self.half_dt_over_mass, self.half_dt_over_inertia);
+        let (ext_f, ext_t) = (&self.external_force, &self.external_torque);
+        let g = &mut self.grains;
+        g.force
+            .par_iter_mut()
+            .zip(g.torque.par_iter_mut())
+            .zip(g.vel.par_iter_mut().zip(g.omega.par_iter_mut()))
+            .enumerate()
+            .with_min_len(MIN_PARALLEL_LEN)
+            .for_each(|(k, ((f, t), (v, w)))| {
+                let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
+                for &e in &incidence[offsets[k] as usize..offsets[k + 1] as usize] {
+                    let l: &PairLoad = &load[(e >> 1) as usize];
+                    if e & 1 == 0 {
+                        fs += l.force_i;
+                        ts += l.torque_i;
+                    } else {
+                        fs -= l.force_i;
+                        ts += l.torque_j;
+                    }
+                }
+                if !ext_f.is_empty() {
+                    fs += ext_f[k];
+                }
+                if !ext_t.is_empty() {
+                    ts += ext_t[k];
+                }
+                *f = fs;
+                *t = ts;
+                if kick {
+                    integrate::kick(v, w, &fs, &ts, hm, hi);
+                }
+            });
+    }
+
+    /// Re-evaluates the current forces without advancing the springs (after external loads or
+    /// state were changed by hand).
+    pub fn refresh_forces(&mut self) {
+        self.compute_forces(0.0);
+    }
+
+    /// Simulated time since step 0 (s).
+    pub fn time_s(&self) -> f64 {
+        self.step as f64 * self.settings.dt_s
+    }
+
+    /// Total energy split into its parts, evaluated at the current (integer-step) state.
+    /// Costs one extra pass over the pairs; for diagnostics, not for every step.
+    pub fn energy(&mut self) -> EnergyParts {
+        let mut per_pair = vec![PairEnergy::default(); self.pairs.len()];
+        // Re-evaluate the loads with Δt = 0 so the springs do not advance.
+        let saved_history = self.pairs.history.clone();
+        let saved_load = self.pairs.load.clone();
+        self.pair_loads::<true>(0.0, &mut per_pair);
+        self.pairs.history = saved_history;
+        self.pairs.load = saved_load;
+        let mass = self.material.grain_mass_kg();
+        let inertia = self.material.moment_of_inertia_kg_m2();
+        EnergyParts {
+            translational_j: self.grains.translational_energy_j(mass),
+            rotational_j: self.grains.rotational_energy_j(inertia),
+            normal_potential_j: fixed_order_sum(per_pair.iter().map(|e| e.normal_potential_j)),
+            spring_potential_j: fixed_order_sum(per_pair.iter().map(|e| e.spring_potential_j)),
+        }
+    }
+}
+
+/// Kinetic and potential energy of the system (J).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EnergyParts {
+    /// ½ m Σ v².
+    pub translational_j: f64,
+    /// ½ I Σ ω².
+    pub rotational_j: f64,
+    /// Σ over contacts of (2/5) k_H δ^{5/2} − f_adh δ.
+    pub normal_potential_j: f64,
+    /// Σ over contacts of the tangential spring energies.
+    pub spring_potential_j: f64,
+}
+
+impl EnergyParts {
+    /// The sum of all parts.
+    pub fn total_j(&self) -> f64 {
+        self.translational_j + self.rotational_j + self.normal_potential_j + self.spring_potential_j
+    }
+}
+
+/// A sequential sum (fixed order, independent of threads).
+fn fixed_order_sum(it: impl Iterator<Item = f64>) -> f64 {
+    it.fold(0.0, |a, b| a + b)
+}

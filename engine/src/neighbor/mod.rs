@@ -1,1 +1,15 @@
-//! (placeholder)
+//! Neighbour search: a cell list that feeds a Verlet pair list with a skin (physics.md §4).
+//!
+//! The pair list holds every pair closer than 2R + skin when it was built, each with its contact
+//! history and its last loads. It is rebuilt when some grain has moved more than skin/2 since the
+//! last build, so no contact can be missed in between. Rebuilds carry every contact history over
+//! (pairs are kept sorted by (i, j), so the carry-over is a linear merge).
+//!
+//! Forces are accumulated per grain through an incidence list (CSR) in a fixed order, so the
+//! summation order — and hence every bit of the result — is independent of the thread count.
+
+mod cells;
+mod pairs;
+
+pub use cells::CellGrid;
+pub use pairs::{Pair, PairList};

@@ -4,6 +4,7 @@
 //! running, 75 interrupted by a signal after writing a checkpoint.
 
 mod analyze;
+mod collide;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -17,6 +18,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Head-on collision of two free grains: coefficient of restitution and sticking.
+    Collide(collide::CollideArgs),
     /// Crater and ejecta observables from an initial and a final snapshot.
     Analyze(analyze::AnalyzeArgs),
     /// Engine and results-compatibility versions (used by the orchestrator's caches).
@@ -38,6 +41,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(args),
+        Command::Collide(args) => collide::run(args),
         Command::Version { json } => {
             if json {
                 println!(

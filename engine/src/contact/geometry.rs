@@ -1,0 +1,109 @@
+//! Shared kinematics of one grain pair, computed once per pair and step (physics.md §2–§3).
+
+use super::Vec3;
+use super::law::LeverArm;
+
+/// Geometry and relative motion of a touching pair (i, j) of equal spheres.
+///
+/// Conventions (physics.md §2): `n` is the unit vector from j to i; overlap δ = 2R − d; the
+/// approach rate δ̇ = −v_ij·n is positive while the grains approach.
+#[derive(Clone, Copy, Debug)]
+pub struct PairKinematics {
+    /// Unit normal from j to i.
+    pub n: Vec3,
+    /// Overlap δ (m), positive in contact.
+    pub overlap_m: f64,
+    /// Normal approach rate δ̇ (m/s).
+    pub approach_rate_m_s: f64,
+    /// Tangential slip velocity of i's contact point relative to j's: u_t = u − (u·n)n with
+    /// u = v_ij − ℓ(ω_i + ω_j) × n, ℓ the lever arm (m/s).
+    pub slip_m_s: Vec3,
+    /// Rolling velocity w = R_red (ω_i − ω_j) × n (m/s).
+    pub rolling_m_s: Vec3,
+    /// Twist rate Ω_t = (ω_i − ω_j)·n (rad/s).
+    pub twist_rate_rad_s: f64,
+    /// Distance ℓ from each centre to the contact point (m): d/2 or R ([`LeverArm`]).
+    pub lever_m: f64,
+}
+
+impl PairKinematics {
+    /// Kinematics from the separation r_ij = x_i − x_j (minimum image), relative velocity
+    /// v_ij = v_i − v_j and the spins. Returns `None` when the grains do not overlap (δ ≤ 0).
+    ///
+    /// The sliding and rolling definitions are objective: a rigidly co-rotating pair has w = 0,
+    /// Ω_t = 0 and u_t = 0 exactly with ℓ = d/2 (u_t = −δ Ω × n with ℓ = R, physics.md §3); pure
+    /// rolling of i on a fixed j has u_t = 0, w ≠ 0.
+    #[inline]
+    pub fn new(
+        r_ij: Vec3,
+        v_ij: Vec3,
+        omega_i: Vec3,
+        omega_j: Vec3,
+        grain_radius_m: f64,
+        lever_arm: LeverArm,
+    ) -> Option<Self> {
+        let contact_distance = 2.0 * grain_radius_m;
+        let d_sq = r_ij.norm_squared();
+        if d_sq >= contact_distance * contact_distance {
+            return None;
+        }
+        let d = d_sq.sqrt();
+        let n = r_ij / d;
+        let overlap_m = contact_distance - d;
+        let lever_m = match lever_arm {
+            LeverArm::HalfDistance => 0.5 * d,
+            LeverArm::GrainRadius => grain_radius_m,
+        };
+        let v_n = v_ij.dot(&n);
+        let u = v_ij - (omega_i + omega_j).cross(&n) * lever_m;
+        let slip_m_s = u - n * u.dot(&n);
+        let rel_spin = omega_i - omega_j;
+        Some(Self {
+            n,
+            overlap_m,
+            approach_rate_m_s: -v_n,
+            slip_m_s,
+            rolling_m_s: rel_spin.cross(&n) * (0.5 * grain_radius_m),
+            twist_rate_rad_s: rel_spin.dot(&n),
+            lever_m,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const R: f64 = 0.76e-6;
+
+    #[test]
+    fn separated_pair_is_not_in_contact() {
+        assert!(PairKinematics::new(Vec3::new(2.0 * R, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), R, LeverArm::HalfDistance).is_none());
+    }
+
+    #[test]
+    fn rigid_corotation_gives_no_relative_motion() {
+        // A pair rotating rigidly at Ω about z: v_i − v_j = Ω × r_ij, ω_i = ω_j = Ω.
+        let omega = Vec3::new(0.0, 0.0, 1e6);
+        let r = Vec3::new(2.0 * R - 4e-10, 0.0, 0.0);
+        let k = PairKinematics::new(r, omega.cross(&r), omega, omega, R, LeverArm::HalfDistance).unwrap();
+        assert!(k.slip_m_s.norm() <= 1e-15 * omega.norm() * R);
+        // With ℓ = R: u_t = −δ Ω × n (physics.md §3).
+        let k = PairKinematics::new(r, omega.cross(&r), omega, omega, R, LeverArm::GrainRadius).unwrap();
+        assert!((k.slip_m_s.norm() / (4e-10 * 1e6) - 1.0).abs() < 1e-6);
+        assert_eq!(k.rolling_m_s, Vec3::zeros());
+        assert_eq!(k.twist_rate_rad_s, 0.0);
+        assert!(k.approach_rate_m_s.abs() < 1e-18);
+    }
+
+    #[test]
+    fn pure_rolling_has_no_slip() {
+        // i rolls on a fixed j: contact point of i at rest, v_i = ω_i × (R n).
+        let n = Vec3::new(1.0, 0.0, 0.0);
+        let omega_i = Vec3::new(0.0, 0.0, 1e5);
+        let v_i = omega_i.cross(&(n * R));
+        let k = PairKinematics::new(n * (2.0 * R - 1e-10), v_i, omega_i, Vec3::zeros(), R, LeverArm::GrainRadius).unwrap();
+        assert!(k.slip_m_s.norm() < 1e-12 * v_i.norm());
+        assert!(k.rolling_m_s.norm() > 0.0);
+    }
+}

@@ -1,0 +1,60 @@
+//! Per-contact history: the three spring–slider displacements of physics.md §3 and §5.
+
+use super::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// Spring state of one contact (i, j). All zero when the contact forms (δ becomes > 0), erased
+/// when it breaks (δ ≤ 0) (physics.md §5). It survives neighbour-list rebuilds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ContactHistory {
+    /// Tangential (sliding) spring displacement s (m), in the tangent plane.
+    pub slide_m: Vec3,
+    /// Rolling displacement ρ (m), in the tangent plane.
+    pub roll_m: Vec3,
+    /// Twisting angle θ (rad) about the normal.
+    pub twist_rad: f64,
+}
+
+impl ContactHistory {
+    /// The state of a fresh contact.
+    pub const ZERO: ContactHistory =
+        ContactHistory { slide_m: Vec3::new(0.0, 0.0, 0.0), roll_m: Vec3::new(0.0, 0.0, 0.0), twist_rad: 0.0 };
+
+    /// True when all springs are relaxed.
+    pub fn is_zero(&self) -> bool {
+        *self == Self::ZERO
+    }
+}
+
+/// Frame correction of a tangential spring (Luding 2008, Granular Matter 10:235, eq. 17; as
+/// LAMMPS `gran/hertz/history`): remove the component along the new normal and rescale to the old
+/// length, so that a rotating contact carries its spring along without creating or losing energy
+/// (physics.md §3, update step 1).
+#[inline]
+pub fn project_onto_tangent_plane(spring: Vec3, n: &Vec3) -> Vec3 {
+    let old_sq = spring.norm_squared();
+    if old_sq == 0.0 {
+        return spring;
+    }
+    let projected = spring - n * spring.dot(n);
+    let new_sq = projected.norm_squared();
+    if new_sq == 0.0 {
+        return projected;
+    }
+    projected * (old_sq / new_sq).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn projection_keeps_length_and_removes_normal_part() {
+        let n = Vec3::new(0.0, 0.6, 0.8);
+        let s = Vec3::new(1e-9, 2e-9, -0.5e-9);
+        let p = project_onto_tangent_plane(s, &n);
+        assert!(p.dot(&n).abs() < 1e-24);
+        assert!((p.norm() - s.norm()).abs() < 1e-22);
+        assert_eq!(project_onto_tangent_plane(Vec3::zeros(), &n), Vec3::zeros());
+    }
+}

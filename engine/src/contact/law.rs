@@ -1,0 +1,284 @@
+//! The composed contact law: the families of this module evaluated in a fixed order.
+
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+use super::adhesion::ConstantAdhesion;
+use super::damping::ViscoelasticDamping;
+use super::geometry::PairKinematics;
+use super::history::{ContactHistory, project_onto_tangent_plane};
+use super::normal::HertzElastic;
+use super::rolling::RollingSpring;
+use super::sliding::MindlinSliding;
+use super::twisting::TwistingSpring;
+use super::Vec3;
+use crate::error::ParamError;
+use crate::material::Material;
+
+/// Model choices where the sources are silent or ambiguous (physics.md §11). The defaults are
+/// the recommended reading of the paper; every alternative is a documented option.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ContactOptions {
+    /// Multiplies A in [P Eq. 1]: 1 = Eq. 1 literally (default); 1.5 = Brilliantov's (3/2)A form
+    /// (physics.md §2, §11 #5).
+    pub damping_factor: f64,
+    /// Clamp f_rep ≥ 0 during fast separation (default off, physics.md §2).
+    pub clamp_repulsion: bool,
+    /// Multiplies f_slide of [P Eq. 3] (default 1; 1/π² would read Eq. 3 as G a²/(2π), §11 #4).
+    pub sliding_yield_factor: f64,
+    /// Lever arm of the sliding torque (physics.md §3, §11 #6).
+    pub sliding_lever_arm: LeverArm,
+    /// Turn off all tangential modes (sliding, rolling, twisting): a purely normal model.
+    pub normal_only: bool,
+    /// Turn off yielding of all three spring–sliders (elastic springs; conservation tests).
+    pub no_yielding: bool,
+}
+
+impl Default for ContactOptions {
+    fn default() -> Self {
+        Self {
+            damping_factor: 1.0,
+            clamp_repulsion: false,
+            sliding_yield_factor: 1.0,
+            sliding_lever_arm: LeverArm::HalfDistance,
+            normal_only: false,
+            no_yielding: false,
+        }
+    }
+}
+
+/// Distance ℓ from each grain centre to the contact point: the lever arm of the sliding torque
+/// and of the spin term of the slip velocity u = v_ij − ℓ(ω_i + ω_j) × n.
+///
+/// physics.md §3 recommends ℓ = R (what RU12's 2012 LAMMPS `gran/hertz/history` most likely did).
+/// We default to ℓ = d/2 = R − δ/2 instead (as current LAMMPS `pair granular` does for the
+/// torque), for two reasons: both grains then act at the same point, so a contact exerts no net
+/// torque and the angular momentum of an isolated cluster is conserved to round-off (with R it
+/// changes by δ n × F_s per contact and step); and a rigidly co-rotating pair has exactly zero
+/// slip (with R, u_t = −δ Ω × n and its spring creeps). The power of the sliding force then equals
+/// the work rate of the spring exactly. ℓ differs between the choices by δ/2: 3e-4 R at the
+/// equilibrium overlap, ≤ 7 % at the peak compression of a 200 m/s impact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LeverArm {
+    /// R − δ/2: half the centre distance (default; conserves angular momentum exactly).
+    HalfDistance,
+    /// R: the grain radius (RU12 / `gran/hertz/history`).
+    GrainRadius,
+}
+
+/// All run-constant coefficients of the contact law between two grains of one material.
+///
+/// Built once from a validated [`Material`] and [`ContactOptions`]; [`Self::evaluate`] is the
+/// per-pair kernel of the force loop. Evaluation order (physics.md §2–§3):
+/// geometry → normal (Hertz) → damping → adhesion → sliding → rolling → twisting → assembly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactLaw {
+    /// Grain radius R (m).
+    pub grain_radius_m: f64,
+    /// Reduced radius R_red = R/2 (m).
+    pub reduced_radius_m: f64,
+    /// Hertz elasticity.
+    pub normal: HertzElastic,
+    /// Viscoelastic damping.
+    pub damping: ViscoelasticDamping,
+    /// Constant adhesion.
+    pub adhesion: ConstantAdhesion,
+    /// Sliding spring–slider.
+    pub sliding: MindlinSliding,
+    /// Rolling spring–slider.
+    pub rolling: RollingSpring,
+    /// Twisting spring–slider.
+    pub twisting: TwistingSpring,
+    /// Tangential modes on.
+    pub tangential: bool,
+    /// Lever arm of the sliding torque.
+    pub sliding_lever_arm: LeverArm,
+}
+
+/// Loads produced by one contact.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairLoad {
+    /// Force on i (N); the force on j is its negative.
+    pub force_i: Vec3,
+    /// Torque on i (N m).
+    pub torque_i: Vec3,
+    /// Torque on j (N m).
+    pub torque_j: Vec3,
+}
+
+/// Energy diagnostics of one contact in one step (energy budget, physics.md §2–§3).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PairEnergy {
+    /// Conservative normal potential (2/5)k_H δ^{5/2} − f_adh δ (J).
+    pub normal_potential_j: f64,
+    /// Stored tangential spring energy (sliding + rolling + twisting) (J).
+    pub spring_potential_j: f64,
+    /// Power dissipated by normal damping, −f_damp·v_n = f_damp δ̇ (W).
+    pub damping_power_w: f64,
+    /// Energy dissipated by yielding in this step: sliding, rolling, twisting (J).
+    pub yield_dissipation_j: [f64; 3],
+}
+
+impl ContactLaw {
+    /// Builds the law, refusing non-physical parameters with an error naming the field.
+    pub fn new(material: &Material, options: &ContactOptions) -> Result<Self, ParamError> {
+        material.validate()?;
+        if !(options.damping_factor.is_finite() && options.damping_factor >= 0.0) {
+            return Err(ParamError::new("damping_factor", format!("must be ≥ 0, got {}", options.damping_factor)));
+        }
+        if !(options.sliding_yield_factor.is_finite() && options.sliding_yield_factor > 0.0) {
+            return Err(ParamError::new(
+                "sliding_yield_factor",
+                format!("must be > 0, got {}", options.sliding_yield_factor),
+            ));
+        }
+        let k_h = material.hertz_prefactor_n_m1_5();
+        let f_adh = material.adhesion_force_n();
+        let g = material.shear_modulus_pa();
+        let yielding = !options.no_yielding;
+        Ok(Self {
+            grain_radius_m: material.grain_radius_m,
+            reduced_radius_m: material.reduced_radius_m(),
+            normal: HertzElastic { prefactor_n_m1_5: k_h },
+            damping: ViscoelasticDamping {
+                coefficient: k_h * material.dissipation_a_s * options.damping_factor,
+                clamp_repulsion: options.clamp_repulsion,
+            },
+            adhesion: ConstantAdhesion { force_n: f_adh },
+            sliding: MindlinSliding {
+                stiffness_per_radius_pa: 8.0 * material.pair_shear_modulus_pa(),
+                yield_per_area_pa: 0.5 * g * PI * options.sliding_yield_factor,
+                yielding,
+            },
+            rolling: RollingSpring {
+                stiffness_n: 2.0 * f_adh,
+                yield_torque_n_m: material.rolling_yield_torque_n_m(),
+                inv_reduced_radius_m: 1.0 / material.reduced_radius_m(),
+                yielding,
+            },
+            twisting: TwistingSpring {
+                stiffness_per_volume_pa: 16.0 / 3.0 * g,
+                yield_per_volume_pa: g / (3.0 * PI),
+                yielding,
+            },
+            tangential: !options.normal_only,
+            sliding_lever_arm: options.sliding_lever_arm,
+        })
+    }
+
+    /// The per-pair kernel. `r_ij = x_i − x_j` (minimum image), `v_ij = v_i − v_j`, half-step
+    /// velocities and spins. Updates the contact's `history` and returns its loads, or `None` (and
+    /// erases the history) when the grains do not overlap (physics.md §5).
+    ///
+    /// With `TRACK_ENERGY` the energy diagnostics are written to `energy` (compiled out otherwise).
+    #[inline(always)]
+    pub fn evaluate<const TRACK_ENERGY: bool>(
+        &self,
+        r_ij: Vec3,
+        v_ij: Vec3,
+        omega_i: Vec3,
+        omega_j: Vec3,
+        dt_s: f64,
+        history: &mut ContactHistory,
+        energy: &mut PairEnergy,
+    ) -> Option<PairLoad> {
+        let Some(k) = PairKinematics::new(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.sliding_lever_arm) else {
+            *history = ContactHistory::ZERO;
+            return None;
+        };
+        // Normal: f_rep = k_H √δ (δ + A δ̇) [P Eq. 1]; F_n = (f_rep − f_adh) n [P Eq. 2].
+        let sqrt_overlap = k.overlap_m.sqrt();
+        let elastic_n = self.normal.force_n(k.overlap_m, sqrt_overlap);
+        let damping_n = self.damping.force_n(sqrt_overlap, k.approach_rate_m_s);
+        let repulsion_n = self.damping.repulsion_n(elastic_n, damping_n);
+        let mut load = PairLoad { force_i: k.n * (repulsion_n - self.adhesion.force_n), ..PairLoad::default() };
+        if TRACK_ENERGY {
+            energy.normal_potential_j =
+                self.normal.energy_j(k.overlap_m, sqrt_overlap) + self.adhesion.energy_j(k.overlap_m);
+            // The non-conservative part of f_rep (with the clamp, whatever it removed) times δ̇.
+            energy.damping_power_w = (repulsion_n - elastic_n) * k.approach_rate_m_s;
+        }
+        if !self.tangential {
+            return Some(load);
+        }
+        // Tangential springs: frame correction, integration, yield (physics.md §3, steps 1–5).
+        // Contact radius a = √(R_red δ) ([P §2.2]).
+        let a = (self.reduced_radius_m * k.overlap_m).sqrt();
+        history.slide_m = project_onto_tangent_plane(history.slide_m, &k.n);
+        history.roll_m = project_onto_tangent_plane(history.roll_m, &k.n);
+        let slide = self.sliding.update(&mut history.slide_m, &k.slip_m_s, dt_s, a);
+        let roll = self.rolling.update(&mut history.roll_m, &k.rolling_m_s, dt_s);
+        let twist = self.twisting.update(&mut history.twist_rad, k.twist_rate_rad_s, dt_s, a);
+
+        let sliding_torque = -k.n.cross(&slide.load) * k.lever_m;
+        let rolling_torque = k.n.cross(&roll.load);
+        let twisting_torque = k.n * twist.load;
+        load.force_i += slide.load;
+        load.torque_i = sliding_torque + rolling_torque + twisting_torque;
+        load.torque_j = sliding_torque - rolling_torque - twisting_torque;
+        if TRACK_ENERGY {
+            energy.spring_potential_j = self.sliding.energy_j(&history.slide_m, a)
+                + self.rolling.energy_j(&history.roll_m)
+                + self.twisting.energy_j(history.twist_rad, a);
+            energy.yield_dissipation_j = [slide.yield_dissipation_j, roll.yield_dissipation_j, twist.yield_dissipation_j];
+        }
+        Some(load)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn law() -> ContactLaw {
+        ContactLaw::new(&Material::silica(), &ContactOptions::default()).unwrap()
+    }
+
+    fn eval(law: &ContactLaw, r: Vec3, v: Vec3, wi: Vec3, wj: Vec3, h: &mut ContactHistory) -> Option<PairLoad> {
+        law.evaluate::<false>(r, v, wi, wj, 5e-11, h, &mut PairEnergy::default())
+    }
+
+    #[test]
+    fn resting_contact_at_equilibrium_overlap_is_force_free() {
+        let m = Material::silica();
+        let l = law();
+        let r = Vec3::new(0.0, 0.0, 2.0 * m.grain_radius_m - m.equilibrium_overlap_m());
+        let load = eval(&l, r, Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), &mut ContactHistory::ZERO.clone()).unwrap();
+        assert!(load.force_i.norm() < 1e-12 * m.adhesion_force_n());
+    }
+
+    #[test]
+    fn zero_beyond_contact_and_history_erased() {
+        let l = law();
+        let mut h = ContactHistory { twist_rad: 1e-3, ..ContactHistory::ZERO };
+        let r = Vec3::new(2.0 * l.grain_radius_m + 1e-12, 0.0, 0.0);
+        assert!(eval(&l, r, Vec3::new(1.0, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), &mut h).is_none());
+        assert!(h.is_zero());
+    }
+
+    #[test]
+    fn newton_third_law_and_angular_momentum_about_contact() {
+        // Arbitrary oblique contact with spins: total torque about the origin must vanish,
+        // i.e. τ_i + τ_j + x_i × F_i + x_j × F_j = 0 with x_i − x_j = r.
+        let l = law();
+        let r = Vec3::new(1.2e-6, 0.5e-6, 0.6e-6);
+        let r = r * ((2.0 * l.grain_radius_m - 3e-9) / r.norm());
+        let mut h = ContactHistory { slide_m: Vec3::new(1e-9, -2e-9, 0.5e-9), roll_m: Vec3::new(3e-11, 1e-11, 0.0), twist_rad: 1e-3 };
+        let load =
+            eval(&l, r, Vec3::new(0.3, -0.1, 0.2), Vec3::new(1e5, 2e5, -1e5), Vec3::new(-3e5, 0.0, 1e5), &mut h).unwrap();
+        let x_i = r * 0.5;
+        let x_j = -r * 0.5;
+        let total = load.torque_i + load.torque_j + x_i.cross(&load.force_i) + x_j.cross(&(-load.force_i));
+        // With the default lever arm d/2 both contact points coincide: zero to round-off.
+        let scale = load.torque_i.norm() + load.torque_j.norm() + r.norm() * load.force_i.norm();
+        assert!(total.norm() <= 1e-14 * scale, "{} vs {}", total.norm(), scale);
+        // With lever arm R a net torque −δ n × F_s of relative size δ/R remains.
+        let lr = ContactLaw { sliding_lever_arm: LeverArm::GrainRadius, ..l };
+        let load =
+            eval(&lr, r, Vec3::new(0.3, -0.1, 0.2), Vec3::new(1e5, 2e5, -1e5), Vec3::new(-3e5, 0.0, 1e5), &mut h).unwrap();
+        let total = load.torque_i + load.torque_j + x_i.cross(&load.force_i) + x_j.cross(&(-load.force_i));
+        assert!(total.norm() > 1e-6 * scale);
+    }
+}

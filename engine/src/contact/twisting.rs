@@ -1,0 +1,62 @@
+//! Twisting: a torsion spring about the normal that yields at D_t = G a³/(3π) ([P Eq. 5]).
+
+use super::sliding::SpringStep;
+
+/// Twisting spring–slider (physics.md §3): θ integrates Ω_t = (ω_i − ω_j)·n, the torque is
+/// M_t = −k_tw θ about n with k_tw = (16/3) G a³ (Dominik & Tielens 1996, Wada et al. 2007), and it
+/// yields at D_t = G a³/(3π) ([P Eq. 5]), i.e. at the critical angle 1/(16π) rad.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwistingSpring {
+    /// (16/3) G (Pa): k_tw = this × a³.
+    pub stiffness_per_volume_pa: f64,
+    /// G/(3π) (Pa): D_t = this × a³.
+    pub yield_per_volume_pa: f64,
+    /// False switches yielding off.
+    pub yielding: bool,
+}
+
+impl TwistingSpring {
+    /// Integrates θ += Ω_t Δt and caps |M_t| at D_t; returns M_t (N m), the torque on i about n.
+    #[inline]
+    pub fn update(&self, angle_rad: &mut f64, twist_rate_rad_s: f64, dt_s: f64, contact_radius_m: f64) -> SpringStep<f64> {
+        *angle_rad += twist_rate_rad_s * dt_s;
+        let a3 = contact_radius_m * contact_radius_m * contact_radius_m;
+        let k = self.stiffness_per_volume_pa * a3;
+        let limit = self.yield_per_volume_pa * a3;
+        let mut step = SpringStep { load: 0.0, yield_dissipation_j: 0.0, yielded: false };
+        if self.yielding && k * angle_rad.abs() > limit {
+            let capped = (limit / k).copysign(*angle_rad);
+            step.yield_dissipation_j = 0.5 * k * (*angle_rad * *angle_rad - capped * capped);
+            step.yielded = true;
+            *angle_rad = capped;
+        }
+        step.load = -k * *angle_rad;
+        step
+    }
+
+    /// Stored energy ½ k_tw θ² (J).
+    #[inline]
+    pub fn energy_j(&self, angle_rad: f64, contact_radius_m: f64) -> f64 {
+        0.5 * self.stiffness_per_volume_pa * contact_radius_m.powi(3) * angle_rad * angle_rad
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn twist_yields_at_the_critical_angle() {
+        let g = crate::Material::silica().shear_modulus_pa();
+        let t = TwistingSpring { stiffness_per_volume_pa: 16.0 / 3.0 * g, yield_per_volume_pa: g / (3.0 * std::f64::consts::PI), yielding: true };
+        let a: f64 = 13.48e-9;
+        let critical = 1.0 / (16.0 * std::f64::consts::PI);
+        let mut th = 0.0;
+        let s = t.update(&mut th, 0.9 * critical, 1.0, a);
+        assert!(!s.yielded);
+        let s = t.update(&mut th, 0.9 * critical, 1.0, a);
+        assert!(s.yielded);
+        assert!((th - critical).abs() < 1e-15);
+        assert!((s.load.abs() / (g * a.powi(3) / (3.0 * std::f64::consts::PI)) - 1.0).abs() < 1e-12);
+    }
+}
