@@ -89,6 +89,12 @@ pub struct Simulation {
     pub external_force: Vec<Vec3>,
     /// Constant external torque per grain (N m); empty for none.
     pub external_torque: Vec<Vec3>,
+    /// Global viscous drag time τ_d (s): adds −m v/τ_d and −I ω/τ_d to every grain. Only for
+    /// relaxing targets (physics.md §8); impacts have none [P §2.1].
+    pub drag_time_s: Option<f64>,
+    /// Energy ledger, accumulated every step when present (see [`Simulation::track_energy`]).
+    pub ledger: Option<EnergyLedger>,
+    pair_energy: Vec<PairEnergy>,
     half_dt_over_mass: f64,
     half_dt_over_inertia: f64,
     max_disp_sq: f64,
@@ -106,6 +112,13 @@ impl Simulation {
     ) -> Result<Self, ParamError> {
         settings.validate()?;
         let law = ContactLaw::new(&material, &options)?;
+        let cutoff = 2.0 * material.grain_radius_m + settings.skin_m;
+        if domain.period_x_m.min(domain.period_y_m) < 3.0 * cutoff {
+            return Err(ParamError::new(
+                "side",
+                format!("the periodic box ({:.3e} m) must be at least 3 list cutoffs ({:.3e} m) wide", domain.period_x_m.min(domain.period_y_m), 3.0 * cutoff),
+            ));
+        }
         let mut sim = Self::assemble(material, law, domain, grains, settings);
         sim.rebuild_neighbors();
         sim.compute_forces(0.0);
@@ -127,6 +140,9 @@ impl Simulation {
             times: PhaseTimes::default(),
             external_force: Vec::new(),
             external_torque: Vec::new(),
+            drag_time_s: None,
+            ledger: None,
+            pair_energy: Vec::new(),
             half_dt_over_mass: 0.5 * settings.dt_s / mass,
             half_dt_over_inertia: 0.5 * settings.dt_s / inertia,
             max_disp_sq: 0.0,
@@ -183,7 +199,18 @@ impl Simulation {
     /// (when `history_dt_s > 0`) the second half kick.
     fn compute_forces(&mut self, history_dt_s: f64) {
         let t0 = Instant::now();
-        self.pair_loads::<false>(history_dt_s, &mut []);
+        if self.ledger.is_some() && history_dt_s > 0.0 {
+            let mut scratch = std::mem::take(&mut self.pair_energy);
+            scratch.resize(self.pairs.len(), PairEnergy::default());
+            self.pair_loads::<true>(history_dt_s, &mut scratch);
+            let step = EnergyLedger::of_step(&scratch, history_dt_s);
+            if let Some(ledger) = self.ledger.as_mut() {
+                ledger.add(&step);
+            }
+            self.pair_energy = scratch;
+        } else {
+            self.pair_loads::<false>(history_dt_s, &mut []);
+        }
         let t1 = Instant::now();
         self.times.pair += t1 - t0;
         self.gather(history_dt_s > 0.0);
@@ -229,6 +256,11 @@ impl Simulation {
         let PairList { load, offsets, incidence, .. } = &self.pairs;
         let (hm, hi) = (self.half_dt_over_mass, self.half_dt_over_inertia);
         let (ext_f, ext_t) = (&self.external_force, &self.external_torque);
+        // Drag coefficients m/τ_d and I/τ_d (zero without drag).
+        let (drag_f, drag_t) = match self.drag_time_s {
+            Some(tau) => (self.material.grain_mass_kg() / tau, self.material.moment_of_inertia_kg_m2() / tau),
+            None => (0.0, 0.0),
+        };
         let g = &mut self.grains;
         g.force
             .par_iter_mut()
@@ -254,12 +286,24 @@ impl Simulation {
                 if !ext_t.is_empty() {
                     ts += ext_t[k];
                 }
+                if drag_f != 0.0 {
+                    fs -= *v * drag_f;
+                    ts -= *w * drag_t;
+                }
                 *f = fs;
                 *t = ts;
                 if kick {
                     integrate::kick(v, w, &fs, &ts, hm, hi);
                 }
             });
+    }
+
+    /// Starts accumulating the energy ledger (dissipation and non-conservative work) from now on.
+    /// Costs about one extra pass over the pairs per step.
+    pub fn track_energy(&mut self) {
+        if self.ledger.is_none() {
+            self.ledger = Some(EnergyLedger::default());
+        }
     }
 
     /// Re-evaluates the current forces without advancing the springs (after external loads or
@@ -311,6 +355,71 @@ impl EnergyParts {
     /// The sum of all parts.
     pub fn total_j(&self) -> f64 {
         self.translational_j + self.rotational_j + self.normal_potential_j + self.spring_potential_j
+    }
+}
+
+/// Energy that left (or entered) the mechanical energy since tracking began (J).
+///
+/// Closure of the budget: `EnergyParts::total_j() + ledger.lost_j()` is constant up to the
+/// integrator's error.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EnergyLedger {
+    /// Dissipated by normal viscoelastic damping ([P Eq. 1]).
+    pub damping_j: f64,
+    /// Dissipated by sliding yield ([P Eq. 3]).
+    pub sliding_yield_j: f64,
+    /// Dissipated by rolling yield ([P Eq. 4]).
+    pub rolling_yield_j: f64,
+    /// Dissipated by twisting yield ([P Eq. 5]).
+    pub twisting_yield_j: f64,
+    /// Spring energy erased with the history of broken contacts.
+    pub break_loss_j: f64,
+    /// Work done on the springs by stiffness changes at fixed displacement (enters the springs).
+    pub stiffness_work_j: f64,
+}
+
+/// Pairs per partial sum of the ledger: fixed, so sums never depend on the thread count.
+const LEDGER_CHUNK: usize = 4096;
+
+impl EnergyLedger {
+    /// Net energy removed from the mechanical energy (J).
+    pub fn lost_j(&self) -> f64 {
+        self.damping_j + self.sliding_yield_j + self.rolling_yield_j + self.twisting_yield_j + self.break_loss_j
+            - self.stiffness_work_j
+    }
+
+    fn add(&mut self, o: &EnergyLedger) {
+        self.damping_j += o.damping_j;
+        self.sliding_yield_j += o.sliding_yield_j;
+        self.rolling_yield_j += o.rolling_yield_j;
+        self.twisting_yield_j += o.twisting_yield_j;
+        self.break_loss_j += o.break_loss_j;
+        self.stiffness_work_j += o.stiffness_work_j;
+    }
+
+    /// One step's contribution: damping power × Δt plus the per-step energies, summed in fixed
+    /// chunks (parallel) and then in order.
+    fn of_step(per_pair: &[PairEnergy], dt_s: f64) -> EnergyLedger {
+        let partial: Vec<EnergyLedger> = per_pair
+            .par_chunks(LEDGER_CHUNK)
+            .map(|chunk| {
+                let mut l = EnergyLedger::default();
+                for e in chunk {
+                    l.damping_j += e.damping_power_w * dt_s;
+                    l.sliding_yield_j += e.yield_dissipation_j[0];
+                    l.rolling_yield_j += e.yield_dissipation_j[1];
+                    l.twisting_yield_j += e.yield_dissipation_j[2];
+                    l.break_loss_j += e.break_loss_j;
+                    l.stiffness_work_j += e.stiffness_work_j;
+                }
+                l
+            })
+            .collect();
+        let mut total = EnergyLedger::default();
+        for l in &partial {
+            total.add(l);
+        }
+        total
     }
 }
 

@@ -1,5 +1,7 @@
 //! Engine integration tests: one binary, one module per topic.
 
+mod cluster;
 mod common;
+mod golden;
 mod single_contact;
 mod two_grain;

@@ -1,1 +1,108 @@
-fn main() {}
+//! Throughput benchmark of the step pipeline (issue 2): a loose packing of ~69,000 grains at
+//! φ = 0.36 in the paper's 70.7 µm periodic box (random sticky insertion, physics.md §8) hit by a
+//! 50-grain projectile at 150 m/s, full contact model, 50 ps steps. Prints particle-steps per
+//! second with the phase breakdown (neighbour / pair / gather / integrate) on 1 and 2 threads,
+//! the median of `--repeat` runs each, and the 2-thread speed-up measured in the same run.
+//!
+//!     cargo run --release -p engine --bin bench-step -- [--side 70.7e-6] [--steps 1000] [--repeat 3]
+
+use std::time::Instant;
+
+use engine::contact::{ContactOptions, Vec3};
+use engine::grains::{Grains, kind};
+use engine::material::Material;
+use engine::pipeline::{PhaseTimes, Simulation, StepSettings};
+use engine::scenes::placement::Placement;
+use engine::scenes::projectile::{ProjectileSpec, cut_projectile, launch};
+use engine::scenes::target::sort_by_cells;
+
+fn arg(name: &str, default: f64) -> f64 {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).map(|v| v.parse().expect("number")).unwrap_or(default)
+}
+
+fn scene(side_m: f64, skin_m: f64) -> Simulation {
+    let material = Material::silica();
+    let domain = engine::domain::Domain::square(side_m).unwrap();
+    let r = material.grain_radius_m;
+    let n = (0.36 * side_m.powi(3) / material.grain_volume_m3()).round() as usize;
+    let mut pos = Placement {
+        grains: n,
+        domain,
+        height_m: side_m,
+        grain_radius_m: r,
+        bond_m: 2.0 * r - material.equilibrium_overlap_m(),
+        p_double: 0.295,
+        seed: 1,
+    }
+    .run()
+    .unwrap();
+    pos.iter_mut().for_each(|p| p.z += r);
+    sort_by_cells(&mut pos, &domain, 2.0 * r);
+    let mut grains = Grains::default();
+    for (k, p) in pos.iter().enumerate() {
+        grains.push(k as u64 + 1, kind::TARGET, *p, Vec3::zeros(), Vec3::zeros());
+    }
+    let shape = cut_projectile(&material, 50, 0.36, 2).unwrap();
+    let spec = ProjectileSpec { grains: 50, speed_m_s: 150.0, shift_m: [0.0, 0.0], seed: 2 };
+    launch(&mut grains, &domain, &material, &shape, &spec).unwrap();
+    Simulation::new(material, ContactOptions::default(), domain, grains, StepSettings { skin_m, ..StepSettings::default() }).unwrap()
+}
+
+struct Sample {
+    rate: f64,
+    times: PhaseTimes,
+    wall_s: f64,
+}
+
+fn run(template: &Simulation, threads: usize, steps: u64) -> Sample {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut sim = Simulation::new(
+            template.material,
+            ContactOptions::default(),
+            template.domain,
+            template.grains.clone(),
+            template.settings,
+        )
+        .unwrap();
+        let t0 = Instant::now();
+        sim.run(steps);
+        let wall_s = t0.elapsed().as_secs_f64();
+        Sample { rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s }
+    })
+}
+
+fn main() {
+    let side = arg("--side", 70.7e-6);
+    let steps = arg("--steps", 1000.0) as u64;
+    let repeat = arg("--repeat", 3.0) as usize;
+    let t0 = Instant::now();
+    let skin = arg("--skin", StepSettings::default().skin_m);
+    let template = scene(side, skin);
+    println!("# bench-step: {} grains (side {:.1} µm, φ 0.36, N_p 50 at 150 m/s), {steps} steps of 50 ps, full model, skin {:.3e} m", template.grains.len(), side * 1e6, skin);
+    println!("# scene built in {:.1} s; {} threads available", t0.elapsed().as_secs_f64(), std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    println!("threads  median_particle_steps_per_s  wall_s  neighbor%  pair%  gather%  integrate%  (all runs)");
+    let mut medians = Vec::new();
+    for threads in [1usize, 2] {
+        let mut samples: Vec<Sample> = (0..repeat).map(|_| run(&template, threads, steps)).collect();
+        samples.sort_by(|a, b| a.rate.total_cmp(&b.rate));
+        let all: Vec<String> = samples.iter().map(|s| format!("{:.3e}", s.rate)).collect();
+        let m = &samples[samples.len() / 2];
+        let total = m.times.total().as_secs_f64();
+        let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / total;
+        println!(
+            "{threads:7}  {:27.4e}  {:6.2}  {:9.1}  {:5.1}  {:7.1}  {:10.1}  [{}]",
+            m.rate,
+            m.wall_s,
+            pct(m.times.neighbor),
+            pct(m.times.pair),
+            pct(m.times.gather),
+            pct(m.times.integrate),
+            all.join(", ")
+        );
+        medians.push(m.rate);
+    }
+    println!("# speed-up 2 threads / 1 thread: {:.2}", medians[1] / medians[0]);
+    println!("# LAMMPS pair_style granular reference (issue 2): 4.6e6 particle-steps/s on one core; ratio 1-thread / LAMMPS: {:.2}", medians[0] / 4.6e6);
+}

@@ -13,16 +13,20 @@ pub struct ContactHistory {
     pub roll_m: Vec3,
     /// Twisting angle θ (rad) about the normal.
     pub twist_rad: f64,
+    /// Contact radius a at the last evaluation (m); 0 for a fresh contact. The sliding and
+    /// twisting stiffnesses follow a(δ) while the springs are held, so the energy budget needs
+    /// the previous a to account for the work of that change.
+    pub contact_radius_m: f64,
 }
 
 impl ContactHistory {
     /// The state of a fresh contact.
     pub const ZERO: ContactHistory =
-        ContactHistory { slide_m: Vec3::new(0.0, 0.0, 0.0), roll_m: Vec3::new(0.0, 0.0, 0.0), twist_rad: 0.0 };
+        ContactHistory { slide_m: Vec3::new(0.0, 0.0, 0.0), roll_m: Vec3::new(0.0, 0.0, 0.0), twist_rad: 0.0, contact_radius_m: 0.0 };
 
     /// True when all springs are relaxed.
-    pub fn is_zero(&self) -> bool {
-        *self == Self::ZERO
+    pub fn springs_relaxed(&self) -> bool {
+        self.slide_m == Vec3::zeros() && self.roll_m == Vec3::zeros() && self.twist_rad == 0.0
     }
 }
 

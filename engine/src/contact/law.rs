@@ -119,6 +119,12 @@ pub struct PairEnergy {
     pub damping_power_w: f64,
     /// Energy dissipated by yielding in this step: sliding, rolling, twisting (J).
     pub yield_dissipation_j: [f64; 3],
+    /// Work done on the springs by the change of their stiffness with a(δ) at fixed spring
+    /// displacement, ½(k(a) − k(a_prev))|s|² for sliding and twisting (J). The model is not
+    /// conservative without it (LAMMPS `mindlin` behaviour, physics.md §3).
+    pub stiffness_work_j: f64,
+    /// Spring energy lost when the contact breaks and its history is erased (J).
+    pub break_loss_j: f64,
 }
 
 impl ContactLaw {
@@ -185,6 +191,9 @@ impl ContactLaw {
         energy: &mut PairEnergy,
     ) -> Option<PairLoad> {
         let Some(k) = PairKinematics::new(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.sliding_lever_arm) else {
+            if TRACK_ENERGY {
+                *energy = PairEnergy { break_loss_j: self.spring_energy_j(history, history.contact_radius_m), ..PairEnergy::default() };
+            }
             *history = ContactHistory::ZERO;
             return None;
         };
@@ -206,6 +215,13 @@ impl ContactLaw {
         // Tangential springs: frame correction, integration, yield (physics.md §3, steps 1–5).
         // Contact radius a = √(R_red δ) ([P §2.2]).
         let a = (self.reduced_radius_m * k.overlap_m).sqrt();
+        if TRACK_ENERGY {
+            let a_prev = history.contact_radius_m;
+            energy.stiffness_work_j = self.sliding.energy_j(&history.slide_m, a) - self.sliding.energy_j(&history.slide_m, a_prev)
+                + self.twisting.energy_j(history.twist_rad, a)
+                - self.twisting.energy_j(history.twist_rad, a_prev);
+        }
+        history.contact_radius_m = a;
         history.slide_m = project_onto_tangent_plane(history.slide_m, &k.n);
         history.roll_m = project_onto_tangent_plane(history.roll_m, &k.n);
         let slide = self.sliding.update(&mut history.slide_m, &k.slip_m_s, dt_s, a);
@@ -219,12 +235,20 @@ impl ContactLaw {
         load.torque_i = sliding_torque + rolling_torque + twisting_torque;
         load.torque_j = sliding_torque - rolling_torque - twisting_torque;
         if TRACK_ENERGY {
-            energy.spring_potential_j = self.sliding.energy_j(&history.slide_m, a)
-                + self.rolling.energy_j(&history.roll_m)
-                + self.twisting.energy_j(history.twist_rad, a);
+            energy.spring_potential_j = self.spring_energy_j(history, a);
             energy.yield_dissipation_j = [slide.yield_dissipation_j, roll.yield_dissipation_j, twist.yield_dissipation_j];
         }
         Some(load)
+    }
+}
+
+impl ContactLaw {
+    /// Stored energy of the three springs at contact radius a (J).
+    #[inline]
+    pub fn spring_energy_j(&self, history: &ContactHistory, contact_radius_m: f64) -> f64 {
+        self.sliding.energy_j(&history.slide_m, contact_radius_m)
+            + self.rolling.energy_j(&history.roll_m)
+            + self.twisting.energy_j(history.twist_rad, contact_radius_m)
     }
 }
 
@@ -255,7 +279,7 @@ mod tests {
         let mut h = ContactHistory { twist_rad: 1e-3, ..ContactHistory::ZERO };
         let r = Vec3::new(2.0 * l.grain_radius_m + 1e-12, 0.0, 0.0);
         assert!(eval(&l, r, Vec3::new(1.0, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), &mut h).is_none());
-        assert!(h.is_zero());
+        assert!(h.springs_relaxed() && h.contact_radius_m == 0.0);
     }
 
     #[test]
@@ -265,7 +289,7 @@ mod tests {
         let l = law();
         let r = Vec3::new(1.2e-6, 0.5e-6, 0.6e-6);
         let r = r * ((2.0 * l.grain_radius_m - 3e-9) / r.norm());
-        let mut h = ContactHistory { slide_m: Vec3::new(1e-9, -2e-9, 0.5e-9), roll_m: Vec3::new(3e-11, 1e-11, 0.0), twist_rad: 1e-3 };
+        let mut h = ContactHistory { slide_m: Vec3::new(1e-9, -2e-9, 0.5e-9), roll_m: Vec3::new(3e-11, 1e-11, 0.0), twist_rad: 1e-3, contact_radius_m: 1e-8 };
         let load =
             eval(&l, r, Vec3::new(0.3, -0.1, 0.2), Vec3::new(1e5, 2e5, -1e5), Vec3::new(-3e5, 0.0, 1e5), &mut h).unwrap();
         let x_i = r * 0.5;

@@ -1,1 +1,269 @@
-//! Versioned, checksummed binary checkpoints (grains, contact history, step).
+//! Versioned, checksummed binary checkpoints: the complete state of a [`Simulation`] (grains with
+//! their last forces, the pair list with every contact history, the step, the energy ledger), so
+//! that a resumed run continues bit for bit where it stopped.
+//!
+//! Layout (little endian): magic `IMPACTCK`, format version (u32), payload length (u64), CRC-32
+//! of the payload (u32), payload. The payload begins with a caller-supplied `run_key` (the hash
+//! of the run's parameters), so a checkpoint is never resumed into a different run. Files are
+//! written to a temporary name, synced, then renamed: a crash leaves either the old or the new
+//! checkpoint, never a torn one.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::contact::{ContactHistory, ContactOptions, Vec3};
+use crate::domain::Domain;
+use crate::error::EngineError;
+use crate::grains::Grains;
+use crate::material::{AdhesionPreset, Material};
+use crate::neighbor::Pair;
+use crate::pipeline::{EnergyLedger, Simulation, StepSettings};
+
+const MAGIC: &[u8; 8] = b"IMPACTCK";
+/// Bump when the payload layout changes.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Writes a checkpoint of `sim` to `path` atomically.
+pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions, run_key: &str) -> Result<(), EngineError> {
+    let mut w = Writer::default();
+    w.bytes(run_key.as_bytes());
+    encode_material(&mut w, &sim.material);
+    w.bytes(serde_json::to_string(options).expect("options serialise").as_bytes());
+    w.f64(sim.domain.period_x_m);
+    w.f64(sim.domain.period_y_m);
+    w.f64(sim.settings.dt_s);
+    w.f64(sim.settings.skin_m);
+    w.u64(sim.step);
+    w.u64(sim.pairs.builds);
+    let g = &sim.grains;
+    w.u64(g.len() as u64);
+    for k in 0..g.len() {
+        w.u64(g.id[k]);
+        w.u8(g.kind[k]);
+        for v in [&g.pos[k], &g.vel[k], &g.omega[k], &g.force[k], &g.torque[k], &sim.pairs.reference_pos[k]] {
+            w.vec3(v);
+        }
+    }
+    w.u64(sim.pairs.pairs.len() as u64);
+    for (p, h) in sim.pairs.pairs.iter().zip(&sim.pairs.history) {
+        w.u32(p.i);
+        w.u32(p.j);
+        w.u8(p.shift[0] as u8);
+        w.u8(p.shift[1] as u8);
+        w.vec3(&h.slide_m);
+        w.vec3(&h.roll_m);
+        w.f64(h.twist_rad);
+        w.f64(h.contact_radius_m);
+    }
+    match &sim.ledger {
+        None => w.u8(0),
+        Some(l) => {
+            w.u8(1);
+            for x in [l.damping_j, l.sliding_yield_j, l.rolling_yield_j, l.twisting_yield_j, l.break_loss_j, l.stiffness_work_j] {
+                w.f64(x);
+            }
+        }
+    }
+    let payload = w.0;
+    let mut file = Vec::with_capacity(payload.len() + 24);
+    file.extend_from_slice(MAGIC);
+    file.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+    file.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    file.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+    file.extend_from_slice(&payload);
+    atomic_write(path, &file)
+}
+
+/// Writes `bytes` to `path` through a synced temporary file and a rename.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), EngineError> {
+    let tmp = path.with_extension("tmp");
+    let ctx = |what: &str| format!("{what} {}", tmp.display());
+    let mut f = fs::File::create(&tmp).map_err(|e| EngineError::io(ctx("creating"), e))?;
+    f.write_all(bytes).map_err(|e| EngineError::io(ctx("writing"), e))?;
+    f.sync_all().map_err(|e| EngineError::io(ctx("syncing"), e))?;
+    drop(f);
+    fs::rename(&tmp, path).map_err(|e| EngineError::io(format!("renaming to {}", path.display()), e))?;
+    Ok(())
+}
+
+/// Reads and verifies a checkpoint; rebuilds the simulation exactly as it was. Fails with an
+/// input error on a wrong magic, version, length, checksum or run key.
+pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, ContactOptions), EngineError> {
+    let bad = |reason: String| EngineError::Input { path: path.display().to_string(), reason };
+    let data = fs::read(path).map_err(|e| EngineError::io(format!("reading {}", path.display()), e))?;
+    if data.len() < 24 || &data[..8] != MAGIC {
+        return Err(bad("not a checkpoint (bad magic)".into()));
+    }
+    let version = u32::from_le_bytes(data[8..12].try_into().unwrap());
+    if version != FORMAT_VERSION {
+        return Err(bad(format!("checkpoint format {version}, this engine reads {FORMAT_VERSION}")));
+    }
+    let len = u64::from_le_bytes(data[12..20].try_into().unwrap()) as usize;
+    let crc = u32::from_le_bytes(data[20..24].try_into().unwrap());
+    let payload = &data[24..];
+    if payload.len() != len {
+        return Err(bad(format!("truncated: payload {} of {len} bytes", payload.len())));
+    }
+    if crc32fast::hash(payload) != crc {
+        return Err(bad("checksum mismatch (corrupted)".into()));
+    }
+    let mut r = Reader { data: payload, at: 0 };
+    let decode = |r: &mut Reader| -> Option<(Simulation, ContactOptions, String)> {
+        let key = String::from_utf8(r.bytes()?.to_vec()).ok()?;
+        let material = decode_material(r)?;
+        let options: ContactOptions = serde_json::from_slice(r.bytes()?).ok()?;
+        let domain = Domain { period_x_m: r.f64()?, period_y_m: r.f64()? };
+        let settings = StepSettings { dt_s: r.f64()?, skin_m: r.f64()? };
+        let step = r.u64()?;
+        let builds = r.u64()?;
+        let n = r.u64()? as usize;
+        let mut g = Grains::default();
+        let mut reference = Vec::with_capacity(n);
+        for _ in 0..n {
+            let (id, kind) = (r.u64()?, r.u8()?);
+            let (x, v, w, f, t, x0) = (r.vec3()?, r.vec3()?, r.vec3()?, r.vec3()?, r.vec3()?, r.vec3()?);
+            g.push(id, kind, x, v, w);
+            *g.force.last_mut()? = f;
+            *g.torque.last_mut()? = t;
+            reference.push(x0);
+        }
+        let np = r.u64()? as usize;
+        let (mut pairs, mut history) = (Vec::with_capacity(np), Vec::with_capacity(np));
+        for _ in 0..np {
+            let (i, j) = (r.u32()?, r.u32()?);
+            let shift = [r.u8()? as i8, r.u8()? as i8];
+            pairs.push(Pair { i, j, shift });
+            history.push(ContactHistory { slide_m: r.vec3()?, roll_m: r.vec3()?, twist_rad: r.f64()?, contact_radius_m: r.f64()? });
+        }
+        let ledger = match r.u8()? {
+            0 => None,
+            _ => Some(EnergyLedger {
+                damping_j: r.f64()?,
+                sliding_yield_j: r.f64()?,
+                rolling_yield_j: r.f64()?,
+                twisting_yield_j: r.f64()?,
+                break_loss_j: r.f64()?,
+                stiffness_work_j: r.f64()?,
+            }),
+        };
+        let law = crate::contact::ContactLaw::new(&material, &options).ok()?;
+        let mut sim = Simulation::assemble(material, law, domain, g, settings);
+        sim.step = step;
+        sim.ledger = ledger;
+        sim.pairs.restore(pairs, history, reference, builds);
+        Some((sim, options, key))
+    };
+    let (sim, options, key) = decode(&mut r).ok_or_else(|| bad("malformed payload".into()))?;
+    if key != run_key {
+        return Err(bad(format!("belongs to another run (key {key}, expected {run_key})")));
+    }
+    Ok((sim, options))
+}
+
+/// The checkpoint files in `dir` (`checkpoint-<step>.bin`), newest first.
+pub fn list_checkpoints(dir: &Path) -> Vec<(u64, PathBuf)> {
+    let mut out: Vec<(u64, PathBuf)> = fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().into_string().ok()?;
+            let step = name.strip_prefix("checkpoint-")?.strip_suffix(".bin")?.parse().ok()?;
+            Some((step, e.path()))
+        })
+        .collect();
+    out.sort_by(|a, b| b.0.cmp(&a.0));
+    out
+}
+
+/// Path of the checkpoint of `step` in `dir`.
+pub fn checkpoint_path(dir: &Path, step: u64) -> PathBuf {
+    dir.join(format!("checkpoint-{step:012}.bin"))
+}
+
+fn encode_material(w: &mut Writer, m: &Material) {
+    for x in [m.grain_radius_m, m.youngs_modulus_pa, m.poisson_ratio, m.surface_energy_j_m2, m.density_kg_m3, m.dissipation_a_s, m.rolling_yield_distance_m] {
+        w.f64(x);
+    }
+    w.u8(match m.adhesion {
+        AdhesionPreset::Eq2 => 0,
+        AdhesionPreset::DmtReduced => 1,
+    });
+}
+
+fn decode_material(r: &mut Reader) -> Option<Material> {
+    Some(Material {
+        grain_radius_m: r.f64()?,
+        youngs_modulus_pa: r.f64()?,
+        poisson_ratio: r.f64()?,
+        surface_energy_j_m2: r.f64()?,
+        density_kg_m3: r.f64()?,
+        dissipation_a_s: r.f64()?,
+        rolling_yield_distance_m: r.f64()?,
+        adhesion: match r.u8()? {
+            0 => AdhesionPreset::Eq2,
+            1 => AdhesionPreset::DmtReduced,
+            _ => return None,
+        },
+    })
+}
+
+#[derive(Default)]
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn u8(&mut self, x: u8) {
+        self.0.push(x);
+    }
+    fn u32(&mut self, x: u32) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn u64(&mut self, x: u64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn f64(&mut self, x: f64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn vec3(&mut self, v: &Vec3) {
+        self.f64(v.x);
+        self.f64(v.y);
+        self.f64(v.z);
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        self.u64(b.len() as u64);
+        self.0.extend_from_slice(b);
+    }
+}
+
+struct Reader<'a> {
+    data: &'a [u8],
+    at: usize,
+}
+
+impl Reader<'_> {
+    fn take(&mut self, n: usize) -> Option<&[u8]> {
+        let s = self.data.get(self.at..self.at.checked_add(n)?)?;
+        self.at += n;
+        Some(s)
+    }
+    fn u8(&mut self) -> Option<u8> {
+        Some(self.take(1)?[0])
+    }
+    fn u32(&mut self) -> Option<u32> {
+        Some(u32::from_le_bytes(self.take(4)?.try_into().ok()?))
+    }
+    fn u64(&mut self) -> Option<u64> {
+        Some(u64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+    fn f64(&mut self) -> Option<f64> {
+        Some(f64::from_le_bytes(self.take(8)?.try_into().ok()?))
+    }
+    fn vec3(&mut self) -> Option<Vec3> {
+        Some(Vec3::new(self.f64()?, self.f64()?, self.f64()?))
+    }
+    fn bytes(&mut self) -> Option<&[u8]> {
+        let n = self.u64()? as usize;
+        self.take(n)
+    }
+}

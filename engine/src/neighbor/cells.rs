@@ -68,6 +68,12 @@ impl CellGrid {
         }
     }
 
+    /// The grains of cell `c`.
+    #[inline]
+    pub fn members(&self, c: usize) -> &[u32] {
+        &self.grains[self.start[c] as usize..self.start[c + 1] as usize]
+    }
+
     /// Cell coordinates of a position (x, y wrapped; z clamped).
     #[inline]
     pub fn coords(&self, p: &Vec3) -> [usize; 3] {
@@ -88,45 +94,5 @@ impl CellGrid {
     #[inline]
     fn linear(&self, cx: usize, cy: usize, cz: usize) -> usize {
         (cz * self.dims[1] + cy) * self.dims[0] + cx
-    }
-
-    /// The distinct cells adjacent to (and including) cell `c`, periodic in x and y, written into
-    /// `out` (at most 27; fewer when the grid is narrower than 3 cells).
-    pub fn neighbourhood(&self, c: usize, out: &mut Vec<usize>) {
-        out.clear();
-        let [nx, ny, nz] = self.dims;
-        let cx = c % nx;
-        let cy = (c / nx) % ny;
-        let cz = c / (nx * ny);
-        // Distinct neighbour coordinates along one axis (allocation-free: this runs per grain).
-        let span = |n: usize, c: usize, periodic: bool| -> ([usize; 3], usize) {
-            let mut v = [0usize; 3];
-            let mut len = 0;
-            for d in [-1i64, 0, 1] {
-                let k = c as i64 + d;
-                let k = if periodic {
-                    k.rem_euclid(n as i64) as usize
-                } else if k < 0 || k >= n as i64 {
-                    continue;
-                } else {
-                    k as usize
-                };
-                if !v[..len].contains(&k) {
-                    v[len] = k;
-                    len += 1;
-                }
-            }
-            (v, len)
-        };
-        let (zs, nzs) = span(nz, cz, false);
-        let (ys, nys) = span(ny, cy, true);
-        let (xs, nxs) = span(nx, cx, true);
-        for &z in &zs[..nzs] {
-            for &y in &ys[..nys] {
-                for &x in &xs[..nxs] {
-                    out.push(self.linear(x, y, z));
-                }
-            }
-        }
     }
 }

@@ -17,8 +17,6 @@ pub struct Pair {
     pub shift: [i8; 2],
 }
 
-/// Grains per work unit of the parallel build. Fixed, so the output never depends on threads.
-const BUILD_BLOCK: usize = 512;
 
 /// All pairs within the cutoff, sorted by (i, j), with their contact state.
 #[derive(Clone, Debug, Default)]
@@ -40,6 +38,51 @@ pub struct PairList {
     /// Number of builds so far.
     pub builds: u64,
     cells: CellGrid,
+    // Buffers of the previous build, reused so that rebuilds do not page in fresh memory.
+    spare_pairs: Vec<Pair>,
+    spare_history: Vec<ContactHistory>,
+}
+
+/// Half of the 26 neighbour offsets: those lexicographically after (0, 0, 0) in (dz, dy, dx).
+const HALF_STENCIL: [(i64, i64, i64); 13] = [
+    (1, 0, 0),
+    (-1, 1, 0),
+    (0, 1, 0),
+    (1, 1, 0),
+    (-1, -1, 1),
+    (0, -1, 1),
+    (1, -1, 1),
+    (-1, 0, 1),
+    (0, 0, 1),
+    (1, 0, 1),
+    (-1, 1, 1),
+    (0, 1, 1),
+    (1, 1, 1),
+];
+
+/// Periodic cell index and the image crossed: −1 below 0, +1 at n, 0 inside.
+#[inline]
+fn wrap_cell(c: i64, n: usize) -> (usize, i8) {
+    if c < 0 {
+        ((c + n as i64) as usize, -1)
+    } else if c >= n as i64 {
+        ((c - n as i64) as usize, 1)
+    } else {
+        (c as usize, 0)
+    }
+}
+
+/// Records (a, b) if |x_a − x_b + shift·L| < cutoff, as (min, max) with the matching shift.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn push_if_close(out: &mut Vec<Pair>, pos: &[Vec3], a: u32, b: u32, shift: [i8; 2], lx: f64, ly: f64, cutoff_sq: f64) {
+    let (pa, pb) = (&pos[a as usize], &pos[b as usize]);
+    let dx = pa.x - pb.x + shift[0] as f64 * lx;
+    let dy = pa.y - pb.y + shift[1] as f64 * ly;
+    let dz = pa.z - pb.z;
+    if dx * dx + dy * dy + dz * dz < cutoff_sq {
+        out.push(if a < b { Pair { i: a, j: b, shift } } else { Pair { i: b, j: a, shift: [-shift[0], -shift[1]] } });
+    }
 }
 
 impl PairList {
@@ -64,44 +107,82 @@ impl PairList {
 
     /// Rebuilds the list for `pos` (x, y already wrapped into the box) with cutoff `cutoff_m`,
     /// carrying over the history of every pair that is still listed. Grain indices must not have
-    /// changed since the last build.
+    /// changed since the last build. The box must be at least three cutoffs wide.
+    ///
+    /// Search: cells of side ≥ cutoff, a half stencil (the cell itself and 13 of its 26
+    /// neighbours), so each pair is examined once; periodic images come from the cell wrap, with
+    /// no rounding per candidate. The pairs are then put in (i, j) order by a counting sort on i
+    /// and a sort of each (short) row on j, which makes the order independent of how the search
+    /// was split over threads.
     pub fn rebuild(&mut self, pos: &[Vec3], domain: &Domain, cutoff_m: f64) {
         self.cells.build(pos, domain, cutoff_m);
         let cells = &self.cells;
+        let [nx, ny, nz] = cells.dims;
         let cutoff_sq = cutoff_m * cutoff_m;
         let n = pos.len();
-        let blocks: Vec<Vec<Pair>> = (0..n.div_ceil(BUILD_BLOCK))
+        let (lx, ly) = (domain.period_x_m, domain.period_y_m);
+        let found: Vec<Vec<Pair>> = (0..nz)
             .into_par_iter()
-            .map(|b| {
+            .map(|cz| {
                 let mut out = Vec::new();
-                let mut hood = Vec::with_capacity(27);
-                let mut row: Vec<Pair> = Vec::with_capacity(32);
-                for i in b * BUILD_BLOCK..((b + 1) * BUILD_BLOCK).min(n) {
-                    row.clear();
-                    cells.neighbourhood(cells.cell_of[i] as usize, &mut hood);
-                    for &c in &hood {
-                        for &j in &cells.grains[cells.start[c] as usize..cells.start[c + 1] as usize] {
-                            if (j as usize) <= i {
+                for cy in 0..ny {
+                    for cx in 0..nx {
+                        let home = (cz * ny + cy) * nx + cx;
+                        let members = cells.members(home);
+                        if members.is_empty() {
+                            continue;
+                        }
+                        // Same cell: every unordered pair once.
+                        for (k, &a) in members.iter().enumerate() {
+                            for &b in &members[k + 1..] {
+                                push_if_close(&mut out, pos, a, b, [0, 0], lx, ly, cutoff_sq);
+                            }
+                        }
+                        for &(dx, dy, dz) in &HALF_STENCIL {
+                            let z = cz as i64 + dz;
+                            if z < 0 || z >= nz as i64 {
                                 continue;
                             }
-                            let d = pos[i] - pos[j as usize];
-                            let sx = -(d.x / domain.period_x_m).round();
-                            let sy = -(d.y / domain.period_y_m).round();
-                            let r = Vec3::new(d.x + sx * domain.period_x_m, d.y + sy * domain.period_y_m, d.z);
-                            if r.norm_squared() < cutoff_sq {
-                                row.push(Pair { i: i as u32, j, shift: [sx as i8, sy as i8] });
+                            let (x, sx) = wrap_cell(cx as i64 + dx, nx);
+                            let (y, sy) = wrap_cell(cy as i64 + dy, ny);
+                            let other = cells.members((z as usize * ny + y) * nx + x);
+                            for &a in members {
+                                for &b in other {
+                                    push_if_close(&mut out, pos, a, b, [-sx, -sy], lx, ly, cutoff_sq);
+                                }
                             }
                         }
                     }
-                    row.sort_unstable_by_key(|p| p.j);
-                    out.extend_from_slice(&row);
                 }
                 out
             })
             .collect();
-        let new_pairs: Vec<Pair> = blocks.concat();
-        self.history = carry_over(&self.pairs, &self.history, &new_pairs);
-        self.pairs = new_pairs;
+
+        // Counting sort on i into the spare buffer, then each row on j.
+        let mut sorted = std::mem::take(&mut self.spare_pairs);
+        sorted.clear();
+        let total: usize = found.iter().map(|v| v.len()).sum();
+        sorted.resize(total, Pair { i: 0, j: 0, shift: [0, 0] });
+        let mut row_start = vec![0u32; n + 1];
+        for p in found.iter().flatten() {
+            row_start[p.i as usize + 1] += 1;
+        }
+        for g in 0..n {
+            row_start[g + 1] += row_start[g];
+        }
+        let mut fill = row_start.clone();
+        for p in found.iter().flatten() {
+            sorted[fill[p.i as usize] as usize] = *p;
+            fill[p.i as usize] += 1;
+        }
+        for g in 0..n {
+            sorted[row_start[g] as usize..row_start[g + 1] as usize].sort_unstable_by_key(|p| p.j);
+        }
+
+        let mut history = std::mem::take(&mut self.spare_history);
+        carry_over(&self.pairs, &self.history, &sorted, &mut history);
+        self.spare_pairs = std::mem::replace(&mut self.pairs, sorted);
+        self.spare_history = std::mem::replace(&mut self.history, history);
         self.load.clear();
         self.load.resize(self.pairs.len(), PairLoad::default());
         self.build_incidence(n);
@@ -152,8 +233,8 @@ impl PairList {
 }
 
 /// History of each new pair: the old pair's if it was listed, zero otherwise (both sorted).
-fn carry_over(old_pairs: &[Pair], old_history: &[ContactHistory], new_pairs: &[Pair]) -> Vec<ContactHistory> {
-    let mut out = Vec::with_capacity(new_pairs.len());
+fn carry_over(old_pairs: &[Pair], old_history: &[ContactHistory], new_pairs: &[Pair], out: &mut Vec<ContactHistory>) {
+    out.clear();
     let mut k = 0;
     for p in new_pairs {
         let key = (p.i, p.j);
@@ -166,7 +247,6 @@ fn carry_over(old_pairs: &[Pair], old_history: &[ContactHistory], new_pairs: &[P
             out.push(ContactHistory::ZERO);
         }
     }
-    out
 }
 
 #[cfg(test)]

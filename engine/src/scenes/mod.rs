@@ -1,5 +1,10 @@
 //! Scenes: the set-ups of the paper's simulations.
 //!
 //! - [`collide`]: head-on collision of two free grains (the two-grain validation, physics.md §7).
+//! - [`placement`], [`target`]: the porous target bed (physics.md §8).
+//! - [`projectile`]: the aggregate projectile, cut from an independent realisation.
 
 pub mod collide;
+pub mod placement;
+pub mod projectile;
+pub mod target;

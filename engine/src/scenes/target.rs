@@ -1,0 +1,313 @@
+//! The target: a porous granular bed, periodic in x and y with free top and bottom ([P §2.1]).
+//!
+//! Construction (physics.md §8, algorithm S, measured there with LAMMPS): random sticky insertion
+//! ([`super::placement`]) at the exact filling factor, periodic in z as well, so the material is
+//! homogeneous; then the z faces are opened (bonds across them cut), the bed is relaxed with the
+//! full contact model under a global viscous drag, and an undamped run checks quiescence. Grains
+//! no longer connected to the main network (isolated grains, and small clusters that hung on
+//! bonds across the opened faces) are removed and counted. Every step is seeded and
+//! deterministic.
+//!
+//! Why periodic placement in z: placement between two walls leaves the layers next to them
+//! looser (new grains can only attach from one side), so the interior becomes denser than the
+//! nominal φ (measured: 0.375 in a 25 µm box at a total of 0.36). Cutting a periodic piece gives a
+//! flat φ(z) = 0.36 up to the faces.
+//!
+//! Why not algorithm T (homogeneous placement, de-overlap, adhesive aggregation with walls): its
+//! tuning knob is untested and its aggregation runs for microseconds of the full model, while S
+//! reaches φ = 0.36 exactly and ⟨C⟩ = 2.75 by construction (p₂ tunes it) in seconds. The network
+//! S makes is mostly tree-like (physics.md §8); the paper's target method (RBU12b) is unknown.
+
+use serde::{Deserialize, Serialize};
+
+use super::placement::Placement;
+use crate::contact::{ContactOptions, Vec3};
+use crate::domain::Domain;
+use crate::error::ParamError;
+use crate::grains::{Grains, kind};
+use crate::material::Material;
+use crate::pipeline::{Simulation, StepSettings};
+
+/// What target to build.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// Lateral side L of the periodic box (m). [P §2.1]: 70.7 µm.
+    pub side_m: f64,
+    /// Height H of the bed (m); the paper's box is cubic (H = L).
+    pub height_m: f64,
+    /// Filling factor φ. [P §2.1]: 0.36.
+    pub filling: f64,
+    /// RNG seed.
+    pub seed: u64,
+    /// Probability of a double-contact insertion; tunes the mean coordination (2.75 [P §3.1]).
+    pub p_double: f64,
+    /// Relaxation under drag: steps (of `dt_s`).
+    pub relax_steps: u64,
+    /// Drag time τ_d of the relaxation (s).
+    pub drag_time_s: f64,
+    /// Undamped steps after the relaxation.
+    pub settle_steps: u64,
+    /// Time step (s).
+    pub dt_s: f64,
+}
+
+impl TargetSpec {
+    /// A cube of side L at the paper's filling factor, with the default construction knobs.
+    pub fn cube(side_m: f64, seed: u64) -> Self {
+        Self {
+            side_m,
+            height_m: side_m,
+            filling: 0.36,
+            seed,
+            p_double: 0.295,
+            relax_steps: 3000,
+            drag_time_s: 2e-8,
+            settle_steps: 1000,
+            dt_s: 5e-11,
+        }
+    }
+
+    /// Refuses non-physical parameters.
+    pub fn validate(&self, material: &Material) -> Result<(), ParamError> {
+        crate::material::positive("side", self.side_m)?;
+        crate::material::positive("height", self.height_m)?;
+        crate::material::positive("dt", self.dt_s)?;
+        crate::material::positive("drag_time_s", self.drag_time_s)?;
+        let r = material.grain_radius_m;
+        if self.side_m < 8.0 * r {
+            return Err(ParamError::new("side", format!("{} m is below 8 grain radii ({} m)", self.side_m, 8.0 * r)));
+        }
+        if self.height_m < 8.0 * r {
+            return Err(ParamError::new("height", format!("{} m is below 8 grain radii ({} m)", self.height_m, 8.0 * r)));
+        }
+        // Random sticky insertion cannot approach the random-close-packing range.
+        if !(self.filling > 0.0 && self.filling <= 0.5) {
+            return Err(ParamError::new("filling", format!("{} is outside (0, 0.5]", self.filling)));
+        }
+        if !(0.0..=1.0).contains(&self.p_double) {
+            return Err(ParamError::new("p_double", format!("{} is outside [0, 1]", self.p_double)));
+        }
+        Ok(())
+    }
+
+    /// N = round(φ L² H / v_g) (physics.md §1: 69 188 for the paper's box).
+    pub fn grain_count(&self, material: &Material) -> usize {
+        (self.filling * self.side_m * self.side_m * self.height_m / material.grain_volume_m3()).round() as usize
+    }
+}
+
+/// Statistics of a built target (keys of `impact target --json`, interfaces.md).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TargetStats {
+    /// Grains after removing isolated ones.
+    pub grains: usize,
+    /// Filling factor of the whole bed, N v_g / (L² H).
+    pub filling_factor: f64,
+    /// Filling factor of the interior (centres more than 4R from both faces).
+    pub interior_filling_factor: f64,
+    /// Mean coordination (contacts with d ≤ 2R) of the interior grains ([P §3.1]).
+    pub mean_coordination: f64,
+    /// Histogram of the coordination number of interior grains (index = contacts).
+    pub coordination_histogram: Vec<usize>,
+    /// Fraction of the placed grains that had no contact after relaxation (before removal).
+    pub isolated_fraction: f64,
+    /// Grains removed because they were not connected to the main network.
+    pub removed_grains: usize,
+    /// Mean over 2 × 2 µm² columns of the highest grain-centre z (m), physics.md §9's simple
+    /// variant (the analysis uses the probe-exterior definition).
+    pub surface_z_m: f64,
+    /// Lateral side (m).
+    pub side_m: f64,
+    /// Slab height: the z period of the placement (m). Centres span [R, H + R).
+    pub height_m: f64,
+    /// Largest grain speed after the undamped settle (m/s).
+    pub max_speed_m_s: f64,
+    /// Filling factor in slabs of about 2 µm from the bottom face (z-profile).
+    pub filling_profile: Vec<f64>,
+    /// The construction parameters.
+    pub spec: TargetSpec,
+}
+
+/// A built target.
+pub struct Target {
+    /// The grains (all of kind [`kind::TARGET`]), ids 1..=N.
+    pub grains: Grains,
+    /// The box.
+    pub domain: Domain,
+    /// Its statistics.
+    pub stats: TargetStats,
+}
+
+/// Builds and relaxes a target. `progress` is called with (phase, fraction done).
+pub fn build_target(material: &Material, spec: &TargetSpec, progress: &mut dyn FnMut(&str, f64)) -> Result<Target, ParamError> {
+    spec.validate(material)?;
+    let domain = Domain::square(spec.side_m)?;
+    let n = spec.grain_count(material);
+    let r = material.grain_radius_m;
+    progress("placing", 0.0);
+    let placement = Placement {
+        grains: n,
+        domain,
+        height_m: spec.height_m,
+        grain_radius_m: r,
+        bond_m: 2.0 * r - material.equilibrium_overlap_m(),
+        p_double: spec.p_double,
+        seed: spec.seed,
+    };
+    let mut pos = placement.run()?;
+    // Open the z faces: the periodic piece spans z ∈ [0, H); lift it so the lowest centre is at R.
+    for p in &mut pos {
+        p.z += r;
+    }
+    sort_by_cells(&mut pos, &domain, 2.0 * r);
+    let mut grains = Grains::default();
+    for (k, p) in pos.iter().enumerate() {
+        grains.push(k as u64 + 1, kind::TARGET, *p, Vec3::zeros(), Vec3::zeros());
+    }
+    let settings = StepSettings { dt_s: spec.dt_s, ..StepSettings::default() };
+    let mut sim = Simulation::new(*material, ContactOptions::default(), domain, grains, settings)?;
+    sim.drag_time_s = Some(spec.drag_time_s);
+    let total = spec.relax_steps + spec.settle_steps;
+    for k in 0..spec.relax_steps {
+        sim.step();
+        if k % 200 == 0 {
+            progress("relaxing", k as f64 / total as f64);
+        }
+    }
+    sim.drag_time_s = None;
+    for k in 0..spec.settle_steps {
+        sim.step();
+        if k % 200 == 0 {
+            progress("settling", (spec.relax_steps + k) as f64 / total as f64);
+        }
+    }
+    progress("measuring", 1.0);
+    let mut grains = sim.grains;
+    let coordination = coordination_numbers(&grains.pos, &domain, r);
+    let isolated = coordination.iter().filter(|&&c| c == 0).count();
+    let component = connected_components(&grains.pos, &domain, r);
+    let mut sizes = vec![0usize; grains.len()];
+    for &c in &component {
+        sizes[c] += 1;
+    }
+    let main = (0..sizes.len()).max_by_key(|&c| (sizes[c], std::cmp::Reverse(c))).unwrap_or(0);
+    let keep: Vec<usize> = (0..grains.len()).filter(|&k| component[k] == main).collect();
+    let removed = grains.len() - keep.len();
+    grains.permute(&keep);
+    for (k, id) in grains.id.iter_mut().enumerate() {
+        *id = k as u64 + 1;
+    }
+    for f in grains.force.iter_mut().chain(grains.torque.iter_mut()) {
+        *f = Vec3::zeros();
+    }
+    let mut stats = measure(material, spec, &domain, &grains, n);
+    stats.isolated_fraction = isolated as f64 / n.max(1) as f64;
+    stats.removed_grains = removed;
+    Ok(Target { grains, domain, stats })
+}
+
+/// Number of contacts (d ≤ 2R, [P §3.1]) of each grain.
+pub fn coordination_numbers(pos: &[Vec3], domain: &Domain, grain_radius_m: f64) -> Vec<usize> {
+    let mut list = crate::neighbor::PairList::default();
+    list.rebuild(pos, domain, 2.0 * grain_radius_m * (1.0 + 1e-12));
+    let mut c = vec![0usize; pos.len()];
+    for p in &list.pairs {
+        if PairList::separation(pos, p, domain).norm() <= 2.0 * grain_radius_m {
+            c[p.i as usize] += 1;
+            c[p.j as usize] += 1;
+        }
+    }
+    c
+}
+
+use crate::neighbor::PairList;
+
+/// Connected component (lowest grain index of the component) of each grain in the contact graph
+/// (d ≤ 2R).
+pub fn connected_components(pos: &[Vec3], domain: &Domain, grain_radius_m: f64) -> Vec<usize> {
+    let mut list = PairList::default();
+    list.rebuild(pos, domain, 2.0 * grain_radius_m * (1.0 + 1e-12));
+    let mut parent: Vec<usize> = (0..pos.len()).collect();
+    fn root(parent: &mut [usize], mut k: usize) -> usize {
+        while parent[k] != k {
+            parent[k] = parent[parent[k]];
+            k = parent[k];
+        }
+        k
+    }
+    for p in &list.pairs {
+        if PairList::separation(pos, p, domain).norm() <= 2.0 * grain_radius_m {
+            let (a, b) = (root(&mut parent, p.i as usize), root(&mut parent, p.j as usize));
+            let (lo, hi) = (a.min(b), a.max(b));
+            parent[hi] = lo;
+        }
+    }
+    (0..pos.len()).map(|k| root(&mut parent, k)).collect()
+}
+
+fn measure(material: &Material, spec: &TargetSpec, domain: &Domain, grains: &Grains, placed: usize) -> TargetStats {
+    let r = material.grain_radius_m;
+    let vg = material.grain_volume_m3();
+    let (l, h) = (spec.side_m, spec.height_m);
+    // The bed's centres span [R, H + R): the interior is more than 4R from both faces.
+    let (z_lo, z_hi) = (r + 4.0 * r, h + r - 4.0 * r);
+    let coordination = coordination_numbers(&grains.pos, domain, r);
+    let interior: Vec<usize> = (0..grains.len()).filter(|&k| grains.pos[k].z > z_lo && grains.pos[k].z < z_hi).collect();
+    let mut histogram = vec![0usize; 1 + coordination.iter().copied().max().unwrap_or(0)];
+    for &k in &interior {
+        histogram[coordination[k]] += 1;
+    }
+    let mean_coordination = interior.iter().map(|&k| coordination[k] as f64).sum::<f64>() / interior.len().max(1) as f64;
+    let interior_filling_factor = interior.len() as f64 * vg / (l * l * (h - 8.0 * r));
+    // Slabs of ~2 µm of equal width over the period [R, H + R) (centre-based volume fraction).
+    let n_slabs = (h / 2e-6).round().max(1.0) as usize;
+    let slab = h / n_slabs as f64;
+    let mut filling_profile = vec![0.0; n_slabs];
+    for p in &grains.pos {
+        let k = (((p.z - r) / slab).max(0.0) as usize).min(n_slabs - 1);
+        filling_profile[k] += vg / (l * l * slab);
+    }
+    let max_speed_m_s = grains.vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    TargetStats {
+        grains: grains.len(),
+        filling_factor: grains.len() as f64 * vg / (l * l * h),
+        interior_filling_factor,
+        mean_coordination,
+        coordination_histogram: histogram,
+        isolated_fraction: 0.0,
+        removed_grains: placed - grains.len(),
+        surface_z_m: column_surface(&grains.pos, l, 2e-6),
+        side_m: l,
+        height_m: h,
+        max_speed_m_s,
+        filling_profile,
+        spec: *spec,
+    }
+}
+
+/// Mean over square columns of side `column_m` of the highest grain-centre z (m).
+pub fn column_surface(pos: &[Vec3], side_m: f64, column_m: f64) -> f64 {
+    let n = (side_m / column_m).floor().max(1.0) as usize;
+    let mut top = vec![f64::NEG_INFINITY; n * n];
+    for p in pos {
+        let cx = ((p.x / side_m * n as f64) as usize).min(n - 1);
+        let cy = ((p.y / side_m * n as f64) as usize).min(n - 1);
+        top[cy * n + cx] = top[cy * n + cx].max(p.z);
+    }
+    let filled: Vec<f64> = top.into_iter().filter(|z| z.is_finite()).collect();
+    filled.iter().sum::<f64>() / filled.len().max(1) as f64
+}
+
+/// Orders positions by cell (z-major), so that grains near in space are near in memory.
+pub fn sort_by_cells(pos: &mut [Vec3], domain: &Domain, cell_m: f64) {
+    let nx = (domain.period_x_m / cell_m).floor().max(1.0) as usize;
+    let ny = (domain.period_y_m / cell_m).floor().max(1.0) as usize;
+    let key = |p: &Vec3| {
+        let cx = ((p.x / domain.period_x_m * nx as f64) as usize).min(nx - 1);
+        let cy = ((p.y / domain.period_y_m * ny as f64) as usize).min(ny - 1);
+        let cz = (p.z / cell_m).floor().max(0.0) as usize;
+        (cz * ny + cy) * nx + cx
+    };
+    pos.sort_by(|a, b| key(a).cmp(&key(b)).then(a.z.total_cmp(&b.z)).then(a.x.total_cmp(&b.x)).then(a.y.total_cmp(&b.y)));
+}
