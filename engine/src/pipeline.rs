@@ -1,11 +1,11 @@
 //! The step pipeline: one time step as explicit, timed phases (after rapier's `step_inner`).
 //!
 //! Phases, in order: kick + drift → (neighbour rebuild, when a grain moved more than skin/2) →
-//! pair loads → gather + kick. [`PhaseTimes`] accumulates the wall time of each, like the
+//! pair loads row by row (i side summed on the spot) → gather of the j side + kick. [`PhaseTimes`] accumulates the wall time of each, like the
 //! Pair/Neigh/Modify table of a LAMMPS log.
 //!
 //! Determinism: every phase is element-wise over grains or pairs (no shared accumulators), the
-//! per-grain sums run over the incidence list in a fixed order, and reductions are either max
+//! per-grain sums run over the grain's row and then its j-incidence list in a fixed order, and reductions are either max
 //! (order-free) or chunked with a fixed chunk size. Results are bit-identical for any number of
 //! threads.
 
@@ -13,13 +13,17 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
-use crate::contact::{ContactLaw, ContactOptions, PairEnergy, PairLoad, Vec3};
+use crate::contact::{ContactLaw, ContactOptions, PairEnergy, Vec3};
 use crate::domain::Domain;
 use crate::error::ParamError;
 use crate::grains::Grains;
 use crate::integrate::{self, MIN_PARALLEL_LEN};
 use crate::material::Material;
-use crate::neighbor::PairList;
+use crate::neighbor::{JLoad, PairList};
+
+/// Grains per block of the row pass: fixed, so the work split never depends on the thread count
+/// (the results would not anyway: every block writes only its own slots).
+const ROW_BLOCK: usize = 512;
 
 /// Numerical settings of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -202,58 +206,83 @@ impl Simulation {
         if self.ledger.is_some() && history_dt_s > 0.0 {
             let mut scratch = std::mem::take(&mut self.pair_energy);
             scratch.resize(self.pairs.len(), PairEnergy::default());
-            self.pair_loads::<true>(history_dt_s, &mut scratch);
+            self.row_pass::<true>(history_dt_s, &mut scratch);
             let step = EnergyLedger::of_step(&scratch, history_dt_s);
             if let Some(ledger) = self.ledger.as_mut() {
                 ledger.add(&step);
             }
             self.pair_energy = scratch;
         } else {
-            self.pair_loads::<false>(history_dt_s, &mut []);
+            self.row_pass::<false>(history_dt_s, &mut []);
         }
         let t1 = Instant::now();
         self.times.pair += t1 - t0;
-        self.gather(history_dt_s > 0.0);
+        self.gather_j(history_dt_s > 0.0);
         self.times.gather += t1.elapsed();
     }
 
-    /// Evaluates the contact law for every listed pair (parallel over pairs; each pair writes
-    /// only its own history and load slot).
-    fn pair_loads<const TRACK: bool>(&mut self, dt_s: f64, energy: &mut [PairEnergy]) {
+    /// Evaluates the contact law for every listed pair, row by row: a grain's row holds the pairs
+    /// where it is i, so its side of each load is summed on the spot (in row order) into
+    /// `force`/`torque`, and the j side is stored per pair for [`Self::gather_j`]. Rows are
+    /// processed in fixed blocks of grains in parallel; each block writes only its own grains and
+    /// pair slots.
+    fn row_pass<const TRACK: bool>(&mut self, dt_s: f64, energy: &mut [PairEnergy]) {
         let law = &self.law;
         let domain = &self.domain;
-        let g = &self.grains;
-        let PairList { pairs, history, load, .. } = &mut self.pairs;
-        let kernel = |(pair, h): (&crate::neighbor::Pair, &mut crate::contact::ContactHistory), e: &mut PairEnergy| {
-            let (i, j) = (pair.i as usize, pair.j as usize);
-            let r = PairList::separation(&g.pos, pair, domain);
-            let v = g.vel[i] - g.vel[j];
-            law.evaluate::<TRACK>(r, v, g.omega[i], g.omega[j], dt_s, h, e).unwrap_or_default()
-        };
-        if TRACK {
-            pairs
-                .par_iter()
-                .zip(history.par_iter_mut())
-                .zip(load.par_iter_mut().zip(energy.par_iter_mut()))
-                .with_min_len(MIN_PARALLEL_LEN)
-                .for_each(|(ph, (l, e))| {
-                    *e = PairEnergy::default();
-                    *l = kernel(ph, e);
-                });
-        } else {
-            pairs
-                .par_iter()
-                .zip(history.par_iter_mut())
-                .zip(load.par_iter_mut())
-                .with_min_len(MIN_PARALLEL_LEN)
-                .for_each(|(ph, l)| *l = kernel(ph, &mut PairEnergy::default()));
+        let g = &mut self.grains;
+        let (pos, vel, omega) = (&g.pos, &g.vel, &g.omega);
+        let PairList { pairs, history, load_j, row_start, .. } = &mut self.pairs;
+        let n = pos.len();
+        // Split the per-pair arrays at block boundaries of the rows.
+        let mut blocks = Vec::with_capacity(n.div_ceil(ROW_BLOCK));
+        let (mut h_rest, mut l_rest, mut e_rest) = (&mut history[..], &mut load_j[..], &mut energy[..]);
+        let mut forces = g.force.chunks_mut(ROW_BLOCK).zip(g.torque.chunks_mut(ROW_BLOCK));
+        for b in 0..n.div_ceil(ROW_BLOCK) {
+            let (lo, hi) = (b * ROW_BLOCK, ((b + 1) * ROW_BLOCK).min(n));
+            let len = (row_start[hi] - row_start[lo]) as usize;
+            let (h, hr) = std::mem::take(&mut h_rest).split_at_mut(len);
+            let (l, lr) = std::mem::take(&mut l_rest).split_at_mut(len);
+            let (e, er) = if TRACK { std::mem::take(&mut e_rest).split_at_mut(len) } else { (&mut [][..], &mut [][..]) };
+            (h_rest, l_rest, e_rest) = (hr, lr, er);
+            let (f, t) = forces.next().expect("one force chunk per block");
+            blocks.push((lo, h, l, e, f, t));
         }
+        let pairs = &pairs[..];
+        let row_start = &row_start[..];
+        blocks.into_par_iter().for_each(|(lo, h, l, e, f, t)| {
+            let base = row_start[lo] as usize;
+            for (local, (fi, ti)) in f.iter_mut().zip(t.iter_mut()).enumerate() {
+                let i = lo + local;
+                let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
+                for k in row_start[i] as usize..row_start[i + 1] as usize {
+                    let pair = &pairs[k];
+                    let j = pair.j as usize;
+                    let r = PairList::separation(pos, pair, domain);
+                    let slot = k - base;
+                    let mut scratch = PairEnergy::default();
+                    let e_slot = if TRACK { &mut e[slot] } else { &mut scratch };
+                    if TRACK {
+                        *e_slot = PairEnergy::default();
+                    }
+                    match law.evaluate::<TRACK>(r, vel[i] - vel[j], omega[i], omega[j], dt_s, &mut h[slot], e_slot) {
+                        Some(load) => {
+                            fs += load.force_i;
+                            ts += load.torque_i;
+                            l[slot] = JLoad { force_n: -load.force_i, torque_n_m: load.torque_j };
+                        }
+                        None => l[slot] = JLoad::default(),
+                    }
+                }
+                *fi = fs;
+                *ti = ts;
+            }
+        });
     }
 
-    /// Sums the pair loads onto each grain in incidence order; optionally applies the second
-    /// half kick in the same pass.
-    fn gather(&mut self, kick: bool) {
-        let PairList { load, offsets, incidence, .. } = &self.pairs;
+    /// Adds the j side of every pair onto its grain (in j-incidence order), the external loads
+    /// and drag; optionally applies the second half kick in the same pass.
+    fn gather_j(&mut self, kick: bool) {
+        let PairList { load_j, j_start, j_pairs, .. } = &self.pairs;
         let (hm, hi) = (self.half_dt_over_mass, self.half_dt_over_inertia);
         let (ext_f, ext_t) = (&self.external_force, &self.external_torque);
         // Drag coefficients m/τ_d and I/τ_d (zero without drag).
@@ -269,16 +298,11 @@ impl Simulation {
             .enumerate()
             .with_min_len(MIN_PARALLEL_LEN)
             .for_each(|(k, ((f, t), (v, w)))| {
-                let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
-                for &e in &incidence[offsets[k] as usize..offsets[k + 1] as usize] {
-                    let l: &PairLoad = &load[(e >> 1) as usize];
-                    if e & 1 == 0 {
-                        fs += l.force_i;
-                        ts += l.torque_i;
-                    } else {
-                        fs -= l.force_i;
-                        ts += l.torque_j;
-                    }
+                let (mut fs, mut ts) = (*f, *t);
+                for &p in &j_pairs[j_start[k] as usize..j_start[k + 1] as usize] {
+                    let l: &JLoad = &load_j[p as usize];
+                    fs += l.force_n;
+                    ts += l.torque_n_m;
                 }
                 if !ext_f.is_empty() {
                     fs += ext_f[k];
@@ -321,12 +345,11 @@ impl Simulation {
     /// Costs one extra pass over the pairs; for diagnostics, not for every step.
     pub fn energy(&mut self) -> EnergyParts {
         let mut per_pair = vec![PairEnergy::default(); self.pairs.len()];
-        // Re-evaluate the loads with Δt = 0 so the springs do not advance.
-        let saved_history = self.pairs.history.clone();
-        let saved_load = self.pairs.load.clone();
-        self.pair_loads::<true>(0.0, &mut per_pair);
-        self.pairs.history = saved_history;
-        self.pairs.load = saved_load;
+        // Re-evaluate the loads with Δt = 0 so the springs do not advance; restore what the
+        // evaluation overwrites.
+        let saved = (self.pairs.history.clone(), self.pairs.load_j.clone(), self.grains.force.clone(), self.grains.torque.clone());
+        self.row_pass::<true>(0.0, &mut per_pair);
+        (self.pairs.history, self.pairs.load_j, self.grains.force, self.grains.torque) = saved;
         let mass = self.material.grain_mass_kg();
         let inertia = self.material.moment_of_inertia_kg_m2();
         EnergyParts {

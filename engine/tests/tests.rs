@@ -3,5 +3,7 @@
 mod cluster;
 mod common;
 mod golden;
+mod scenes;
 mod single_contact;
 mod two_grain;
+mod analysis;

@@ -51,6 +51,7 @@ fn scene(side_m: f64, skin_m: f64) -> Simulation {
 
 struct Sample {
     rate: f64,
+    builds: u64,
     times: PhaseTimes,
     wall_s: f64,
 }
@@ -66,10 +67,13 @@ fn run(template: &Simulation, threads: usize, steps: u64) -> Sample {
             template.settings,
         )
         .unwrap();
+        if std::env::args().any(|a| a == "--ledger") {
+            sim.track_energy();
+        }
         let t0 = Instant::now();
         sim.run(steps);
         let wall_s = t0.elapsed().as_secs_f64();
-        Sample { rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s }
+        Sample { rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds }
     })
 }
 
@@ -82,7 +86,7 @@ fn main() {
     let template = scene(side, skin);
     println!("# bench-step: {} grains (side {:.1} µm, φ 0.36, N_p 50 at 150 m/s), {steps} steps of 50 ps, full model, skin {:.3e} m", template.grains.len(), side * 1e6, skin);
     println!("# scene built in {:.1} s; {} threads available", t0.elapsed().as_secs_f64(), std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    println!("threads  median_particle_steps_per_s  wall_s  neighbor%  pair%  gather%  integrate%  (all runs)");
+    println!("threads  median_particle_steps_per_s  wall_s  builds  neighbor%  pair%  gather%  integrate%  (all runs)");
     let mut medians = Vec::new();
     for threads in [1usize, 2] {
         let mut samples: Vec<Sample> = (0..repeat).map(|_| run(&template, threads, steps)).collect();
@@ -92,9 +96,10 @@ fn main() {
         let total = m.times.total().as_secs_f64();
         let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / total;
         println!(
-            "{threads:7}  {:27.4e}  {:6.2}  {:9.1}  {:5.1}  {:7.1}  {:10.1}  [{}]",
+            "{threads:7}  {:27.4e}  {:6.2}  {:6}  {:9.1}  {:5.1}  {:7.1}  {:10.1}  [{}]",
             m.rate,
             m.wall_s,
+            m.builds,
             pct(m.times.neighbor),
             pct(m.times.pair),
             pct(m.times.gather),

@@ -79,6 +79,8 @@ pub struct ContactLaw {
     pub grain_radius_m: f64,
     /// Reduced radius R_red = R/2 (m).
     pub reduced_radius_m: f64,
+    /// √R_red (√m): a = √(R_red δ) = √R_red √δ saves a square root per contact.
+    pub sqrt_reduced_radius: f64,
     /// Hertz elasticity.
     pub normal: HertzElastic,
     /// Viscoelastic damping.
@@ -147,6 +149,7 @@ impl ContactLaw {
         Ok(Self {
             grain_radius_m: material.grain_radius_m,
             reduced_radius_m: material.reduced_radius_m(),
+            sqrt_reduced_radius: material.reduced_radius_m().sqrt(),
             normal: HertzElastic { prefactor_n_m1_5: k_h },
             damping: ViscoelasticDamping {
                 coefficient: k_h * material.dissipation_a_s * options.damping_factor,
@@ -191,10 +194,14 @@ impl ContactLaw {
         energy: &mut PairEnergy,
     ) -> Option<PairLoad> {
         let Some(k) = PairKinematics::new(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.sliding_lever_arm) else {
-            if TRACK_ENERGY {
-                *energy = PairEnergy { break_loss_j: self.spring_energy_j(history, history.contact_radius_m), ..PairEnergy::default() };
+            // Only a contact that existed has history (a > 0 while δ > 0); skip the write otherwise:
+            // most listed pairs are not touching.
+            if history.contact_radius_m != 0.0 {
+                if TRACK_ENERGY {
+                    *energy = PairEnergy { break_loss_j: self.spring_energy_j(history, history.contact_radius_m), ..PairEnergy::default() };
+                }
+                *history = ContactHistory::ZERO;
             }
-            *history = ContactHistory::ZERO;
             return None;
         };
         // Normal: f_rep = k_H √δ (δ + A δ̇) [P Eq. 1]; F_n = (f_rep − f_adh) n [P Eq. 2].
@@ -214,7 +221,7 @@ impl ContactLaw {
         }
         // Tangential springs: frame correction, integration, yield (physics.md §3, steps 1–5).
         // Contact radius a = √(R_red δ) ([P §2.2]).
-        let a = (self.reduced_radius_m * k.overlap_m).sqrt();
+        let a = self.sqrt_reduced_radius * sqrt_overlap;
         if TRACK_ENERGY {
             let a_prev = history.contact_radius_m;
             energy.stiffness_work_j = self.sliding.energy_j(&history.slide_m, a) - self.sliding.energy_j(&history.slide_m, a_prev)
@@ -276,7 +283,7 @@ mod tests {
     #[test]
     fn zero_beyond_contact_and_history_erased() {
         let l = law();
-        let mut h = ContactHistory { twist_rad: 1e-3, ..ContactHistory::ZERO };
+        let mut h = ContactHistory { twist_rad: 1e-3, contact_radius_m: 1e-8, ..ContactHistory::ZERO };
         let r = Vec3::new(2.0 * l.grain_radius_m + 1e-12, 0.0, 0.0);
         assert!(eval(&l, r, Vec3::new(1.0, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), &mut h).is_none());
         assert!(h.springs_relaxed() && h.contact_radius_m == 0.0);

@@ -5,11 +5,11 @@
 //! last build, so no contact can be missed in between. Rebuilds carry every contact history over
 //! (pairs are kept sorted by (i, j), so the carry-over is a linear merge).
 //!
-//! Forces are accumulated per grain through an incidence list (CSR) in a fixed order, so the
-//! summation order — and hence every bit of the result — is independent of the thread count.
+//! Forces are summed per grain in a fixed order — first the grain's own row (pairs where it is
+//! i), then its j-incidence list — so every bit of the result is independent of the thread count.
 
 mod cells;
 mod pairs;
 
 pub use cells::CellGrid;
-pub use pairs::{Pair, PairList};
+pub use pairs::{JLoad, Pair, PairList};

@@ -3,7 +3,7 @@
 use rayon::prelude::*;
 
 use super::cells::CellGrid;
-use crate::contact::{ContactHistory, PairLoad, Vec3};
+use crate::contact::{ContactHistory, Vec3};
 use crate::domain::Domain;
 
 /// One listed pair i < j, with the periodic image of j to use while this list lives.
@@ -25,14 +25,16 @@ pub struct PairList {
     pub pairs: Vec<Pair>,
     /// Contact history of each pair (zero when not touching).
     pub history: Vec<ContactHistory>,
-    /// Loads of the last force evaluation of each pair.
-    pub load: Vec<PairLoad>,
-    /// Incidence CSR: entries of grain g are `incidence[offsets[g]..offsets[g + 1]]`; an entry is
-    /// `pair_index << 1 | role` with role 0 when g is the pair's i and 1 when it is j. Ascending
-    /// pair order, so the per-grain sum has a fixed order.
-    pub offsets: Vec<u32>,
-    /// See [`Self::offsets`].
-    pub incidence: Vec<u32>,
+    /// The load on grain j of each pair at the last force evaluation (the i side is summed while
+    /// the pairs are evaluated, row by row).
+    pub load_j: Vec<JLoad>,
+    /// Rows: the pairs with i = g are `row_start[g]..row_start[g + 1]` (the list is sorted by i).
+    pub row_start: Vec<u32>,
+    /// j-incidence CSR: the pairs with j = g are `j_pairs[j_start[g]..j_start[g + 1]]`, in
+    /// ascending order, so the per-grain sum has a fixed order.
+    pub j_start: Vec<u32>,
+    /// See [`Self::j_start`].
+    pub j_pairs: Vec<u32>,
     /// Positions at the last build (for the skin criterion).
     pub reference_pos: Vec<Vec3>,
     /// Number of builds so far.
@@ -41,6 +43,15 @@ pub struct PairList {
     // Buffers of the previous build, reused so that rebuilds do not page in fresh memory.
     spare_pairs: Vec<Pair>,
     spare_history: Vec<ContactHistory>,
+}
+
+/// Force and torque on the j grain of a pair (the force on i is −`force_n`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct JLoad {
+    /// Force on j (N).
+    pub force_n: Vec3,
+    /// Torque on j (N m).
+    pub torque_n_m: Vec3,
 }
 
 /// Half of the 26 neighbour offsets: those lexicographically after (0, 0, 0) in (dz, dy, dx).
@@ -72,15 +83,17 @@ fn wrap_cell(c: i64, n: usize) -> (usize, i8) {
     }
 }
 
-/// Records (a, b) if |x_a − x_b + shift·L| < cutoff, as (min, max) with the matching shift.
+/// Records the grains at cell-order slots a and b if |x_a − x_b + shift·L| < cutoff, as
+/// (min, max) of their grain indices with the matching shift.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn push_if_close(out: &mut Vec<Pair>, pos: &[Vec3], a: u32, b: u32, shift: [i8; 2], lx: f64, ly: f64, cutoff_sq: f64) {
-    let (pa, pb) = (&pos[a as usize], &pos[b as usize]);
+fn push_if_close(out: &mut Vec<Pair>, cell_pos: &[Vec3], grain_of: &[u32], a: usize, b: usize, shift: [i8; 2], lx: f64, ly: f64, cutoff_sq: f64) {
+    let (pa, pb) = (&cell_pos[a], &cell_pos[b]);
     let dx = pa.x - pb.x + shift[0] as f64 * lx;
     let dy = pa.y - pb.y + shift[1] as f64 * ly;
     let dz = pa.z - pb.z;
     if dx * dx + dy * dy + dz * dz < cutoff_sq {
+        let (a, b) = (grain_of[a], grain_of[b]);
         out.push(if a < b { Pair { i: a, j: b, shift } } else { Pair { i: b, j: a, shift: [-shift[0], -shift[1]] } });
     }
 }
@@ -121,6 +134,9 @@ impl PairList {
         let cutoff_sq = cutoff_m * cutoff_m;
         let n = pos.len();
         let (lx, ly) = (domain.period_x_m, domain.period_y_m);
+        // Positions in cell order, so that the candidate loops read memory sequentially.
+        let cell_pos: Vec<Vec3> = cells.grains.iter().map(|&g| pos[g as usize]).collect();
+        let cell_pos = &cell_pos[..];
         let found: Vec<Vec<Pair>> = (0..nz)
             .into_par_iter()
             .map(|cz| {
@@ -128,14 +144,14 @@ impl PairList {
                 for cy in 0..ny {
                     for cx in 0..nx {
                         let home = (cz * ny + cy) * nx + cx;
-                        let members = cells.members(home);
-                        if members.is_empty() {
+                        let (hs, he) = (cells.start[home] as usize, cells.start[home + 1] as usize);
+                        if hs == he {
                             continue;
                         }
                         // Same cell: every unordered pair once.
-                        for (k, &a) in members.iter().enumerate() {
-                            for &b in &members[k + 1..] {
-                                push_if_close(&mut out, pos, a, b, [0, 0], lx, ly, cutoff_sq);
+                        for a in hs..he {
+                            for b in a + 1..he {
+                                push_if_close(&mut out, cell_pos, &cells.grains, a, b, [0, 0], lx, ly, cutoff_sq);
                             }
                         }
                         for &(dx, dy, dz) in &HALF_STENCIL {
@@ -145,10 +161,11 @@ impl PairList {
                             }
                             let (x, sx) = wrap_cell(cx as i64 + dx, nx);
                             let (y, sy) = wrap_cell(cy as i64 + dy, ny);
-                            let other = cells.members((z as usize * ny + y) * nx + x);
-                            for &a in members {
-                                for &b in other {
-                                    push_if_close(&mut out, pos, a, b, [-sx, -sy], lx, ly, cutoff_sq);
+                            let other = (z as usize * ny + y) * nx + x;
+                            let (os, oe) = (cells.start[other] as usize, cells.start[other + 1] as usize);
+                            for a in hs..he {
+                                for b in os..oe {
+                                    push_if_close(&mut out, cell_pos, &cells.grains, a, b, [-sx, -sy], lx, ly, cutoff_sq);
                                 }
                             }
                         }
@@ -183,8 +200,8 @@ impl PairList {
         carry_over(&self.pairs, &self.history, &sorted, &mut history);
         self.spare_pairs = std::mem::replace(&mut self.pairs, sorted);
         self.spare_history = std::mem::replace(&mut self.history, history);
-        self.load.clear();
-        self.load.resize(self.pairs.len(), PairLoad::default());
+        self.load_j.clear();
+        self.load_j.resize(self.pairs.len(), JLoad::default());
         self.build_incidence(n);
         self.reference_pos.clear();
         self.reference_pos.extend_from_slice(pos);
@@ -192,40 +209,40 @@ impl PairList {
     }
 
     fn build_incidence(&mut self, n: usize) {
-        self.offsets.clear();
-        self.offsets.resize(n + 1, 0);
+        self.row_start.clear();
+        self.row_start.resize(n + 1, 0);
+        self.j_start.clear();
+        self.j_start.resize(n + 1, 0);
         for p in &self.pairs {
-            self.offsets[p.i as usize + 1] += 1;
-            self.offsets[p.j as usize + 1] += 1;
+            self.row_start[p.i as usize + 1] += 1;
+            self.j_start[p.j as usize + 1] += 1;
         }
         for g in 0..n {
-            self.offsets[g + 1] += self.offsets[g];
+            self.row_start[g + 1] += self.row_start[g];
+            self.j_start[g + 1] += self.j_start[g];
         }
-        self.incidence.clear();
-        self.incidence.resize(2 * self.pairs.len(), 0);
-        let mut fill = self.offsets[..n].to_vec();
+        self.j_pairs.clear();
+        self.j_pairs.resize(self.pairs.len(), 0);
+        let mut fill = self.j_start[..n].to_vec();
         for (k, p) in self.pairs.iter().enumerate() {
-            let k = k as u32;
-            self.incidence[fill[p.i as usize] as usize] = k << 1;
-            fill[p.i as usize] += 1;
-            self.incidence[fill[p.j as usize] as usize] = (k << 1) | 1;
+            self.j_pairs[fill[p.j as usize] as usize] = k as u32;
             fill[p.j as usize] += 1;
         }
     }
 
-    /// Number of pairs currently in contact (non-zero load or history).
+    /// Number of pairs currently in contact.
     pub fn contacts(&self) -> usize {
-        self.load.iter().filter(|l| l.force_i != Vec3::zeros()).count()
+        self.load_j.iter().filter(|l| l.force_n != Vec3::zeros()).count()
     }
 
-    /// Restores a list from a checkpoint: pairs with their histories; loads and incidence are
-    /// recomputed. The caller must evaluate forces before integrating.
+    /// Restores a list from a checkpoint: pairs with their histories; the incidence is recomputed.
+    /// Loads are left zero: they are rewritten by the next step before they are read.
     pub fn restore(&mut self, pairs: Vec<Pair>, history: Vec<ContactHistory>, reference_pos: Vec<Vec3>, builds: u64) {
         let n = reference_pos.len();
         self.pairs = pairs;
         self.history = history;
-        self.load.clear();
-        self.load.resize(self.pairs.len(), PairLoad::default());
+        self.load_j.clear();
+        self.load_j.resize(self.pairs.len(), JLoad::default());
         self.build_incidence(n);
         self.reference_pos = reference_pos;
         self.builds = builds;
@@ -279,12 +296,14 @@ mod tests {
             let r = PairList::separation(&pos, p, &domain);
             assert!((r - domain.separation(&pos[p.i as usize], &pos[p.j as usize])).norm() < 1e-18);
         }
-        // Every pair appears exactly twice in the incidence list, with the right roles.
-        assert_eq!(list.incidence.len(), 2 * list.pairs.len());
+        // Rows hold exactly the pairs of their i; the j-incidence exactly those of their j.
+        assert_eq!(list.j_pairs.len(), list.pairs.len());
         for g in 0..pos.len() {
-            for &e in &list.incidence[list.offsets[g] as usize..list.offsets[g + 1] as usize] {
-                let p = list.pairs[(e >> 1) as usize];
-                assert_eq!(if e & 1 == 0 { p.i } else { p.j }, g as u32);
+            for k in list.row_start[g]..list.row_start[g + 1] {
+                assert_eq!(list.pairs[k as usize].i, g as u32);
+            }
+            for &k in &list.j_pairs[list.j_start[g] as usize..list.j_start[g + 1] as usize] {
+                assert_eq!(list.pairs[k as usize].j, g as u32);
             }
         }
     }

@@ -3,8 +3,12 @@
 //! - [`collide`]: head-on collision of two free grains (the two-grain validation, physics.md §7).
 //! - [`placement`], [`target`]: the porous target bed (physics.md §8).
 //! - [`projectile`]: the aggregate projectile, cut from an independent realisation.
+//! - [`impact`]: the run loop of one impact (checkpoints, signals, guards).
+//! - [`snapshot`]: conversions between the grain store and dump snapshots.
 
 pub mod collide;
+pub mod impact;
 pub mod placement;
 pub mod projectile;
+pub mod snapshot;
 pub mod target;

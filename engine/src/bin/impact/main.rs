@@ -5,6 +5,9 @@
 
 mod analyze;
 mod collide;
+mod progress;
+mod run;
+mod target;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -20,6 +23,10 @@ struct Cli {
 enum Command {
     /// Head-on collision of two free grains: coefficient of restitution and sticking.
     Collide(collide::CollideArgs),
+    /// Build and relax a target (periodic in x and y, free top and bottom).
+    Target(target::TargetArgs),
+    /// One impact from a target file.
+    Run(run::RunArgs),
     /// Crater and ejecta observables from an initial and a final snapshot.
     Analyze(analyze::AnalyzeArgs),
     /// Engine and results-compatibility versions (used by the orchestrator's caches).
@@ -33,15 +40,31 @@ enum Command {
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+        Err(e) if !e.use_stderr() => {
+            // --help and --version.
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            // One line: clap's first line without its "error: " prefix (no usage block).
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
+            eprintln!("impact: {first}");
+            return ExitCode::from(2);
         }
     };
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(args),
         Command::Collide(args) => collide::run(args),
+        Command::Target(args) => target::run(args),
+        Command::Run(args) => {
+            for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGUSR1] {
+                if let Err(e) = signal_hook::flag::register(signal, engine::scenes::impact::stop_flag().clone()) {
+                    eprintln!("impact: cannot install signal handler: {e}");
+                }
+            }
+            run::run(args)
+        }
         Command::Version { json } => {
             if json {
                 println!(
@@ -69,9 +92,18 @@ fn main() -> ExitCode {
 #[error("{0}")]
 pub struct UsageError(pub String);
 
+/// A run stopped by SIGTERM/SIGUSR1 after writing a checkpoint at the given step: exit 75
+/// (EX_TEMPFAIL: resumable with `--resume`).
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted by a signal; checkpoint written at step {0}, continue with --resume")]
+pub struct Interrupted(pub u64);
+
 /// Exit status for an error: 2 for the user's input, 75 for an interrupted run, 1 otherwise.
 fn exit_code(err: &anyhow::Error) -> u8 {
     for cause in err.chain() {
+        if cause.downcast_ref::<Interrupted>().is_some() {
+            return 75;
+        }
         if cause.downcast_ref::<UsageError>().is_some() {
             return 2;
         }
@@ -88,4 +120,17 @@ fn exit_code(err: &anyhow::Error) -> u8 {
 /// The cause chain on one line.
 fn one_line(err: &anyhow::Error) -> String {
     format!("{err:#}").replace('\n', " ")
+}
+
+/// Refuses an output file whose directory does not exist (before any work is done).
+pub fn check_output_parent(path: &std::path::Path) -> Result<(), UsageError> {
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
+    if parent.is_dir() { Ok(()) } else { Err(UsageError(format!("--out {}: directory {} does not exist", path.display(), parent.display()))) }
+}
+
+/// The statistics file written next to a target dump: `<target>.json`.
+pub fn sidecar(path: &std::path::Path) -> std::path::PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(".json");
+    s.into()
 }

@@ -1,0 +1,77 @@
+//! `impact target`: builds and relaxes a target (interfaces.md).
+
+use std::path::PathBuf;
+
+use engine::io::dump::write_dump;
+use engine::scenes::snapshot::to_snapshot;
+use engine::scenes::target::{TargetSpec, build_target};
+use engine::{AdhesionPreset, Material};
+
+use crate::progress::Progress;
+
+/// Options of `impact target`.
+#[derive(clap::Args)]
+pub struct TargetArgs {
+    /// Lateral side of the periodic box (m). The paper: 70.7e-6.
+    #[arg(long)]
+    side: f64,
+    /// Height of the bed (m); default: the side (a cube, as in the paper).
+    #[arg(long)]
+    height: Option<f64>,
+    /// Filling factor.
+    #[arg(long, default_value_t = 0.36)]
+    filling: f64,
+    /// RNG seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Probability of a double-contact insertion (tunes the mean coordination; 0.295 → 2.75).
+    #[arg(long, default_value_t = 0.295)]
+    p_double: f64,
+    /// Relaxation steps under drag.
+    #[arg(long, default_value_t = 3000)]
+    relax_steps: u64,
+    /// Adhesion preset (eq2 or dmt-reduced).
+    #[arg(long, default_value = "eq2")]
+    adhesion: String,
+    /// Output dump file (LAMMPS text dump). Statistics go next to it as <out>.json.
+    #[arg(long)]
+    out: PathBuf,
+    /// Print the statistics as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs the subcommand.
+pub fn run(args: TargetArgs) -> anyhow::Result<()> {
+    let material = Material::silica().with_adhesion(AdhesionPreset::parse(&args.adhesion)?);
+    let mut spec = TargetSpec::cube(args.side, args.seed);
+    spec.height_m = args.height.unwrap_or(args.side);
+    spec.filling = args.filling;
+    spec.p_double = args.p_double;
+    spec.relax_steps = args.relax_steps;
+    spec.validate(&material)?;
+    crate::check_output_parent(&args.out)?;
+    let mut progress = Progress::new("target", 1000, 0);
+    let target = build_target(&material, &spec, &mut |phase, f| progress.phase(phase, f))?;
+    progress.finish();
+    let snapshot = to_snapshot(&target.grains, &target.domain, material.grain_radius_m, 0);
+    write_dump(&args.out, &snapshot)?;
+    let stats = serde_json::to_string_pretty(&target.stats)?;
+    engine::io::checkpoint::atomic_write(&crate::sidecar(&args.out), stats.as_bytes())?;
+    if args.json {
+        println!("{}", serde_json::to_string(&target.stats)?);
+    } else {
+        let s = &target.stats;
+        println!(
+            "{} grains, φ = {:.4} (interior {:.4}), ⟨C⟩ = {:.3}, isolated {:.2} %, max speed {:.2e} m/s → {}",
+            s.grains,
+            s.filling_factor,
+            s.interior_filling_factor,
+            s.mean_coordination,
+            100.0 * s.isolated_fraction,
+            s.max_speed_m_s,
+            args.out.display()
+        );
+    }
+    Ok(())
+}

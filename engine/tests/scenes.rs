@@ -1,0 +1,232 @@
+//! Targets, projectiles and impact runs (issue 3): the target's structure against the paper's
+//! numbers, a small impact's invariants, and the run CLI's checkpoint/resume contract.
+
+use engine::contact::{ContactOptions, Vec3};
+use engine::material::Material;
+use engine::pipeline::{Simulation, StepSettings};
+use engine::scenes::projectile::{ProjectileSpec, cut_projectile, launch, projectile_radius_m};
+use engine::scenes::target::{Target, TargetSpec, build_target, coordination_numbers};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+/// The 25 µm test target, built once per test binary.
+fn target25() -> &'static Target {
+    static T: OnceLock<Target> = OnceLock::new();
+    T.get_or_init(|| build_target(&Material::silica(), &TargetSpec::cube(25e-6, 1), &mut |_, _| {}).unwrap())
+}
+
+/// physics.md §8 / [P §2.1, §3.1]: interior filling factor 0.36 ± 0.01, mean coordination
+/// 2.75 ± 0.1, isolated grains under 1 %, quiescent (no grain faster than 0.01 m/s), and a flat
+/// density profile: every 5 µm slab away from the faces at 0.36 ± 0.03 (≈ 600 grains a slab).
+#[test]
+fn target_matches_the_papers_structure() {
+    let t = target25();
+    let s = &t.stats;
+    assert!((s.interior_filling_factor - 0.36).abs() <= 0.01, "interior φ {}", s.interior_filling_factor);
+    assert!((s.mean_coordination - 2.75).abs() <= 0.1, "⟨C⟩ {}", s.mean_coordination);
+    assert!(s.isolated_fraction < 0.01, "isolated {}", s.isolated_fraction);
+    assert!(s.max_speed_m_s < 0.01, "max speed {}", s.max_speed_m_s);
+    let m = Material::silica();
+    let r = m.grain_radius_m;
+    // 5 µm slabs over the interior [R + 2.5 µm, H + R − 2.5 µm].
+    let (lo, hi) = (r + 2.5e-6, 25e-6 + r - 2.5e-6);
+    let slab = 5e-6;
+    let mut z = lo;
+    while z + slab <= hi + 1e-12 {
+        let count = t.grains.pos.iter().filter(|p| p.z >= z && p.z < z + slab).count();
+        let phi = count as f64 * m.grain_volume_m3() / (25e-6 * 25e-6 * slab);
+        assert!((phi - 0.36).abs() <= 0.03, "slab at {z:.2e} m: φ = {phi}");
+        z += slab;
+    }
+    // Every grain is connected: no isolated grain is left after construction.
+    assert!(coordination_numbers(&t.grains.pos, &t.domain, r).iter().all(|&c| c > 0));
+}
+
+/// Same seed, same target bit for bit; another seed, another target.
+#[test]
+fn target_is_reproducible_from_its_seed() {
+    let m = Material::silica();
+    let mut spec = TargetSpec::cube(12e-6, 7);
+    spec.relax_steps = 500;
+    spec.settle_steps = 100;
+    let a = build_target(&m, &spec, &mut |_, _| {}).unwrap();
+    let b = build_target(&m, &spec, &mut |_, _| {}).unwrap();
+    assert!(a.grains == b.grains);
+    spec.seed = 8;
+    let c = build_target(&m, &spec, &mut |_, _| {}).unwrap();
+    assert!(a.grains.pos != c.grains.pos);
+}
+
+/// The projectile has N_p grains, the target's porosity (its radius of gyration matches a
+/// sphere of radius r_p = R (N_p/φ)^{1/3} within 15 %), starts out of reach (no pair closer
+/// than 2.1 R), and N_p that cannot be cut or does not fit the box is refused.
+#[test]
+fn projectile_is_cut_placed_and_refused_when_impossible() {
+    let m = Material::silica();
+    let shape = cut_projectile(&m, 50, 0.36, 3).unwrap();
+    assert_eq!(shape.len(), 50);
+    let rg = (shape.iter().map(|p| p.norm_squared()).sum::<f64>() / 50.0).sqrt();
+    let sphere_rg = (0.6f64).sqrt() * projectile_radius_m(50, 0.36, m.grain_radius_m);
+    assert!((rg / sphere_rg - 1.0).abs() < 0.15, "radius of gyration {rg} vs {sphere_rg}");
+
+    let t = target25();
+    let mut grains = t.grains.clone();
+    let spec = ProjectileSpec { grains: 50, speed_m_s: 100.0, shift_m: [1e-6, -1e-6], seed: 3 };
+    let impact = launch(&mut grains, &t.domain, &m, &shape, &spec).unwrap();
+    assert!((impact[0] - 13.5e-6).abs() < 1e-18 && (impact[1] - 11.5e-6).abs() < 1e-18, "{impact:?}");
+    let n_t = t.grains.len();
+    let mut closest = f64::INFINITY;
+    for p in &grains.pos[n_t..] {
+        for q in &grains.pos[..n_t] {
+            closest = closest.min(t.domain.separation(p, q).norm());
+        }
+    }
+    assert!(closest >= 2.1 * m.grain_radius_m * (1.0 - 1e-12) && closest < 2.2 * m.grain_radius_m, "closest {closest}");
+    assert!(grains.vel[n_t..].iter().all(|v| *v == Vec3::new(0.0, 0.0, -100.0)));
+
+    assert!(cut_projectile(&m, 0, 0.36, 1).is_err());
+    assert!(cut_projectile(&m, 100_000, 0.36, 1).is_err());
+    // N_p = 1000 (r_p = 10.7 µm) cannot fit a 25 µm periodic box without touching its image.
+    let big = cut_projectile(&m, 1000, 0.36, 1).unwrap();
+    let err = launch(&mut t.grains.clone(), &t.domain, &m, &big, &ProjectileSpec { grains: 1000, ..spec }).unwrap_err();
+    assert_eq!(err.field, "np");
+}
+
+/// A small impact (N_p = 10 at 50 m/s into the 25 µm target, 1 µs = 20,000 steps) stays finite
+/// and conserves the total momentum to 1e-6 of the projectile's (no external force).
+#[test]
+fn small_impact_is_finite_and_conserves_momentum() {
+    let m = Material::silica();
+    let t = target25();
+    let mut grains = t.grains.clone();
+    let shape = cut_projectile(&m, 10, 0.36, 5).unwrap();
+    launch(&mut grains, &t.domain, &m, &shape, &ProjectileSpec { grains: 10, speed_m_s: 50.0, shift_m: [0.0, 0.0], seed: 5 }).unwrap();
+    let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains, StepSettings::default()).unwrap();
+    let p0 = sim.grains.velocity_sum();
+    sim.run(20_000);
+    engine::scenes::impact::guard(&sim, 0.3).unwrap();
+    let dp = (sim.grains.velocity_sum() - p0).norm();
+    assert!(dp <= 1e-6 * 10.0 * 50.0, "momentum change {dp} (per grain mass)");
+    // The impact did something: the projectile was stopped or deflected.
+    let n_t = t.grains.len();
+    let v_proj = sim.grains.vel[n_t..].iter().fold(Vec3::zeros(), |a, v| a + v) / 10.0;
+    assert!(v_proj.z > -25.0, "projectile still at {v_proj:?}");
+}
+
+fn impact_bin() -> &'static str {
+    env!("CARGO_BIN_EXE_impact")
+}
+
+/// A 20 µm target file, built once through the CLI.
+fn target_file() -> &'static PathBuf {
+    static F: OnceLock<PathBuf> = OnceLock::new();
+    F.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!("impact-scenes-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("t20.dump");
+        let out = Command::new(impact_bin())
+            .args(["target", "--side", "20e-6", "--seed", "2", "--relax-steps", "1500", "--out"])
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "target: {}", String::from_utf8_lossy(&out.stderr));
+        path
+    })
+}
+
+fn run_args(out: &Path) -> Vec<String> {
+    let t = target_file().display().to_string();
+    ["run", "--target", &t, "--np", "5", "--v", "40", "--steps", "3000", "--checkpoint-every", "500", "--threads", "2", "--out"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.display().to_string()])
+        .collect()
+}
+
+/// SIGTERM part-way: exit 75 with a checkpoint; `--resume` ends with a final.dump identical to
+/// an uninterrupted run's, byte for byte, and the same crater and ejecta.
+#[test]
+fn interrupted_run_resumes_bit_identically() {
+    let base = target_file().parent().unwrap().to_path_buf();
+    let (full, cut) = (base.join("full"), base.join("cut"));
+    let out = Command::new(impact_bin()).args(run_args(&full)).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    // Interrupt the second run once it has written its first checkpoint.
+    let mut child = Command::new(impact_bin()).args(run_args(&cut)).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while engine::io::checkpoint::list_checkpoints(&cut).is_empty() {
+        assert!(std::time::Instant::now() < deadline, "no checkpoint appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(75), "interrupted run must exit 75");
+    assert!(!cut.join("result.json").exists());
+
+    let mut args = run_args(&cut);
+    args.push("--resume".into());
+    let out = Command::new(impact_bin()).args(&args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let a = std::fs::read(full.join("final.dump")).unwrap();
+    let b = std::fs::read(cut.join("final.dump")).unwrap();
+    assert!(a == b, "final.dump differs after resume");
+    let ra: serde_json::Value = serde_json::from_slice(&std::fs::read(full.join("result.json")).unwrap()).unwrap();
+    let rb: serde_json::Value = serde_json::from_slice(&std::fs::read(cut.join("result.json")).unwrap()).unwrap();
+    assert_eq!(ra["crater"], rb["crater"]);
+    assert_eq!(ra["ejecta"], rb["ejecta"]);
+    assert!(rb["run"]["resumed_from_step"].as_u64().unwrap() > 0);
+}
+
+/// A corrupted checkpoint is detected (CRC) and refused: with every checkpoint damaged, the
+/// resume fails with exit 2 and a one-line message naming the problem.
+#[test]
+fn corrupted_checkpoint_is_refused() {
+    let dir = target_file().parent().unwrap().join("corrupt");
+    let mut child = Command::new(impact_bin()).args(run_args(&dir)).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while engine::io::checkpoint::list_checkpoints(&dir).is_empty() {
+        assert!(std::time::Instant::now() < deadline, "no checkpoint appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert_eq!(child.wait().unwrap().code(), Some(75));
+    for (_, path) in engine::io::checkpoint::list_checkpoints(&dir) {
+        let mut bytes = std::fs::read(&path).unwrap();
+        let k = bytes.len() / 2;
+        bytes[k] ^= 0x55;
+        std::fs::write(&path, bytes).unwrap();
+    }
+    let mut args = run_args(&dir);
+    args.push("--resume".into());
+    let out = Command::new(impact_bin()).args(&args).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("checksum mismatch"), "{stderr}");
+    assert!(!dir.join("result.json").exists());
+}
+
+/// Bad input: a missing target, a non-physical speed or time step, each a one-line error with
+/// exit 2 and no output directory left behind.
+#[test]
+fn run_refuses_bad_input_without_leaving_files() {
+    let base = target_file().parent().unwrap().join("bad");
+    let t = target_file().display().to_string();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--target", "/nonexistent/target.dump", "--np", "5", "--v", "10"], "cannot read the target"),
+        (vec!["--target", &t, "--np", "5", "--v", "-3"], "invalid v"),
+        (vec!["--target", &t, "--np", "5", "--v", "nan"], "invalid v"),
+        (vec!["--target", &t, "--np", "0", "--v", "10"], "invalid np"),
+        (vec!["--target", &t, "--np", "5", "--v", "200", "--dt", "1e-9"], "stability limit"),
+        (vec!["--target", &t, "--np", "400", "--v", "10"], "does not fit"),
+    ];
+    for (args, expected) in cases {
+        let out = Command::new(impact_bin()).arg("run").args(&args).arg("--out").arg(&base).output().unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{args:?}: not one line: {stderr}");
+        assert!(stderr.contains(expected), "{args:?}: {stderr}");
+        assert!(!base.exists(), "{args:?} left {}", base.display());
+    }
+}
