@@ -230,3 +230,33 @@ fn run_refuses_bad_input_without_leaving_files() {
         assert!(!base.exists(), "{args:?} left {}", base.display());
     }
 }
+
+/// `initial.dump` and `final.dump` open in OVITO (the PyPI package) with the right particle
+/// count, both grain types, and velocities, spins and radii recognised. Needs a Python with
+/// `ovito` in `OVITO_PYTHON` (.ci/run installs one); without it the check is skipped locally
+/// but fails under CI.
+#[test]
+fn dumps_open_in_ovito() {
+    let Some(python) = std::env::var_os("OVITO_PYTHON") else {
+        assert!(std::env::var_os("CI").is_none(), "CI must provide OVITO_PYTHON (see .ci/run)");
+        eprintln!("dumps_open_in_ovito: OVITO_PYTHON not set; skipped (run .ci/run for the full check)");
+        return;
+    };
+    let dir = target_file().parent().unwrap().join("ovito");
+    let mut args = run_args(&dir);
+    let steps = args.iter().position(|a| a == "--steps").unwrap();
+    args[steps + 1] = "300".into();
+    let out = Command::new(impact_bin()).args(&args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let script = format!("{}/../scripts/ovito/check_dump.py", env!("CARGO_MANIFEST_DIR"));
+    let out = Command::new(python).arg(script).arg(dir.join("initial.dump")).arg(dir.join("final.dump")).output().unwrap();
+    assert!(out.status.success(), "ovito: {}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let target = engine::io::dump::read_dump(target_file()).unwrap();
+    for line in String::from_utf8_lossy(&out.stdout).lines() {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        assert_eq!(v["count"].as_u64().unwrap() as usize, target.id.len() + 5, "{line}");
+        assert_eq!(v["types"], serde_json::json!([1, 2]), "{line}");
+        assert!(v["has_velocity"].as_bool().unwrap() && v["has_angular_velocity"].as_bool().unwrap() && v["has_radius"].as_bool().unwrap(), "{line}");
+        assert_eq!(v["cell_periodic"], serde_json::json!([true, true, false]), "{line}");
+    }
+}
