@@ -229,6 +229,34 @@ fn missing_grains_are_counted_not_an_error() {
 }
 
 #[test]
+fn unusable_snapshots_are_input_errors() {
+    let mut s = Snapshot::empty(0, [0.0; 3], [10e-6, 10e-6, 10e-6]);
+    s.push(1, TYPE_TARGET, [1e-6, 1e-6, 1e-6], [0.0; 3], [0.0; 3], R);
+    s.push(7, TYPE_TARGET, [2e-6, f64::NAN, 1e-6], [0.0; 3], [0.0; 3], R);
+    let reason = |r: Result<Analysis, engine::EngineError>| match r {
+        Err(e @ engine::EngineError::Input { .. }) => {
+            assert!(e.is_user_error());
+            e.to_string()
+        }
+        other => panic!("expected an input error, got {other:?}"),
+    };
+    let opts = AnalysisOptions::default();
+    assert!(reason(analyze(&s, &s, &opts)).contains("grain 7"));
+    // Only projectile grains: no target to analyse.
+    let mut p = Snapshot::empty(0, [0.0; 3], [10e-6, 10e-6, 10e-6]);
+    p.push(1, TYPE_PROJECTILE, [1e-6, 1e-6, 1e-6], [0.0; 3], [0.0; 3], R);
+    assert!(reason(analyze(&p, &p, &opts)).contains("no target grains"));
+    // A final box of another period.
+    let bed = cut_bed(14);
+    let mut other = bed.clone();
+    other.box_hi[0] *= 1.01;
+    assert!(reason(analyze(&bed, &other, &opts)).contains("periodic box"));
+    // Options are validated and name the field.
+    let bad = AnalysisOptions { probe_radius_m: -1.0, ..AnalysisOptions::default() };
+    assert!(matches!(analyze(&bed, &bed, &bad), Err(engine::EngineError::Param(e)) if e.field == "probe_radius_m"));
+}
+
+#[test]
 fn energy_fraction_defaults_to_the_projectile_kinetic_energy() {
     let bed = cut_bed(9);
     let mut initial = bed.clone();

@@ -100,10 +100,11 @@ fn main() -> anyhow::Result<()> {
     std::fs::remove_dir_all(&dir).ok();
     println!("dumps: write 2 x ~{} grains {:.3} s, read {:.3} s", bed.len(), t_write, t_read);
 
-    let t = Instant::now();
+    let (t, cpu0) = (Instant::now(), cpu_seconds());
     let a = pool.install(|| analyze(&initial, &final_, &opts))?;
     let wall = t.elapsed().as_secs_f64();
-    println!("analysis on {threads} thread(s): {wall:.3} s wall");
+    let cpu = cpu_seconds().zip(cpu0).map(|(b, a)| format!("{:.2} s", b - a)).unwrap_or_else(|| "n/a".into());
+    println!("analysis on {threads} thread(s): {wall:.3} s wall, {cpu} CPU (user + system, all threads of the process)");
     for (phase, s) in &a.timings_s {
         println!("  {phase:<18} {s:8.3} s");
     }
@@ -121,6 +122,17 @@ fn main() -> anyhow::Result<()> {
     );
     println!("goal: < 10 s on one core -> {}", if wall < 10.0 { "met" } else { "NOT met" });
     Ok(())
+}
+
+/// CPU time (user + system) of this process so far, from /proc/self/stat (Linux; USER_HZ = 100).
+/// On a shared machine it shows the analysis' own cost when the wall time includes waiting.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
 }
 
 /// A fresh scratch directory under the system temp dir.

@@ -33,6 +33,10 @@ pub struct ContactOptions {
     pub normal_only: bool,
     /// Turn off yielding of all three spring–sliders (elastic springs; conservation tests).
     pub no_yielding: bool,
+    /// Correct the misplaced adhesive impulse when a contact forms or breaks inside a step
+    /// (default on: removes the first-order energy error of the force step at δ = 0; off
+    /// reproduces plain velocity Verlet, i.e. LAMMPS).
+    pub adhesion_crossing_correction: bool,
 }
 
 impl Default for ContactOptions {
@@ -44,6 +48,7 @@ impl Default for ContactOptions {
             sliding_lever_arm: LeverArm::HalfDistance,
             normal_only: false,
             no_yielding: false,
+            adhesion_crossing_correction: true,
         }
     }
 }
@@ -95,6 +100,8 @@ pub struct ContactLaw {
     pub twisting: TwistingSpring,
     /// Tangential modes on.
     pub tangential: bool,
+    /// Correct the adhesive impulse at contact formation and breaking (see `crossing_impulse`).
+    pub crossing_correction: bool,
     /// Lever arm of the sliding torque.
     pub sliding_lever_arm: LeverArm,
 }
@@ -173,6 +180,7 @@ impl ContactLaw {
                 yielding,
             },
             tangential: !options.normal_only,
+            crossing_correction: options.adhesion_crossing_correction,
             sliding_lever_arm: options.sliding_lever_arm,
         })
     }
@@ -196,13 +204,15 @@ impl ContactLaw {
         let Some(k) = PairKinematics::new(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.sliding_lever_arm) else {
             // Only a contact that existed has history (a > 0 while δ > 0); skip the write otherwise:
             // most listed pairs are not touching.
-            if history.contact_radius_m != 0.0 {
-                if TRACK_ENERGY {
-                    *energy = PairEnergy { break_loss_j: self.spring_energy_j(history, history.contact_radius_m), ..PairEnergy::default() };
-                }
-                *history = ContactHistory::ZERO;
+            if history.contact_radius_m == 0.0 {
+                return None;
             }
-            return None;
+            if TRACK_ENERGY {
+                *energy = PairEnergy { break_loss_j: self.spring_energy_j(history, history.contact_radius_m), ..PairEnergy::default() };
+            }
+            *history = ContactHistory::ZERO;
+            // The contact broke during the last drift: correct the adhesive impulse.
+            return self.crossing_impulse(r_ij, v_ij, dt_s, false).map(|f| PairLoad { force_i: f, ..PairLoad::default() });
         };
         // Normal: f_rep = k_H √δ (δ + A δ̇) [P Eq. 1]; F_n = (f_rep − f_adh) n [P Eq. 2].
         let sqrt_overlap = k.overlap_m.sqrt();
@@ -210,6 +220,13 @@ impl ContactLaw {
         let damping_n = self.damping.force_n(sqrt_overlap, k.approach_rate_m_s);
         let repulsion_n = self.damping.repulsion_n(elastic_n, damping_n);
         let mut load = PairLoad { force_i: k.n * (repulsion_n - self.adhesion.force_n), ..PairLoad::default() };
+        let a = self.sqrt_reduced_radius * sqrt_overlap;
+        if history.contact_radius_m == 0.0 {
+            // A contact that formed during the last drift: correct the adhesive impulse.
+            if let Some(f) = self.crossing_impulse(r_ij, v_ij, dt_s, true) {
+                load.force_i += f;
+            }
+        }
         if TRACK_ENERGY {
             energy.normal_potential_j =
                 self.normal.energy_j(k.overlap_m, sqrt_overlap) + self.adhesion.energy_j(k.overlap_m);
@@ -217,11 +234,11 @@ impl ContactLaw {
             energy.damping_power_w = (repulsion_n - elastic_n) * k.approach_rate_m_s;
         }
         if !self.tangential {
+            history.contact_radius_m = a;
             return Some(load);
         }
         // Tangential springs: frame correction, integration, yield (physics.md §3, steps 1–5).
         // Contact radius a = √(R_red δ) ([P §2.2]).
-        let a = self.sqrt_reduced_radius * sqrt_overlap;
         if TRACK_ENERGY {
             let a_prev = history.contact_radius_m;
             energy.stiffness_work_j = self.sliding.energy_j(&history.slide_m, a) - self.sliding.energy_j(&history.slide_m, a_prev)
@@ -250,6 +267,42 @@ impl ContactLaw {
 }
 
 impl ContactLaw {
+    /// Correction of the adhesive impulse for a contact that formed (`forming`) or broke during
+    /// the last drift: the force on i to add for this one step, or `None`.
+    ///
+    /// Why: the adhesive force steps from −f_adh to 0 at δ = 0, and velocity Verlet applies each
+    /// step's force over a window of Δt centred on the step, wherever inside the step the contact
+    /// really began or ended. That misplaces an impulse of up to f_adh Δt/2 per crossing and makes
+    /// an O(f_adh v Δt) energy error (physics.md §7): at 50 ps, 1 % of the energy of a 1 m/s
+    /// collision, and ≈ 2 % of the impact energy over the thousands of crossings of an impact.
+    /// The drift is a straight line, so the crossing time is known: with θ the fraction of the
+    /// drift spent in contact, the missing (θ > ½) or excess (θ < ½) impulse is f_adh (θ − ½) Δt,
+    /// applied now as a one-step force. The remaining error is second order.
+    #[inline]
+    fn crossing_impulse(&self, r_ij: Vec3, v_ij: Vec3, dt_s: f64, forming: bool) -> Option<Vec3> {
+        if !self.crossing_correction || dt_s == 0.0 {
+            return None;
+        }
+        let contact = 2.0 * self.grain_radius_m;
+        let d_now = r_ij.norm();
+        let d_before = (r_ij - v_ij * dt_s).norm();
+        let (overlap_now, overlap_before) = (contact - d_now, contact - d_before);
+        let theta = if forming {
+            // In contact now, not before.
+            if overlap_before > 0.0 {
+                return None;
+            }
+            overlap_now / (overlap_now - overlap_before)
+        } else {
+            // In contact before, not now.
+            if overlap_before <= 0.0 {
+                return None;
+            }
+            overlap_before / (overlap_before - overlap_now)
+        };
+        Some(r_ij * (-(self.adhesion.force_n * (theta - 0.5)) / d_now))
+    }
+
     /// Stored energy of the three springs at contact radius a (J).
     #[inline]
     pub fn spring_energy_j(&self, history: &ContactHistory, contact_radius_m: f64) -> f64 {
@@ -282,11 +335,18 @@ mod tests {
 
     #[test]
     fn zero_beyond_contact_and_history_erased() {
-        let l = law();
+        let l = ContactLaw { crossing_correction: false, ..law() };
         let mut h = ContactHistory { twist_rad: 1e-3, contact_radius_m: 1e-8, ..ContactHistory::ZERO };
         let r = Vec3::new(2.0 * l.grain_radius_m + 1e-12, 0.0, 0.0);
         assert!(eval(&l, r, Vec3::new(1.0, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), &mut h).is_none());
         assert!(h.springs_relaxed() && h.contact_radius_m == 0.0);
+        // With the crossing correction, a contact that just broke gets one step of corrective
+        // force along n, at most f_adh/2, and no torque.
+        let mut h = ContactHistory { twist_rad: 1e-3, contact_radius_m: 1e-8, ..ContactHistory::ZERO };
+        let load = eval(&law(), r, Vec3::new(1.0, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), &mut h).unwrap();
+        assert!(load.force_i.y == 0.0 && load.force_i.z == 0.0 && load.torque_i == Vec3::zeros());
+        assert!(load.force_i.x.abs() <= 0.5 * l.adhesion.force_n);
+        assert!(h.springs_relaxed());
     }
 
     #[test]

@@ -77,6 +77,10 @@ impl Collision {
             match contact_start {
                 None if overlap > 0.0 => contact_start = Some(sim.step),
                 Some(start) if overlap <= 0.0 => {
+                    // One more step: the last contact force (and any crossing correction) acts
+                    // half in this step and half in the next; after that the flight is free.
+                    sim.step();
+                    let sep = sim.grains.pos[1] - sim.grains.pos[0];
                     let n = sep.normalize();
                     let v_out = (sim.grains.vel[1] - sim.grains.vel[0]).dot(&n);
                     if v_out > 0.0 {
@@ -85,7 +89,7 @@ impl Collision {
                             v_out_m_s: v_out,
                             cor: v_out / v,
                             stuck: false,
-                            contact_time_s: (sim.step - start) as f64 * self.dt_s,
+                            contact_time_s: (sim.step - 1 - start) as f64 * self.dt_s,
                         });
                     }
                 }

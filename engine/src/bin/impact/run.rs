@@ -75,6 +75,11 @@ pub struct RunArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Contact-model choices as JSON (fields of ContactOptions, e.g. '{"clamp_repulsion":true}'):
+    /// damping_factor, clamp_repulsion, sliding_yield_factor, sliding_lever_arm
+    /// ("half-distance" | "grain-radius"), normal_only, no_yielding, adhesion_crossing_correction.
+    #[arg(long, default_value = "{}")]
+    contact_options: String,
 }
 
 /// The parameters that define a run; their hash keys checkpoints to it.
@@ -89,6 +94,7 @@ struct RunIdentity<'a> {
     dt_s: f64,
     skin_m: f64,
     adhesion: AdhesionPreset,
+    options: ContactOptions,
     compat_version: u32,
 }
 
@@ -134,7 +140,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     positive("skin", skin_m)?;
     check_time_step(&material, args.v, args.dt)?;
     let settings = StepSettings { dt_s: args.dt, skin_m };
-    let options = ContactOptions::default();
+    let options: ContactOptions = serde_json::from_str(&args.contact_options)
+        .map_err(|e| crate::UsageError(format!("--contact-options: {e}")))?;
 
     let target_bytes = fs::read(&args.target).map_err(|e| EngineError::Input {
         path: args.target.display().to_string(),
@@ -151,6 +158,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         dt_s: args.dt,
         skin_m,
         adhesion: material.adhesion,
+        options,
         compat_version: engine::COMPAT_VERSION,
     };
     let run_key = format!("{:x}", Sha256::digest(serde_json::to_vec(&identity)?));
@@ -165,10 +173,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         let target_summary = summarize_target(&grains, &domain, &material, &args.target);
         let shape = cut_projectile(&material, args.np, 0.36, args.seed)?;
         let impact_xy = launch(&mut grains, &domain, &material, &shape, &spec)?;
-        let sim = Simulation::new(material, options, domain, grains, settings)?;
+        let mut sim = Simulation::new(material, options, domain, grains, settings)?;
+        let initial_energy = sim.energy();
         // Everything is valid: only now touch the output directory.
         fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
-        let run_json = json!({"identity": identity, "run_key": run_key, "impact_xy_m": impact_xy, "target": target_summary});
+        let run_json = json!({"identity": identity, "run_key": run_key, "impact_xy_m": impact_xy, "target": target_summary, "initial_energy": initial_energy});
         atomic_write(&args.out.join("run.json"), serde_json::to_string_pretty(&run_json)?.as_bytes())?;
         write_dump(&args.out.join("initial.dump"), &to_snapshot(&sim.grains, &sim.domain, r, 0))?;
         (sim, None, impact_xy, target_summary)
@@ -190,6 +199,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     let energy = sim.energy();
     let ledger = sim.ledger.unwrap_or_default();
     let e_tot = impact_energy_j(args.np, args.v, &material);
+    let run_meta: serde_json::Value = serde_json::from_slice(&fs::read(args.out.join("run.json"))?)?;
+    let initial_energy: engine::pipeline::EnergyParts = serde_json::from_value(run_meta["initial_energy"].clone())?;
+    // Budget closure (issue 8): E_mech(end) + energy lost − E_mech(start), relative to E_tot.
+    let closure = (energy.total_j() + ledger.lost_j() - initial_energy.total_j()) / e_tot;
     let analysis = analyze_run_dir(&args.out, impact_xy, e_tot)?;
     let result = json!({
         "np": args.np,
@@ -207,6 +220,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
             "normal_potential_j": energy.normal_potential_j,
             "spring_potential_j": energy.spring_potential_j,
             "ledger": ledger,
+            "initial": initial_energy,
+            "budget_closure_relative": closure,
         },
         "run": {
             "steps": sim.step,
