@@ -1,0 +1,1 @@
+DELETE FROM fits WHERE sweep_id = ?1;

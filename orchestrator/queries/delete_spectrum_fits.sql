@@ -1,0 +1,1 @@
+DELETE FROM spectrum_fits WHERE sweep_id = ?1;

@@ -1,0 +1,4 @@
+INSERT INTO sweep_jobs (sweep_id, job_hash, position, impact_index, spectrum)
+VALUES (?1, ?2, ?3, ?4, ?5)
+ON CONFLICT (sweep_id, job_hash) DO UPDATE SET
+    position = excluded.position, impact_index = excluded.impact_index, spectrum = excluded.spectrum;

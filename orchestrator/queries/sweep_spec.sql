@@ -1,0 +1,1 @@
+SELECT spec_path, spec_toml FROM sweeps WHERE id = ?1;

@@ -1,0 +1,181 @@
+//! Raw command-line arguments, exactly as parsed (clap derive). They are checked and resolved
+//! into a configuration in `config.rs`, after all parsing, as ripgrep does with its low/high args.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// `sweep`: a whole study grid of impacts.
+#[derive(Debug, Parser)]
+#[command(
+    name = "sweep",
+    version,
+    about = "Runs a study grid of impacts with the `impact` engine, stores every observable in SQLite and fits the paper's power laws"
+)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run a study, or resume it: finished jobs are not run again, interrupted ones continue from
+    /// their checkpoints. Ends with the table of fitted exponents and the path of the plots.
+    Run(RunArgs),
+    /// Job counts (total, done, running, pending, failed) and attempts of a sweep.
+    Status(StatusArgs),
+    /// Fit the power laws (volume, depth, radius, aspect ratio, yield against E, v, N_p, and the
+    /// joint forms) with 95 % bootstrap intervals, and store them in the database.
+    Fit(FitArgs),
+    /// One row per job with every observable.
+    Results(ResultsArgs),
+    /// Figures like the paper's Figs. 5, 6, 8, 9 and 10, as SVG and PNG.
+    Plot(PlotArgs),
+    /// Validate a study file and list its jobs with their identities, without running anything.
+    Plan(PlanArgs),
+    /// Internal: run one task of a run directory (used by the backends; not for users).
+    #[command(hide = true)]
+    Worker(WorkerArgs),
+}
+
+/// Where jobs run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BackendKind {
+    /// Worker processes on this machine.
+    Local,
+    /// SLURM job arrays (not available yet).
+    Slurm,
+}
+
+/// `sweep run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The study file (TOML), e.g. sweeps/demo.toml.
+    pub spec: PathBuf,
+    /// Database file [default: results/<name>.sqlite]; run directories, the target cache and
+    /// plots go next to it (runs/, cache/, plots/).
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Concurrent jobs [default: available cores / threads per job].
+    #[arg(long)]
+    pub workers: Option<usize>,
+    /// Engine threads per job (RAYON_NUM_THREADS) [default: run.threads_per_job of the study].
+    #[arg(long)]
+    pub threads_per_job: Option<u32>,
+    /// Where jobs run.
+    #[arg(long, value_enum, default_value = "local")]
+    pub backend: BackendKind,
+    /// The engine binary [default: $SWEEP_IMPACT_BIN, else `impact` next to `sweep`].
+    #[arg(long)]
+    pub impact_bin: Option<PathBuf>,
+    /// Give failed jobs a fresh retry budget.
+    #[arg(long)]
+    pub retry_failed: bool,
+    /// Directory for the figures [default: plots/<name>/ next to the database].
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
+    /// Do not fit or plot at the end.
+    #[arg(long)]
+    pub no_fit: bool,
+    /// Fit but do not plot at the end.
+    #[arg(long)]
+    pub no_plot: bool,
+}
+
+/// Selects a database and a sweep in it.
+#[derive(Debug, Args)]
+pub struct DbArgs {
+    /// Database file [default: the only results/*.sqlite].
+    #[arg(long)]
+    pub db: Option<PathBuf>,
+    /// Sweep name in the database [default: the only or most recently run one].
+    #[arg(long)]
+    pub sweep: Option<String>,
+}
+
+/// `sweep status`.
+#[derive(Debug, Args)]
+pub struct StatusArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub db: DbArgs,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `sweep fit`.
+#[derive(Debug, Args)]
+pub struct FitArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub db: DbArgs,
+    /// Print JSON (an array of fits).
+    #[arg(long)]
+    pub json: bool,
+    /// Bootstrap replicates [default: fit.bootstrap of the study].
+    #[arg(long)]
+    pub bootstrap: Option<u32>,
+    /// Bootstrap seed [default: fit.seed of the study].
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+/// Output formats of `sweep results`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Comma-separated, one header line.
+    Csv,
+    /// A JSON array of objects.
+    Json,
+}
+
+/// `sweep results`.
+#[derive(Debug, Args)]
+pub struct ResultsArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub db: DbArgs,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "csv")]
+    pub format: Format,
+}
+
+/// `sweep plot`.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub db: DbArgs,
+    /// Output directory (created if missing).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `sweep plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// The study file (TOML).
+    pub spec: PathBuf,
+    /// Engine compat version for the identities [default: asked from the engine].
+    #[arg(long)]
+    pub compat: Option<u32>,
+    /// The engine binary (as for `sweep run`).
+    #[arg(long)]
+    pub impact_bin: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `sweep worker` (internal).
+#[derive(Debug, Args)]
+pub struct WorkerArgs {
+    /// The run directory holding task.json.
+    pub dir: PathBuf,
+    /// Stop the engine (SIGTERM, so it checkpoints) when standard input closes, i.e. when the
+    /// orchestrator that started this worker dies, even by SIGKILL.
+    #[arg(long)]
+    pub watch_stdin: bool,
+}

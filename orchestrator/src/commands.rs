@@ -1,0 +1,424 @@
+//! `sweep status`, `fit`, `results`, `plot` and `plan`: the read side, plus fitting and plotting
+//! (also used at the end of `sweep run`).
+
+use crate::cli::{DbArgs, FitArgs, Format, PlanArgs, PlotArgs, ResultsArgs, StatusArgs};
+use crate::config;
+use crate::engine;
+use orchestrator::InputError;
+use orchestrator::fit::{compute_fits, paper_exponent, runs_from_rows};
+use orchestrator::identity::{JobParams, TargetParams};
+use orchestrator::procs;
+use orchestrator::spec::{FitSpec, Spec};
+use orchestrator::store::{FitRow, JobRow, SpectrumFitRow, Store, SweepInfo};
+use serde_json::{Value, json};
+use std::collections::HashSet;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Writes to stdout; a closed pipe (`sweep results | head`) ends the program quietly, like
+/// ripgrep does, instead of a panic.
+pub fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("sweep: stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// The database: `--db`, else the only `results/*.sqlite`.
+pub fn resolve_db(arg: Option<&Path>) -> Result<PathBuf, InputError> {
+    if let Some(p) = arg {
+        return Ok(p.to_path_buf());
+    }
+    let dir = Path::new("results");
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.flatten()
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|x| x == "sqlite") && p.is_file())
+                .collect()
+        })
+        .unwrap_or_default();
+    found.sort();
+    match found.len() {
+        1 => Ok(found.remove(0)),
+        0 => Err(InputError::Database(
+            "no database given and none in results/: use --db PATH (sweep run writes results/<name>.sqlite)".into(),
+        )),
+        _ => Err(InputError::Database(format!(
+            "several databases in results/ ({}): choose one with --db",
+            found.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        ))),
+    }
+}
+
+/// Opens the database and picks the sweep: `--sweep`, else the only or most recently run one.
+pub async fn open(args: &DbArgs) -> anyhow::Result<(Store, SweepInfo)> {
+    let path = resolve_db(args.db.as_deref())?;
+    let store = Store::open(&path).await?;
+    let sweep = match &args.sweep {
+        Some(name) => store.sweep_by_name(name).await?.ok_or_else(|| {
+            InputError::Database(format!("--sweep {name}: no such sweep in {}", path.display()))
+        })?,
+        None => store
+            .sweeps()
+            .await?
+            .into_iter()
+            .next()
+            .ok_or_else(|| InputError::Database(format!("{}: holds no sweep yet", path.display())))?,
+    };
+    Ok((store, sweep))
+}
+
+/// The study a sweep was last run from, as stored (for its fit settings and target).
+async fn stored_spec(store: &Store, sweep_id: i64) -> anyhow::Result<Option<Spec>> {
+    let (path, text) = store.sweep_spec(sweep_id).await?;
+    Ok(Spec::from_toml(Path::new(&path), &text).ok())
+}
+
+/// Running jobs of the sweep whose orchestrator is gone (to be recovered by `sweep run`).
+async fn stale_count(store: &Store, rows: &[JobRow]) -> anyhow::Result<usize> {
+    let mine: HashSet<&str> = rows.iter().map(|r| r.hash.as_str()).collect();
+    let host = procs::hostname();
+    let now = orchestrator::now_ms();
+    Ok(store
+        .running_jobs()
+        .await?
+        .iter()
+        .filter(|j| mine.contains(j.hash.as_str()))
+        .filter(|j| {
+            if j.owner_host.as_deref() == Some(host.as_str()) {
+                !j.owner_pid.and_then(|p| u32::try_from(p).ok()).is_some_and(|p| procs::alive(p, Some("sweep")))
+            } else {
+                j.heartbeat_ms.is_none_or(|t| now - t > 10 * 60 * 1000)
+            }
+        })
+        .count())
+}
+
+/// `sweep status`.
+pub async fn status(args: StatusArgs) -> anyhow::Result<u8> {
+    let (store, sweep) = open(&args.db).await?;
+    let s = store.status(sweep.id).await?;
+    let rows = store.rows(sweep.id).await?;
+    let stale = stale_count(&store, &rows).await?;
+    let failed: Vec<Value> = rows
+        .iter()
+        .filter(|r| r.state == "failed")
+        .map(|r| json!({"job": r.hash, "np": r.np, "v_m_s": r.v_m_s, "error": r.last_error}))
+        .collect();
+    if args.json {
+        let v = json!({
+            "sweep": sweep.name,
+            "db": store.path().display().to_string(),
+            "total": s.total, "done": s.done, "running": s.running, "pending": s.pending, "failed": s.failed,
+            "stale": stale,
+            "attempts": s.attempts,
+            "failures": s.failures,
+            "attempts_by_outcome": s.attempts_by_outcome,
+            "failed_jobs": failed,
+        });
+        emit(&format!("{}\n", serde_json::to_string_pretty(&v)?));
+    } else {
+        emit(&format!("sweep {} ({})\n", sweep.name, store.path().display()));
+        emit(&format!(
+            "  jobs      {} total · {} done · {} running · {} pending · {} failed\n",
+            s.total, s.done, s.running, s.pending, s.failed
+        ));
+        let by: Vec<String> = s.attempts_by_outcome.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        emit(&format!("  attempts  {} ({})\n", s.attempts, by.join(", ")));
+        if stale > 0 {
+            emit(&format!("  {stale} running jobs have no live orchestrator: `sweep run` resumes them\n"));
+        }
+        for f in &failed {
+            emit(&format!("  failed    np={} v={} m/s: {}\n", f["np"], f["v_m_s"], f["error"].as_str().unwrap_or("")));
+        }
+    }
+    store.close().await;
+    Ok(0)
+}
+
+/// Computes every fit of a sweep and stores it.
+pub async fn fit_and_store(
+    store: &Store,
+    sweep_id: i64,
+    bootstrap: Option<u32>,
+    seed: Option<u64>,
+) -> anyhow::Result<(Vec<FitRow>, Vec<SpectrumFitRow>)> {
+    let settings = stored_spec(store, sweep_id).await?.map(|s| s.fit).unwrap_or_default();
+    let fs = FitSpec { bootstrap: bootstrap.unwrap_or(settings.bootstrap), seed: seed.unwrap_or(settings.seed), ..settings };
+    if fs.bootstrap < 100 {
+        return Err(InputError::Option(format!("--bootstrap {}: use at least 100 replicates", fs.bootstrap)).into());
+    }
+    let runs = runs_from_rows(&store.rows(sweep_id).await?);
+    let (fits, spectra) = compute_fits(&runs, fs.np_split, fs.bootstrap, fs.seed);
+    store.store_fits(sweep_id, &fits, &spectra, fs.bootstrap, fs.seed).await?;
+    Ok((fits, spectra))
+}
+
+/// One fit as JSON (interfaces.md keys plus form, cells, excluded, r2, paper_exponent).
+pub fn fit_json(f: &FitRow) -> Value {
+    json!({
+        "quantity": f.quantity,
+        "against": f.against,
+        "regime": f.regime,
+        "form": f.form,
+        "exponent": f.exponent,
+        "exponent_ci95": [f.ci_lo, f.ci_hi],
+        "prefactor": f.prefactor,
+        "points": f.points,
+        "cells": f.cells,
+        "excluded": f.excluded,
+        "r2": f.r2,
+        "paper_exponent": paper_exponent(&f.quantity, &f.against, &f.regime),
+    })
+}
+
+fn opt(x: Option<f64>, prec: usize) -> String {
+    x.map_or_else(|| "-".into(), |v| format!("{v:.prec$}"))
+}
+
+/// The fits as a text table; `brief` leaves out the per-series rows (np=…, v=…).
+pub fn fit_table(fits: &[FitRow], spectra: &[SpectrumFitRow], brief: bool) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "{:<13} {:<7} {:<15} {:>8}  {:<19} {:>10} {:>6}  {:>6}",
+        "quantity", "against", "regime", "exponent", "95% CI", "prefactor", "points", "paper"
+    );
+    for f in fits.iter().filter(|f| !brief || !(f.regime.starts_with("np=") || f.regime.starts_with("v="))) {
+        let ci = format!("[{}, {}]", opt(f.ci_lo, 3), opt(f.ci_hi, 3));
+        let _ = writeln!(
+            out,
+            "{:<13} {:<7} {:<15} {:>8.3}  {:<19} {:>10.3e} {:>6}  {:>6}",
+            f.quantity,
+            f.against,
+            f.regime,
+            f.exponent,
+            ci,
+            f.prefactor,
+            f.points,
+            opt(paper_exponent(&f.quantity, &f.against, &f.regime), 3)
+        );
+    }
+    if fits.is_empty() {
+        let _ = writeln!(out, "(no fits: too few finished runs with positive values)");
+    }
+    if !spectra.is_empty() {
+        let _ = writeln!(out, "\nejecta energy spectra f(E) ∝ E/(E+U)³, impacts pooled:");
+        let _ = writeln!(out, "{:>6} {:>9} {:>11}  {:<25} {:>7} {:>7}", "np", "v (m/s)", "U (J)", "95% CI (J)", "ejecta", "impacts");
+        for s in spectra {
+            let ci = format!(
+                "[{}, {}]",
+                s.u_ci95_j[0].map_or("-".into(), |v| format!("{v:.2e}")),
+                s.u_ci95_j[1].map_or("-".into(), |v| format!("{v:.2e}"))
+            );
+            let _ = writeln!(out, "{:>6} {:>9} {:>11.3e}  {:<25} {:>7} {:>7}", s.np, s.v_m_s, s.u_j, ci, s.ejecta, s.impacts);
+        }
+    }
+    out
+}
+
+/// `sweep fit`.
+pub async fn fit(args: FitArgs) -> anyhow::Result<u8> {
+    let (store, sweep) = open(&args.db).await?;
+    let (fits, spectra) = fit_and_store(&store, sweep.id, args.bootstrap, args.seed).await?;
+    if args.json {
+        let v: Vec<Value> = fits.iter().map(fit_json).collect();
+        emit(&format!("{}\n", serde_json::to_string_pretty(&v)?));
+    } else {
+        emit(&fit_table(&fits, &spectra, false));
+    }
+    store.close().await;
+    Ok(0)
+}
+
+/// The result columns of `sweep results` (after the job columns), with their accessors.
+type Column = (&'static str, fn(&JobRow) -> Option<f64>);
+const OBSERVABLES: [Column; 19] = [
+    ("impact_energy_j", |r| r.impact_energy_j),
+    ("volume_m3", |r| r.volume_m3),
+    ("depth_m", |r| r.depth_m),
+    ("radius_m", |r| r.radius_m),
+    ("aspect_ratio", |r| r.aspect_ratio),
+    ("ellipsoid_volume_m3", |r| r.ellipsoid_volume_m3),
+    ("yield", |r| r.ejecta_yield),
+    ("from_projectile", |r| r.from_projectile),
+    ("from_target", |r| r.from_target),
+    ("spectrum_u_j", |r| r.spectrum_u_j),
+    ("mean_origin_depth_m", |r| r.mean_origin_depth_m),
+    ("energy_fraction", |r| r.energy_fraction),
+    ("target_grains", |r| r.target_grains),
+    ("target_filling_factor", |r| r.target_filling_factor),
+    ("target_mean_coordination", |r| r.target_mean_coordination),
+    ("surface_z_m", |r| r.surface_z_m),
+    ("wall_s", |r| r.wall_s),
+    ("particle_steps_per_s", |r| r.particle_steps_per_s),
+    ("ingestions", |r| r.ingestions.map(|n| n as f64)),
+];
+
+/// A number for CSV: the shortest text that parses back to the same f64, in exponent form for
+/// SI-small and large magnitudes (1e-13 J, 3e-16 m³) so columns stay readable.
+fn csv_num(x: f64) -> String {
+    crate::engine::num(x)
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
+}
+
+fn clusters(result: &Value) -> String {
+    result
+        .pointer("/ejecta/cluster_sizes")
+        .and_then(Value::as_object)
+        .map(|m| m.iter().map(|(k, v)| format!("{k}:{v}")).collect::<Vec<_>>().join(";"))
+        .unwrap_or_default()
+}
+
+/// `sweep results`.
+pub async fn results(args: ResultsArgs) -> anyhow::Result<u8> {
+    let (store, sweep) = open(&args.db).await?;
+    let rows = store.rows(sweep.id).await?;
+    match args.format {
+        Format::Csv => {
+            let mut head = vec![
+                "job", "sweep", "np", "v_m_s", "shift_x_m", "shift_y_m", "seed", "impact_index", "spectrum", "steps",
+                "dt_s", "state", "attempts", "failures",
+            ];
+            head.extend(OBSERVABLES.iter().map(|c| c.0));
+            head.extend(["cluster_sizes", "ejecta_energies", "engine_version", "last_error"]);
+            let mut out = head.join(",") + "\n";
+            for r in &rows {
+                let result: Value =
+                    r.result_json.as_deref().and_then(|t| serde_json::from_str(t).ok()).unwrap_or(Value::Null);
+                let mut f: Vec<String> = vec![
+                    r.hash.clone(),
+                    csv_field(&sweep.name),
+                    r.np.to_string(),
+                    csv_num(r.v_m_s),
+                    csv_num(r.shift_x_m),
+                    csv_num(r.shift_y_m),
+                    r.seed.to_string(),
+                    r.impact_index.to_string(),
+                    r.spectrum.to_string(),
+                    r.steps.to_string(),
+                    csv_num(r.dt_s),
+                    r.state.clone(),
+                    r.attempt.to_string(),
+                    r.failures.to_string(),
+                ];
+                f.extend(OBSERVABLES.iter().map(|c| c.1(r).map(csv_num).unwrap_or_default()));
+                f.push(csv_field(&clusters(&result)));
+                f.push(orchestrator::ingest::ejecta_energies(&result).len().to_string());
+                f.push(csv_field(r.engine_version.as_deref().unwrap_or("")));
+                f.push(csv_field(r.last_error.as_deref().unwrap_or("")));
+                out += &(f.join(",") + "\n");
+            }
+            emit(&out);
+        }
+        Format::Json => {
+            let v: Vec<Value> = rows
+                .iter()
+                .map(|r| {
+                    let mut obs = serde_json::Map::new();
+                    for (name, get) in OBSERVABLES {
+                        obs.insert(name.into(), get(r).map_or(Value::Null, Value::from));
+                    }
+                    json!({
+                        "job": r.hash, "sweep": sweep.name, "np": r.np, "v_m_s": r.v_m_s,
+                        "shift_m": [r.shift_x_m, r.shift_y_m], "seed": r.seed, "impact_index": r.impact_index,
+                        "spectrum": r.spectrum, "steps": r.steps, "dt_s": r.dt_s, "state": r.state,
+                        "attempts": r.attempt, "failures": r.failures, "last_error": r.last_error,
+                        "observables": obs,
+                        "result": r.result_json.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()),
+                    })
+                })
+                .collect();
+            emit(&format!("{}\n", serde_json::to_string_pretty(&v)?));
+        }
+    }
+    store.close().await;
+    Ok(0)
+}
+
+/// Fits (not stored) and figures of a sweep into `dir`.
+pub async fn plot_into(store: &Store, sweep_id: i64, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let spec = stored_spec(store, sweep_id).await?;
+    let fs = spec.as_ref().map(|s| s.fit.clone()).unwrap_or_default();
+    let rows = store.rows(sweep_id).await?;
+    let runs = runs_from_rows(&rows);
+    let (fits, spectra) = compute_fits(&runs, fs.np_split, fs.bootstrap, fs.seed);
+    // Ω from the targets' measured filling factor, else the study's.
+    let mut fills: Vec<f64> = rows.iter().filter_map(|r| r.target_filling_factor).filter(|f| *f > 0.0).collect();
+    fills.sort_by(|a, b| a.total_cmp(b));
+    let filling = fills.get(fills.len() / 2).copied().or(spec.map(|s| s.target.filling)).unwrap_or(0.36);
+    Ok(orchestrator::plot::plot_all(dir, &runs, &fits, &spectra, fs.np_split, filling)?)
+}
+
+/// `sweep plot`.
+pub async fn plot(args: PlotArgs) -> anyhow::Result<u8> {
+    let (store, sweep) = open(&args.db).await?;
+    let files = plot_into(&store, sweep.id, &args.out).await?;
+    for f in &files {
+        emit(&format!("{}\n", f.display()));
+    }
+    store.close().await;
+    Ok(0)
+}
+
+/// `sweep plan`.
+pub async fn plan(args: PlanArgs) -> anyhow::Result<u8> {
+    let spec = Spec::load(&args.spec)?;
+    let compat = match args.compat {
+        Some(c) => c,
+        None => engine::probe(&config::impact_bin(args.impact_bin.as_deref())?).await?.compat_version,
+    };
+    let target = TargetParams::from_spec(&spec.target);
+    let jobs: Vec<Value> = spec
+        .impacts()
+        .iter()
+        .map(|imp| {
+            let p = JobParams::from_impact(&spec, imp);
+            json!({
+                "job": p.hash(compat), "np": p.np, "v_m_s": p.v_m_s, "shift_m": [p.shift_x_m, p.shift_y_m],
+                "seed": p.seed, "impact_index": imp.index, "spectrum": imp.spectrum, "steps": p.steps, "dt_s": p.dt_s,
+            })
+        })
+        .collect();
+    if args.json {
+        let v = json!({
+            "name": spec.name, "compat_version": compat, "cells": spec.cells.len(),
+            "target": {"hash": target.hash(compat), "side_m": target.side_m, "height_m": target.height_m,
+                       "filling": target.filling, "seed": target.seed},
+            "jobs": jobs,
+        });
+        emit(&format!("{}\n", serde_json::to_string_pretty(&v)?));
+    } else {
+        let mut out = format!(
+            "{}: {} cells, {} jobs, {} steps of {:e} s, target {} (compat {compat})\n",
+            spec.name,
+            spec.cells.len(),
+            jobs.len(),
+            spec.run.steps,
+            spec.run.dt_s,
+            &target.hash(compat)[..16]
+        );
+        for (imp, j) in spec.impacts().iter().zip(&jobs) {
+            let _ = writeln!(
+                out,
+                "  {}  np={:<4} v={:<6} impact {}{}",
+                &j["job"].as_str().unwrap_or("")[..16],
+                imp.np,
+                imp.v_m_s,
+                imp.index,
+                if imp.spectrum { "  (spectrum)" } else { "" }
+            );
+        }
+        emit(&out);
+    }
+    Ok(0)
+}

@@ -1,0 +1,621 @@
+//! `sweep run`: register the grid, recover what an earlier run left behind, build the target,
+//! run the jobs through a backend, ingest their results, then fit and plot.
+//!
+//! Resume after any crash rests on three facts: (1) a job is done only once its result is in the
+//! database, in the same transaction that marks it done; (2) each run directory says by itself
+//! how its last attempt ended (`exit.json`, `result.json`, checkpoints); (3) at start-up, jobs
+//! still `running` under an orchestrator that is gone are settled from those files — processes
+//! of the old run still alive are first asked to checkpoint and stop — and then either ingested,
+//! or put back to pending to continue from their checkpoint.
+
+use crate::backend::local::LocalBackend;
+use crate::backend::{AnyBackend, Backend, Event, Task};
+use crate::commands;
+use crate::config::RunConfig;
+use crate::engine::{self, Engine};
+use crate::progress::{Progress, human};
+use anyhow::Context;
+use orchestrator::identity::{JobParams, TargetParams, parse_target_json};
+use orchestrator::ingest::parse_result;
+use orchestrator::procs;
+use orchestrator::rundir::{self, ExitClass, ExitRecord, RunDir, TaskFile, TaskKind};
+use orchestrator::store::{NewJob, Outcome, Owner, RunningJob, Store};
+use orchestrator::now_ms;
+use sha2::{Digest, Sha256};
+use std::collections::{BTreeMap, HashMap, VecDeque};
+use std::io::{Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use tokio::signal::unix::{Signal, SignalKind, signal};
+
+/// Exit status of an interrupted `sweep run` (as the engine's: resumable).
+pub const EXIT_INTERRUPTED: u8 = 75;
+
+/// How long a claim of another host's orchestrator counts as alive without a heartbeat.
+const FOREIGN_LEASE_MS: i64 = 10 * 60 * 1000;
+
+/// Interruptions by an outside signal tolerated per job before they count as failures.
+const MAX_OUTSIDE_INTERRUPTS: u32 = 5;
+
+struct Signals {
+    int: Signal,
+    term: Signal,
+}
+
+impl Signals {
+    fn new() -> anyhow::Result<Signals> {
+        Ok(Signals {
+            int: signal(SignalKind::interrupt()).context("SIGINT handler")?,
+            term: signal(SignalKind::terminate()).context("SIGTERM handler")?,
+        })
+    }
+    async fn recv(&mut self) {
+        tokio::select! {
+            _ = self.int.recv() => {}
+            _ = self.term.recv() => {}
+        }
+    }
+}
+
+/// A task in flight.
+struct Flight {
+    attempt: i64,
+    failures: i64,
+    max_attempts: i64,
+    params: Option<JobParams>,
+    /// Canonical JSON of a target being built (to build it again).
+    target_json: Option<String>,
+    label: String,
+    started: Instant,
+}
+
+struct Runner {
+    cfg: RunConfig,
+    store: Store,
+    engine: Engine,
+    owner: Owner,
+    sweep_id: i64,
+    backend: AnyBackend,
+    progress: Progress,
+    signals: Signals,
+    heartbeat: tokio::time::Interval,
+    stopping: bool,
+    flights: HashMap<String, Flight>,
+    outside_interrupts: HashMap<String, u32>,
+    target_attempts: HashMap<String, i64>,
+}
+
+fn label(p: &JobParams) -> String {
+    format!(
+        "np={} v={} m/s at ({}, {}) µm seed {}",
+        p.np,
+        p.v_m_s,
+        (p.shift_x_m * 1e6 * 1000.0).round() / 1000.0,
+        (p.shift_y_m * 1e6 * 1000.0).round() / 1000.0,
+        p.seed
+    )
+}
+
+/// The last non-empty line of a log file (its last 4 KiB), for error messages.
+fn last_line(path: &Path) -> Option<String> {
+    let mut f = std::fs::File::open(path).ok()?;
+    let len = f.metadata().ok()?.len();
+    f.seek(SeekFrom::Start(len.saturating_sub(4096))).ok()?;
+    let mut buf = Vec::new();
+    f.read_to_end(&mut buf).ok()?;
+    let text = String::from_utf8_lossy(&buf);
+    let line = text.lines().rev().map(str::trim).find(|l| !l.is_empty() && !l.starts_with("== sweep worker"))?;
+    Some(line.chars().take(300).collect())
+}
+
+/// The first directory of `dir`'s ancestry that does not exist yet (to undo its creation).
+fn first_missing(dir: &Path) -> Option<PathBuf> {
+    let mut missing = None;
+    let mut cur = Some(dir);
+    while let Some(d) = cur {
+        if d.exists() {
+            break;
+        }
+        missing = Some(d.to_path_buf());
+        cur = d.parent();
+    }
+    missing
+}
+
+/// Runs a study to completion (or until interrupted); returns the exit status.
+pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
+    let engine = engine::probe(&cfg.impact_bin).await?;
+    let compat = engine.compat_version;
+    let spec = &cfg.spec;
+
+    // Identities of the whole grid, before anything is written.
+    let target = TargetParams::from_spec(&spec.target);
+    let target_hash = target.hash(compat);
+    let target_json = target.canonical_json(compat);
+    let jobs: Vec<NewJob> = spec
+        .impacts()
+        .iter()
+        .enumerate()
+        .map(|(i, imp)| {
+            let p = JobParams::from_impact(spec, imp);
+            NewJob {
+                hash: p.hash(compat),
+                params_json: p.canonical_json(compat),
+                params: p,
+                target_hash: target_hash.clone(),
+                target_json: target_json.clone(),
+                position: i as i64,
+                impact_index: imp.index,
+                spectrum: imp.spectrum,
+                max_attempts: spec.run.max_attempts,
+            }
+        })
+        .collect();
+
+    // The database first: if it is not ours, nothing else gets created.
+    let created = first_missing(&cfg.results_dir);
+    std::fs::create_dir_all(&cfg.results_dir).with_context(|| format!("cannot create {}", cfg.results_dir.display()))?;
+    let store = match Store::create(&cfg.db_path).await {
+        Ok(s) => s,
+        Err(e) => {
+            if let Some(d) = created {
+                let _ = std::fs::remove_dir_all(d);
+            }
+            return Err(e.into());
+        }
+    };
+    for d in [cfg.runs_dir(), cfg.targets_dir()] {
+        std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
+    }
+    let spec_sha: String = Sha256::digest(spec.source_text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
+    let sweep_id = store
+        .upsert_sweep(
+            &spec.name,
+            &spec.source_path.display().to_string(),
+            &spec_sha,
+            &spec.source_text,
+            compat,
+            &engine.engine_version,
+        )
+        .await?;
+    store.register_jobs(sweep_id, &jobs).await?;
+    if cfg.retry_failed {
+        let n = store.reset_failed(sweep_id).await?;
+        if n > 0 {
+            eprintln!("sweep: {n} failed jobs get a fresh retry budget");
+        }
+    }
+
+    let status = store.status(sweep_id).await?;
+    let sweep_exe = std::env::current_exe().context("cannot locate the sweep executable")?;
+    let mut heartbeat = tokio::time::interval(Duration::from_secs(5));
+    heartbeat.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut r = Runner {
+        backend: AnyBackend::Local(LocalBackend::new(sweep_exe, cfg.workers)),
+        progress: Progress::new(status.total as u64, status.done as u64, status.failed as u64),
+        cfg,
+        store,
+        engine,
+        owner: Owner::this_process(),
+        sweep_id,
+        signals: Signals::new()?,
+        heartbeat,
+        stopping: false,
+        flights: HashMap::new(),
+        outside_interrupts: HashMap::new(),
+        target_attempts: HashMap::new(),
+    };
+    r.progress.note(&format!(
+        "{}: {} jobs ({} done, {} failed) · {} workers × {} threads · database {}",
+        r.cfg.spec.name,
+        status.total,
+        status.done,
+        status.failed,
+        r.cfg.workers,
+        r.cfg.threads_per_job,
+        r.cfg.db_path.display()
+    ));
+    r.recover().await?;
+    r.build_targets().await?;
+    if !r.stopping {
+        r.run_jobs().await?;
+    }
+    r.progress.finish();
+    r.finish().await
+}
+
+impl Runner {
+    fn run_dir(&self, hash: &str) -> RunDir {
+        RunDir::new(self.cfg.runs_dir().join(hash))
+    }
+
+    fn target_path(&self, hash: &str) -> PathBuf {
+        self.cfg.targets_dir().join(format!("{hash}.dump"))
+    }
+
+    /// Waits for the next task to end while keeping the claims alive and handling signals.
+    async fn wait_event(&mut self) -> anyhow::Result<Option<Event>> {
+        loop {
+            if self.backend.in_flight() == 0 {
+                return Ok(None);
+            }
+            tokio::select! {
+                ev = self.backend.next_event() => return Ok(ev),
+                _ = self.signals.recv() => {
+                    if self.stopping {
+                        self.progress.note("second interrupt: killing the workers");
+                        self.backend.kill_all();
+                    } else {
+                        self.stopping = true;
+                        self.progress.note(&format!(
+                            "interrupted: asking {} workers to checkpoint and stop (interrupt again to kill them)",
+                            self.backend.in_flight()
+                        ));
+                        self.backend.interrupt_all();
+                    }
+                }
+                _ = self.heartbeat.tick() => {
+                    self.store.heartbeat(&self.owner).await?;
+                    self.progress.set_running(self.backend.in_flight());
+                }
+            }
+        }
+    }
+
+    /// Whether the orchestrator holding a claim is still alive.
+    fn owner_alive(&self, rj: &RunningJob) -> bool {
+        let same_host = rj.owner_host.as_deref() == Some(self.owner.host.as_str());
+        if same_host {
+            rj.owner_pid
+                .and_then(|p| u32::try_from(p).ok())
+                .is_some_and(|p| p != self.owner.pid && procs::alive(p, Some("sweep")))
+        } else {
+            rj.heartbeat_ms.is_some_and(|t| now_ms() - t < FOREIGN_LEASE_MS)
+        }
+    }
+
+    /// Settles jobs left `running` by an orchestrator that is gone.
+    async fn recover(&mut self) -> anyhow::Result<()> {
+        let running = self.store.running_jobs().await?;
+        let mut recovered = 0;
+        for rj in running {
+            if self.owner_alive(&rj) {
+                self.progress.note(&format!(
+                    "job {} is being run by another orchestrator ({}); leaving it",
+                    &rj.hash[..12],
+                    rj.owner.as_deref().unwrap_or("?")
+                ));
+                continue;
+            }
+            recovered += 1;
+            let params = rj.params()?;
+            let dir = self.run_dir(&rj.hash);
+            self.backend.stop_stale(&dir).await;
+            match dir.exit_record(rj.attempt as u32) {
+                Some(rec) => {
+                    self.settle_job(&rj.hash, &params, rj.attempt, rj.failures, rj.max_attempts, &rec, Duration::ZERO, true)
+                        .await?;
+                }
+                None => {
+                    if !self.try_adopt(&rj.hash, &params, rj.attempt).await? {
+                        let why = "lost: its orchestrator and worker ended without an exit record";
+                        self.store.finish_attempt(&rj.hash, rj.attempt, None, Outcome::Lost, Some(why)).await?;
+                        self.store.requeue_job(&rj.hash, false, Some(why)).await?;
+                    }
+                }
+            }
+        }
+        if recovered > 0 {
+            self.progress.note(&format!("recovered {recovered} jobs left running by an earlier sweep run"));
+        }
+        Ok(())
+    }
+
+    /// Ingests a complete `result.json` already in the run directory, without running.
+    async fn try_adopt(&mut self, hash: &str, params: &JobParams, attempt: i64) -> anyhow::Result<bool> {
+        let dir = self.run_dir(hash);
+        let Ok(text) = std::fs::read_to_string(dir.result()) else { return Ok(false) };
+        let Ok((obs, _)) = parse_result(&text, params) else { return Ok(false) };
+        self.store.begin_attempt(hash, attempt, &self.owner, self.backend.name(), false).await?;
+        self.store.complete_job(hash, attempt, Outcome::Adopted, None, &obs, &text).await?;
+        self.progress.job_done(&label(params), Duration::ZERO, true);
+        Ok(true)
+    }
+
+    /// Builds the targets the unfinished jobs need, each once, into the cache.
+    async fn build_targets(&mut self) -> anyhow::Result<()> {
+        let needed = self.store.needed_targets(self.sweep_id).await?;
+        let mut queue: VecDeque<(String, String)> =
+            needed.into_iter().filter(|(h, _)| !self.target_path(h).is_file()).collect();
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let threads = (cores / queue.len().clamp(1, self.cfg.workers)).max(self.cfg.threads_per_job as usize);
+        loop {
+            while !self.stopping && self.backend.in_flight() < self.backend.capacity() {
+                let Some((hash, json)) = queue.pop_front() else { break };
+                self.start_target(&hash, &json, threads).await?;
+            }
+            self.backend.flush().await?;
+            let Some(ev) = self.wait_event().await? else { break };
+            if let Some(retry) = self.settle_target(ev).await? {
+                queue.push_back(retry);
+            }
+        }
+        Ok(())
+    }
+
+    async fn start_target(&mut self, hash: &str, json: &str, threads: usize) -> anyhow::Result<()> {
+        let (_, params) = parse_target_json(json).context("stored target parameters")?;
+        let dir = RunDir::new(self.cfg.targets_dir().join(format!("{hash}.build")));
+        std::fs::create_dir_all(&dir.dir)?;
+        // A build left running by a killed orchestrator would write the same partial file.
+        self.backend.stop_stale(&dir).await;
+        let partial = self.cfg.targets_dir().join(format!("{hash}.partial.dump"));
+        let _ = std::fs::remove_file(&partial);
+        let attempt = {
+            let a = self.target_attempts.entry(hash.to_string()).or_insert(0);
+            *a += 1;
+            *a
+        };
+        let task = TaskFile {
+            kind: TaskKind::Target,
+            key: hash.to_string(),
+            attempt: attempt as u32,
+            argv: self.engine.target_argv(&params, &partial),
+            env: BTreeMap::from([("RAYON_NUM_THREADS".to_string(), threads.to_string())]),
+            resume: false,
+            created_ms: now_ms(),
+        };
+        dir.clear_attempt_files()?;
+        rundir::write_json_atomic(&dir.task(), &task)?;
+        self.progress.note(&format!(
+            "building target {} (side {} m, height {} m, filling {}, seed {})",
+            &hash[..12],
+            params.side_m,
+            params.height_m,
+            params.filling,
+            params.seed
+        ));
+        self.backend.launch(Task { key: hash.to_string(), dir, attempt: attempt as u32 }).await?;
+        self.flights.insert(
+            hash.to_string(),
+            Flight {
+                attempt,
+                failures: attempt - 1,
+                max_attempts: i64::from(self.cfg.spec.run.max_attempts),
+                params: None,
+                target_json: Some(json.to_string()),
+                label: format!("target {}", &hash[..12]),
+                started: Instant::now(),
+            },
+        );
+        Ok(())
+    }
+
+    /// Handles the end of a target build; returns the target if it should be built again.
+    async fn settle_target(&mut self, ev: Event) -> anyhow::Result<Option<(String, String)>> {
+        let Some(flight) = self.flights.remove(&ev.key) else { return Ok(None) };
+        let hash = ev.key;
+        let dir = RunDir::new(self.cfg.targets_dir().join(format!("{hash}.build")));
+        let partial = self.cfg.targets_dir().join(format!("{hash}.partial.dump"));
+        let why = match ev.record.class() {
+            ExitClass::Success if partial.is_file() => {
+                std::fs::rename(&partial, self.target_path(&hash))?;
+                let stdout = std::fs::read_to_string(dir.dir.join(rundir::STDOUT_FILE)).unwrap_or_default();
+                let info = stdout
+                    .lines()
+                    .rev()
+                    .find_map(|l| serde_json::from_str::<serde_json::Value>(l.trim()).ok().filter(|v| v.is_object()))
+                    .unwrap_or(serde_json::Value::Null);
+                self.store.target_built(&hash, &info.to_string()).await?;
+                let grains = info.get("grains").map(|g| g.to_string()).unwrap_or_else(|| "?".into());
+                self.progress.note(&format!(
+                    "target {} ready: {grains} grains, in {}",
+                    &hash[..12],
+                    human(flight.started.elapsed())
+                ));
+                return Ok(None);
+            }
+            ExitClass::Success => "exit 0 but no target file was written".to_string(),
+            ExitClass::Interrupted if self.stopping => return Ok(None),
+            _ => {
+                let mut w = ev.record.describe();
+                if let Some(l) = last_line(&dir.dir.join(rundir::STDERR_FILE)) {
+                    w = format!("{w}: {l}");
+                }
+                w
+            }
+        };
+        let fatal = ev.record.class() == ExitClass::BadInput || flight.attempt >= flight.max_attempts;
+        if fatal || self.stopping {
+            if fatal {
+                let msg = format!("{} failed ({why})", flight.label);
+                let n = self.store.fail_target_jobs(self.sweep_id, &hash, &msg).await?;
+                self.progress.add_failed(n);
+                self.progress.note(&format!("FAILED {msg}; {n} jobs cannot run"));
+            }
+            Ok(None)
+        } else {
+            self.progress.note(&format!("{} failed ({why}); retrying", flight.label));
+            Ok(flight.target_json.map(|json| (hash, json)))
+        }
+    }
+
+    /// Claims and runs jobs until none is pending and none is in flight.
+    async fn run_jobs(&mut self) -> anyhow::Result<()> {
+        loop {
+            while !self.stopping && self.backend.in_flight() < self.backend.capacity() {
+                let Some(job) = self.store.claim_next(self.sweep_id, &self.owner).await? else { break };
+                let params = job.params()?;
+                if self.try_adopt(&job.hash, &params, job.attempt).await? {
+                    continue;
+                }
+                let target = self.target_path(&job.target_hash);
+                if !target.is_file() {
+                    let why = format!("target {} is not built", &job.target_hash[..12]);
+                    self.store.begin_attempt(&job.hash, job.attempt, &self.owner, self.backend.name(), false).await?;
+                    self.store.finish_attempt(&job.hash, job.attempt, None, Outcome::Fatal, Some(&why)).await?;
+                    self.store.fail_job(&job.hash, false, &why).await?;
+                    self.progress.job_failed(&label(&params), &why);
+                    continue;
+                }
+                if let Err(e) = self.start_job(&job.hash, params, job.attempt, job.failures, job.max_attempts, &target).await {
+                    self.store.requeue_job(&job.hash, false, Some(&format!("{e:#}"))).await?;
+                    return Err(e);
+                }
+            }
+            self.backend.flush().await?;
+            self.progress.set_running(self.backend.in_flight());
+            let Some(ev) = self.wait_event().await? else { break };
+            self.progress.set_running(self.backend.in_flight());
+            let Some(flight) = self.flights.remove(&ev.key) else { continue };
+            let params = flight.params.clone().expect("job flights carry parameters");
+            let wall = flight.started.elapsed();
+            self.settle_job(&ev.key, &params, flight.attempt, flight.failures, flight.max_attempts, &ev.record, wall, false)
+                .await?;
+            self.progress.set_running(self.backend.in_flight());
+        }
+        Ok(())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    async fn start_job(
+        &mut self,
+        hash: &str,
+        params: JobParams,
+        attempt: i64,
+        failures: i64,
+        max_attempts: i64,
+        target: &Path,
+    ) -> anyhow::Result<()> {
+        let dir = self.run_dir(hash);
+        std::fs::create_dir_all(&dir.dir).with_context(|| format!("cannot create {}", dir.dir.display()))?;
+        let resume = rundir::has_checkpoint(&dir.dir);
+        let threads = self.cfg.threads_per_job;
+        let task = TaskFile {
+            kind: TaskKind::Run,
+            key: hash.to_string(),
+            attempt: attempt as u32,
+            argv: self.engine.run_argv(&params, &self.cfg.spec.run, threads, target, &dir.dir, resume),
+            env: BTreeMap::from([("RAYON_NUM_THREADS".to_string(), threads.to_string())]),
+            resume,
+            created_ms: now_ms(),
+        };
+        dir.clear_attempt_files()?;
+        rundir::write_json_atomic(&dir.task(), &task)?;
+        self.store.begin_attempt(hash, attempt, &self.owner, self.backend.name(), resume).await?;
+        self.backend.launch(Task { key: hash.to_string(), dir, attempt: attempt as u32 }).await?;
+        self.flights.insert(
+            hash.to_string(),
+            Flight {
+                attempt,
+                failures,
+                max_attempts,
+                label: label(&params),
+                params: Some(params),
+                target_json: None,
+                started: Instant::now(),
+            },
+        );
+        Ok(())
+    }
+
+    /// Decides what an ended attempt means for its job and records it.
+    #[allow(clippy::too_many_arguments)]
+    async fn settle_job(
+        &mut self,
+        hash: &str,
+        params: &JobParams,
+        attempt: i64,
+        failures: i64,
+        max_attempts: i64,
+        rec: &ExitRecord,
+        wall: Duration,
+        recovering: bool,
+    ) -> anyhow::Result<()> {
+        let dir = self.run_dir(hash);
+        let name = label(params);
+        let engine_said = || last_line(&dir.dir.join(rundir::STDERR_FILE));
+        let mut class = rec.class();
+        let mut why = rec.describe();
+        if class == ExitClass::Success {
+            let ingested = std::fs::read_to_string(dir.result())
+                .map_err(|e| format!("exit 0 but no readable result.json ({e})"))
+                .and_then(|text| parse_result(&text, params).map(|(o, _)| (o, text)).map_err(|e| format!("exit 0 but {e}")));
+            match ingested {
+                Ok((obs, text)) => {
+                    self.store.complete_job(hash, attempt, Outcome::Done, rec.exit_code, &obs, &text).await?;
+                    self.progress.job_done(&name, wall, false);
+                    return Ok(());
+                }
+                Err(e) => {
+                    class = ExitClass::Retryable;
+                    why = e;
+                }
+            }
+        } else if let Some(l) = engine_said() {
+            why = format!("{why}: {l}");
+        }
+        if class == ExitClass::Interrupted {
+            let n = self.outside_interrupts.entry(hash.to_string()).or_insert(0);
+            if !(self.stopping || recovering) {
+                *n += 1;
+            }
+            if *n <= MAX_OUTSIDE_INTERRUPTS {
+                self.store.finish_attempt(hash, attempt, rec.exit_code, Outcome::Interrupted, Some(&why)).await?;
+                self.store.requeue_job(hash, false, None).await?;
+                return Ok(());
+            }
+            class = ExitClass::Retryable;
+            why = format!("interrupted {n} times by outside signals");
+        }
+        let exhausted = failures + 1 >= max_attempts;
+        if class == ExitClass::BadInput || exhausted {
+            let msg = if class == ExitClass::BadInput {
+                format!("engine rejected its input ({why})")
+            } else {
+                format!("gave up after {} failed attempts ({why})", failures + 1)
+            };
+            self.store.finish_attempt(hash, attempt, rec.exit_code, Outcome::Fatal, Some(&why)).await?;
+            self.store.fail_job(hash, true, &msg).await?;
+            self.progress.job_failed(&name, &msg);
+        } else {
+            self.store.finish_attempt(hash, attempt, rec.exit_code, Outcome::Retryable, Some(&why)).await?;
+            self.store.requeue_job(hash, true, Some(&why)).await?;
+            self.progress.note(&format!(
+                "{name}: attempt {attempt} failed ({why}); retrying ({} of {max_attempts} failures used)",
+                failures + 1
+            ));
+        }
+        Ok(())
+    }
+
+    /// Summary, fits and plots; the exit status.
+    async fn finish(self) -> anyhow::Result<u8> {
+        let status = self.store.status(self.sweep_id).await?;
+        let name = &self.cfg.spec.name;
+        if self.stopping {
+            eprintln!(
+                "sweep: interrupted with {} of {} jobs done; run `sweep run {}` again to resume",
+                status.done,
+                status.total,
+                self.cfg.spec.source_path.display()
+            );
+            self.store.close().await;
+            return Ok(EXIT_INTERRUPTED);
+        }
+        eprintln!(
+            "sweep: {name}: {} of {} jobs done, {} failed, {} pending, {} running elsewhere ({} attempts)",
+            status.done, status.total, status.failed, status.pending, status.running, status.attempts
+        );
+        if status.done > 0 && self.cfg.fit {
+            let (fits, spectra) = commands::fit_and_store(&self.store, self.sweep_id, None, None).await?;
+            commands::emit(&commands::fit_table(&fits, &spectra, true));
+            if let Some(dir) = &self.cfg.plots_dir {
+                let files = commands::plot_into(&self.store, self.sweep_id, dir).await?;
+                commands::emit(&format!("plots: {} ({} files)\n", dir.display(), files.len()));
+            }
+        }
+        self.store.close().await;
+        Ok(if status.failed > 0 { 1 } else { 0 })
+    }
+}

@@ -1,0 +1,460 @@
+//! Study definitions: TOML files in `sweeps/` → a validated grid of impacts.
+//!
+//! A study is one target (built once and cached), a grid of projectile sizes N_p × speeds v, and a
+//! number of impacts per cell, impact k hitting the surface at `grid.shifts_m[k]` from the centre
+//! (the paper's shifted impact points, §2.2) with seed `run.seed + k`. `[[cells]]` tables raise the
+//! number of impacts of sub-grids (error-estimate cells, the Fig. 10 energy-spectrum cells).
+//!
+//! Parsing is two-stage, as in ripgrep: `Raw*` structs mirror the file (serde,
+//! `deny_unknown_fields`), then [`Spec::from_toml`] checks every value and builds [`Spec`]. Any
+//! problem is one [`InputError::Spec`] line naming the key and the value.
+//!
+//! ```toml
+//! name = "demo"
+//! [target]
+//! side_m = 30e-6        # periodic box side (m); height_m defaults to it
+//! filling = 0.36
+//! seed = 1
+//! [run]
+//! dt_s = 5e-11
+//! steps = 100000        # or duration_s = 5e-6 (exactly one of the two)
+//! checkpoint_every = 10000
+//! [grid]
+//! v_m_s = [10, 25, 50, 100]
+//! np = [5, 10, 20, 50]
+//! [[cells]]
+//! np = [20]
+//! v_m_s = [50]
+//! impacts = 3
+//! spectrum = true
+//! ```
+
+use crate::error::InputError;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// The validated study.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Spec {
+    /// Study name: the default database is `results/<name>.sqlite`.
+    pub name: String,
+    /// Free text.
+    pub description: String,
+    /// The file it was read from.
+    pub source_path: PathBuf,
+    /// The file's text, stored in the database with the sweep.
+    pub source_text: String,
+    /// The target every impact hits.
+    pub target: TargetSpec,
+    /// Settings shared by every `impact run`.
+    pub run: RunSpec,
+    /// Fit settings.
+    pub fit: FitSpec,
+    /// Impact-point offsets (x, y) from the box centre (m); impact k of a cell uses entry k.
+    pub shifts_m: Vec<[f64; 2]>,
+    /// The grid, in file order: for each v (outer), each N_p (inner).
+    pub cells: Vec<Cell>,
+}
+
+/// The target: `impact target --side --height --filling --seed`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetSpec {
+    /// Box side (m), periodic in x and y.
+    pub side_m: f64,
+    /// Box height (m).
+    pub height_m: f64,
+    /// Filling factor (volume fraction of grains).
+    pub filling: f64,
+    /// Seed of the target construction.
+    pub seed: u64,
+    /// Extra arguments for `impact target`, verbatim (part of the target identity).
+    pub extra_args: Vec<String>,
+}
+
+/// Settings of `impact run` shared by the whole grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpec {
+    /// Time step (s).
+    pub dt_s: f64,
+    /// Number of steps (from `steps`, or `duration_s / dt_s` rounded).
+    pub steps: u64,
+    /// Checkpoint interval (steps); not part of the job identity.
+    pub checkpoint_every: u64,
+    /// Base seed: impact k of a cell runs with `seed + k`.
+    pub seed: u64,
+    /// Extra arguments for `impact run`, verbatim (part of the job identity).
+    pub extra_args: Vec<String>,
+    /// Engine threads per job (`RAYON_NUM_THREADS`); the default worker count is cores / this.
+    pub threads_per_job: u32,
+    /// If set, also pass the thread count to the engine with this flag (e.g. `--threads`).
+    pub threads_flag: Option<String>,
+    /// Attempts per job before it is marked failed (exit status 1 of the engine is retried).
+    pub max_attempts: u32,
+}
+
+/// Settings of `sweep fit`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FitSpec {
+    /// Regime boundary: "np<split" and "np>=split" (the paper's 100).
+    pub np_split: u32,
+    /// Bootstrap replicates for the 95 % intervals.
+    pub bootstrap: u32,
+    /// Seed of the bootstrap.
+    pub seed: u64,
+}
+
+impl Default for FitSpec {
+    fn default() -> Self {
+        FitSpec { np_split: 100, bootstrap: 1000, seed: 2017 }
+    }
+}
+
+/// One (N_p, v) cell of the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cell {
+    /// Projectile size (grains).
+    pub np: u32,
+    /// Impact speed (m/s).
+    pub v_m_s: f64,
+    /// Number of impacts (shifted impact points).
+    pub impacts: u32,
+    /// Whether the cell's ejecta energies are pooled into an energy spectrum (Fig. 10).
+    pub spectrum: bool,
+}
+
+/// One impact of the grid, before it gets its identity.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Impact {
+    /// Index into [`Spec::cells`].
+    pub cell: usize,
+    /// Index of the impact within its cell (0 = centre).
+    pub index: u32,
+    /// Projectile size (grains).
+    pub np: u32,
+    /// Impact speed (m/s).
+    pub v_m_s: f64,
+    /// Impact-point offset from the box centre (m).
+    pub shift_m: [f64; 2],
+    /// Seed of this impact.
+    pub seed: u64,
+    /// Whether the cell is an energy-spectrum cell.
+    pub spectrum: bool,
+}
+
+impl Spec {
+    /// Reads and validates a study file.
+    pub fn load(path: &Path) -> Result<Spec, InputError> {
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::Spec {
+            path: path.display().to_string(),
+            message: format!("cannot read the study file: {e}"),
+        })?;
+        Spec::from_toml(path, &text)
+    }
+
+    /// Parses and validates a study from its text; `path` is used in messages only.
+    pub fn from_toml(path: &Path, text: &str) -> Result<Spec, InputError> {
+        let err = |message: String| InputError::Spec { path: path.display().to_string(), message };
+        let raw: RawSpec = toml::from_str(text).map_err(|e| err(toml_error_line(text, &e)))?;
+        validate(raw, path, text).map_err(err)
+    }
+
+    /// Every impact of the grid, in grid order (cells in file order, impacts by index).
+    pub fn impacts(&self) -> Vec<Impact> {
+        let mut out = Vec::new();
+        for (ci, c) in self.cells.iter().enumerate() {
+            for k in 0..c.impacts {
+                out.push(Impact {
+                    cell: ci,
+                    index: k,
+                    np: c.np,
+                    v_m_s: c.v_m_s,
+                    shift_m: self.shifts_m[k as usize],
+                    seed: self.run.seed + u64::from(k),
+                    spectrum: c.spectrum,
+                });
+            }
+        }
+        out
+    }
+}
+
+/// One line from a TOML error: "line L, column C: message".
+fn toml_error_line(text: &str, e: &toml::de::Error) -> String {
+    let msg = e.message().replace('\n', " ");
+    match e.span() {
+        Some(span) => {
+            let before = &text[..span.start.min(text.len())];
+            let line = before.matches('\n').count() + 1;
+            let col = before.rfind('\n').map_or(before.len(), |i| before.len() - i - 1) + 1;
+            format!("line {line}, column {col}: {}", msg.trim())
+        }
+        None => msg.trim().to_string(),
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpec {
+    name: String,
+    #[serde(default)]
+    description: String,
+    target: RawTarget,
+    run: RawRun,
+    grid: RawGrid,
+    #[serde(default)]
+    cells: Vec<RawCells>,
+    #[serde(default)]
+    fit: RawFit,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTarget {
+    side_m: f64,
+    height_m: Option<f64>,
+    filling: f64,
+    #[serde(default = "one")]
+    seed: u64,
+    #[serde(default)]
+    extra_args: Vec<String>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRun {
+    dt_s: f64,
+    steps: Option<u64>,
+    duration_s: Option<f64>,
+    checkpoint_every: Option<u64>,
+    #[serde(default = "one")]
+    seed: u64,
+    #[serde(default)]
+    extra_args: Vec<String>,
+    #[serde(default = "one_u32")]
+    threads_per_job: u32,
+    threads_flag: Option<String>,
+    #[serde(default = "three")]
+    max_attempts: u32,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawGrid {
+    v_m_s: Vec<f64>,
+    np: Vec<u32>,
+    #[serde(default = "one_u32")]
+    impacts: u32,
+    shifts_m: Option<Vec<[f64; 2]>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCells {
+    np: Option<Vec<u32>>,
+    v_m_s: Option<Vec<f64>>,
+    impacts: Option<u32>,
+    #[serde(default)]
+    spectrum: bool,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFit {
+    np_split: Option<u32>,
+    bootstrap: Option<u32>,
+    seed: Option<u64>,
+}
+
+fn one() -> u64 {
+    1
+}
+fn one_u32() -> u32 {
+    1
+}
+fn three() -> u32 {
+    3
+}
+
+/// `key = value: must be …` for a float that must be finite and > 0.
+fn positive(key: &str, x: f64, unit: &str) -> Result<f64, String> {
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(format!("{key} = {x}: must be a finite number > 0 ({unit})"))
+    }
+}
+
+fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
+    let name_ok = !raw.name.is_empty()
+        && raw.name.len() <= 64
+        && raw.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
+        && !raw.name.starts_with('.');
+    if !name_ok {
+        return Err(format!(
+            "name = {:?}: must be 1–64 characters of letters, digits, '_', '-', '.' (it names the database file)",
+            raw.name
+        ));
+    }
+
+    // Target.
+    let t = raw.target;
+    let side_m = positive("target.side_m", t.side_m, "m")?;
+    let height_m = positive("target.height_m", t.height_m.unwrap_or(side_m), "m")?;
+    if !(t.filling.is_finite() && t.filling > 0.0 && t.filling < 0.74) {
+        return Err(format!(
+            "target.filling = {}: filling factor must be in (0, 0.74) (0.74 is the densest sphere packing)",
+            t.filling
+        ));
+    }
+    let target = TargetSpec { side_m, height_m, filling: t.filling, seed: t.seed, extra_args: t.extra_args };
+
+    // Run.
+    let r = raw.run;
+    let dt_s = positive("run.dt_s", r.dt_s, "s")?;
+    let steps = match (r.steps, r.duration_s) {
+        (Some(_), Some(_)) => return Err("run: give either steps or duration_s, not both".into()),
+        (None, None) => return Err("run: give the run length as steps or duration_s".into()),
+        (Some(0), None) => return Err("run.steps = 0: must be ≥ 1".into()),
+        (Some(n), None) => n,
+        (None, Some(d)) => {
+            let d = positive("run.duration_s", d, "s")?;
+            let n = (d / dt_s).round();
+            if n < 1.0 {
+                return Err(format!("run.duration_s = {d}: shorter than one time step dt_s = {dt_s}"));
+            }
+            n as u64
+        }
+    };
+    let checkpoint_every = r.checkpoint_every.unwrap_or((steps / 20).max(1));
+    if checkpoint_every == 0 {
+        return Err("run.checkpoint_every = 0: must be ≥ 1 step".into());
+    }
+    if r.threads_per_job == 0 {
+        return Err("run.threads_per_job = 0: must be ≥ 1".into());
+    }
+    if r.max_attempts == 0 {
+        return Err("run.max_attempts = 0: must be ≥ 1".into());
+    }
+    if let Some(f) = &r.threads_flag {
+        if !f.starts_with('-') {
+            return Err(format!("run.threads_flag = {f:?}: must be an option such as \"--threads\""));
+        }
+    }
+    let run = RunSpec {
+        dt_s,
+        steps,
+        checkpoint_every,
+        seed: r.seed,
+        extra_args: r.extra_args,
+        threads_per_job: r.threads_per_job,
+        threads_flag: r.threads_flag,
+        max_attempts: r.max_attempts,
+    };
+
+    // Grid.
+    let g = raw.grid;
+    if g.v_m_s.is_empty() {
+        return Err("grid.v_m_s = []: give at least one speed".into());
+    }
+    if g.np.is_empty() {
+        return Err("grid.np = []: give at least one projectile size".into());
+    }
+    for (i, &v) in g.v_m_s.iter().enumerate() {
+        positive(&format!("grid.v_m_s[{i}]"), v, "m/s")?;
+        if g.v_m_s[..i].contains(&v) {
+            return Err(format!("grid.v_m_s[{i}] = {v}: listed twice"));
+        }
+    }
+    for (i, &np) in g.np.iter().enumerate() {
+        if np < 1 {
+            return Err(format!("grid.np[{i}] = {np}: a projectile has at least 1 grain"));
+        }
+        if g.np[..i].contains(&np) {
+            return Err(format!("grid.np[{i}] = {np}: listed twice"));
+        }
+    }
+    let shifts_m = g.shifts_m.unwrap_or_else(|| vec![[0.0, 0.0]]);
+    if shifts_m.is_empty() {
+        return Err("grid.shifts_m = []: give at least one impact point, e.g. [[0.0, 0.0]]".into());
+    }
+    for (i, s) in shifts_m.iter().enumerate() {
+        for (j, &x) in s.iter().enumerate() {
+            if !x.is_finite() || x.abs() >= side_m / 2.0 {
+                return Err(format!(
+                    "grid.shifts_m[{i}][{j}] = {x}: must be finite and smaller in size than half the box side ({} m)",
+                    side_m / 2.0
+                ));
+            }
+        }
+    }
+    let check_impacts = |key: &str, n: u32| -> Result<u32, String> {
+        if n == 0 {
+            Err(format!("{key} = 0: a cell has at least 1 impact"))
+        } else if n as usize > shifts_m.len() {
+            Err(format!("{key} = {n}: more impacts than impact points in grid.shifts_m ({})", shifts_m.len()))
+        } else {
+            Ok(n)
+        }
+    };
+    let base_impacts = check_impacts("grid.impacts", g.impacts)?;
+    let mut cells = Vec::new();
+    for &v in &g.v_m_s {
+        for &np in &g.np {
+            cells.push(Cell { np, v_m_s: v, impacts: base_impacts, spectrum: false });
+        }
+    }
+    for (k, c) in raw.cells.iter().enumerate() {
+        if let Some(list) = &c.np {
+            for (i, np) in list.iter().enumerate() {
+                if !g.np.contains(np) {
+                    return Err(format!("cells[{k}].np[{i}] = {np}: not in grid.np"));
+                }
+            }
+        }
+        if let Some(list) = &c.v_m_s {
+            for (i, v) in list.iter().enumerate() {
+                if !g.v_m_s.contains(v) {
+                    return Err(format!("cells[{k}].v_m_s[{i}] = {v}: not in grid.v_m_s"));
+                }
+            }
+        }
+        let impacts = c.impacts.map(|n| check_impacts(&format!("cells[{k}].impacts"), n)).transpose()?;
+        for cell in cells.iter_mut() {
+            let np_hit = c.np.as_ref().is_none_or(|l| l.contains(&cell.np));
+            let v_hit = c.v_m_s.as_ref().is_none_or(|l| l.contains(&cell.v_m_s));
+            if np_hit && v_hit {
+                // Overlapping tables: the larger number of impacts wins, spectrum flags add up.
+                if let Some(n) = impacts {
+                    cell.impacts = cell.impacts.max(n);
+                }
+                cell.spectrum |= c.spectrum;
+            }
+        }
+    }
+
+    // Fit.
+    let d = FitSpec::default();
+    let fit = FitSpec {
+        np_split: raw.fit.np_split.unwrap_or(d.np_split),
+        bootstrap: raw.fit.bootstrap.unwrap_or(d.bootstrap),
+        seed: raw.fit.seed.unwrap_or(d.seed),
+    };
+    if fit.np_split < 2 {
+        return Err(format!("fit.np_split = {}: must be ≥ 2", fit.np_split));
+    }
+    if fit.bootstrap < 100 {
+        return Err(format!("fit.bootstrap = {}: use at least 100 replicates for a 95 % interval", fit.bootstrap));
+    }
+
+    Ok(Spec {
+        name: raw.name,
+        description: raw.description,
+        source_path: path.to_path_buf(),
+        source_text: text.to_string(),
+        target,
+        run,
+        fit,
+        shifts_m,
+        cells,
+    })
+}

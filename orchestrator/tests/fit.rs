@@ -1,0 +1,222 @@
+//! Fits on synthetic data with known exponents and noise: estimates within 0.02 of the truth,
+//! 95 % bootstrap intervals that cover it (and do so at about the nominal rate), the joint form
+//! in both regimes, the spectrum's U, and deterministic output.
+
+use orchestrator::fit::{Run, compute_fits, fit_joint, fit_single, fit_spectrum_u, ols1, ols2};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr_free::normal;
+
+/// A standard normal without another dependency (Box–Muller).
+mod rand_distr_free {
+    use rand::Rng;
+    pub fn normal(rng: &mut impl Rng) -> f64 {
+        let u1: f64 = rng.random::<f64>().max(1e-300);
+        let u2: f64 = rng.random();
+        (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+const VS: [f64; 8] = [5.0, 10.0, 25.0, 50.0, 75.0, 100.0, 150.0, 200.0];
+const NPS: [u32; 11] = [1, 5, 10, 20, 30, 50, 100, 150, 200, 300, 500];
+
+/// The paper's laws (Eqs. 8, 10, 11): V ∝ v^α N_p^(2/3) with α = 1 → 4/3 across N_p = 100,
+/// d ∝ v^α′ N_p^(1/3) with α′ = 1/3 → 4/9, Y ∝ v N_p^(1/3); per-run lognormal noise `sigma` and a
+/// per-cell offset `cell_sigma` (cells scatter about the law, as real ones do).
+fn synthetic(seed: u64, impacts: usize, sigma: f64, cell_sigma: f64) -> Vec<Run> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut runs = Vec::new();
+    for &v in &VS {
+        for &np in &NPS {
+            let n = f64::from(np);
+            let large = np >= 100;
+            let cell = [cell_sigma * normal(&mut rng), cell_sigma * normal(&mut rng), cell_sigma * normal(&mut rng)];
+            for _ in 0..impacts {
+                let e = |k: usize, rng: &mut ChaCha8Rng| (cell[k] + sigma * normal(rng)).exp();
+                let volume = 1e-17 * v.powf(if large { 4.0 / 3.0 } else { 1.0 }) * n.powf(2.0 / 3.0) * e(0, &mut rng);
+                let depth = 1e-6 * v.powf(if large { 4.0 / 9.0 } else { 1.0 / 3.0 }) * n.cbrt() * e(1, &mut rng);
+                let radius = (3.0 * volume / (2.0 * std::f64::consts::PI * depth)).sqrt();
+                runs.push(Run {
+                    np,
+                    v_m_s: v,
+                    energy_j: 0.5 * n * 3.68e-15 * v * v,
+                    volume_m3: volume,
+                    depth_m: depth,
+                    radius_m: radius,
+                    aspect_ratio: depth / radius,
+                    ejecta_yield: 0.5 * v * n.cbrt() * e(2, &mut rng),
+                    spectrum: false,
+                    energies_j: vec![],
+                    mean_origin_depth_m: None,
+                });
+            }
+        }
+    }
+    runs
+}
+
+fn row<'a>(rows: &'a [orchestrator::store::FitRow], q: &str, against: &str, regime: &str) -> &'a orchestrator::store::FitRow {
+    rows.iter()
+        .find(|r| r.quantity == q && r.against == against && r.regime == regime)
+        .unwrap_or_else(|| panic!("no fit {q} {against} {regime}"))
+}
+
+#[test]
+fn exact_data_gives_exact_exponents() {
+    let x: Vec<f64> = (1..20).map(|i| f64::from(i).ln()).collect();
+    let y: Vec<f64> = x.iter().map(|l| 0.3 + 0.75 * l).collect();
+    let (a, b, r2) = ols1(&x, &y).unwrap();
+    assert!((a - 0.3).abs() < 1e-12 && (b - 0.75).abs() < 1e-12 && (r2 - 1.0).abs() < 1e-12);
+    let x1: Vec<f64> = (0..30).map(|i| f64::from(i % 6)).collect();
+    let x2: Vec<f64> = (0..30).map(|i| f64::from(i / 6)).collect();
+    let y: Vec<f64> = x1.iter().zip(&x2).map(|(p, q)| -2.0 + 1.25 * p + 0.5 * q).collect();
+    let (a, b1, b2, _) = ols2(&x1, &x2, &y).unwrap();
+    assert!((a + 2.0).abs() < 1e-10 && (b1 - 1.25).abs() < 1e-10 && (b2 - 0.5).abs() < 1e-10);
+    // Degenerate designs are refused, not answered with nonsense.
+    assert!(ols1(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]).is_none());
+    assert!(ols2(&x1, &x1, &y).is_none());
+}
+
+#[test]
+fn the_papers_exponents_are_recovered_with_covering_intervals() {
+    let runs = synthetic(7, 3, 0.05, 0.02);
+    let (rows, _) = compute_fits(&runs, 100, 1000, 2017);
+    let truth = [
+        ("volume", "v", "joint np<100", 1.0),
+        ("volume", "np", "joint np<100", 2.0 / 3.0),
+        ("volume", "v", "joint np>=100", 4.0 / 3.0),
+        ("volume", "np", "joint np>=100", 2.0 / 3.0),
+        ("depth", "v", "joint np<100", 1.0 / 3.0),
+        ("depth", "v", "joint np>=100", 4.0 / 9.0),
+        ("depth", "np", "joint np<100", 1.0 / 3.0),
+        ("depth", "np", "joint np>=100", 1.0 / 3.0),
+        ("yield", "v", "joint", 1.0),
+        ("yield", "np", "joint", 1.0 / 3.0),
+        // Single laws in a balanced grid recover the same exponents.
+        ("volume", "v", "np<100", 1.0),
+        ("volume", "v", "np>=100", 4.0 / 3.0),
+        ("yield", "v", "all", 1.0),
+        ("yield", "np", "all", 1.0 / 3.0),
+        ("volume", "v", "np=50", 1.0),
+        ("volume", "v", "np=300", 4.0 / 3.0),
+    ];
+    for (q, against, regime, k) in truth {
+        let f = row(&rows, q, against, regime);
+        let (lo, hi) = (f.ci_lo.unwrap(), f.ci_hi.unwrap());
+        assert!((f.exponent - k).abs() < 0.02, "{q} vs {against} ({regime}): {} not within 0.02 of {k}", f.exponent);
+        assert!(lo <= k && k <= hi, "{q} vs {against} ({regime}): [{lo}, {hi}] does not cover {k}");
+        // Pooled single laws carry the scatter of the other variable; joint and per-series fits
+        // must be tight.
+        if regime.starts_with("joint") || regime.starts_with("np=") {
+            assert!(hi - lo < 0.1, "{q} vs {against} ({regime}): interval [{lo}, {hi}] uselessly wide");
+        }
+    }
+    // V ∝ E^ν: ν = α/2 for fixed N_p, so the pooled energy law lies between; per regime it is
+    // sublinear as the paper finds (ν < 1), and the ν = 1 law is excluded by the interval.
+    let e_small = row(&rows, "volume", "energy", "np<100");
+    assert!(e_small.ci_hi.unwrap() < 1.0 && e_small.exponent > 0.3);
+    // Every fit has its points counted: 8 × 6 cells below N_p = 100, 3 impacts each.
+    assert_eq!(row(&rows, "volume", "v", "joint np<100").points, 8 * 6 * 3);
+    assert_eq!(row(&rows, "volume", "v", "joint np<100").cells, 8 * 6);
+    // Joint fits are two rows sharing one prefactor.
+    assert_eq!(row(&rows, "yield", "v", "joint").prefactor, row(&rows, "yield", "np", "joint").prefactor);
+    assert!((row(&rows, "yield", "v", "joint").prefactor / 0.5 - 1.0).abs() < 0.1);
+}
+
+#[test]
+fn intervals_cover_the_truth_at_about_the_nominal_rate() {
+    // 60 independent synthetic studies (N_p < 100 only): the 95 % interval of α must cover the
+    // true α in most of them, and not be so wide that it always does.
+    let mut covered = 0;
+    let mut widths = Vec::new();
+    let trials = 60;
+    for seed in 0..trials {
+        let runs: Vec<Run> = synthetic(1000 + seed, 3, 0.08, 0.04).into_iter().filter(|r| r.np < 100).collect();
+        let mut cells: Vec<Vec<(f64, f64, f64)>> = Vec::new();
+        for r in &runs {
+            match cells.iter_mut().find(|c| c[0].0 == r.v_m_s && c[0].1 == f64::from(r.np)) {
+                Some(c) => c.push((r.v_m_s, f64::from(r.np), r.volume_m3)),
+                None => cells.push(vec![(r.v_m_s, f64::from(r.np), r.volume_m3)]),
+            }
+        }
+        let f = fit_joint(&cells, 400, seed).unwrap();
+        let (lo, hi) = f.ci95_1.unwrap();
+        covered += usize::from(lo <= 1.0 && 1.0 <= hi);
+        widths.push(hi - lo);
+    }
+    let rate = covered as f64 / trials as f64;
+    assert!(rate >= 0.85, "coverage {rate} far below the nominal 0.95");
+    let mean_width = widths.iter().sum::<f64>() / widths.len() as f64;
+    assert!(mean_width < 0.1, "intervals too wide ({mean_width})");
+}
+
+#[test]
+fn a_single_power_law_with_noise() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    // V = c·E^(1/2) over four decades, 30 cells × 3 impacts, 10 % noise.
+    let cells: Vec<Vec<(f64, f64)>> = (0..30)
+        .map(|i| {
+            let e = 1e-12 * 10f64.powf(f64::from(i) * 4.0 / 29.0);
+            (0..3).map(|_| (e, 2e-10 * e.sqrt() * (0.1 * normal(&mut rng)).exp())).collect()
+        })
+        .collect();
+    let f = fit_single(&cells, 1000, 11).unwrap();
+    assert!((f.exponent - 0.5).abs() < 0.02, "{}", f.exponent);
+    let (lo, hi) = f.ci95.unwrap();
+    assert!(lo <= 0.5 && 0.5 <= hi, "[{lo}, {hi}]");
+    assert!((f.prefactor / 2e-10).ln().abs() < 0.5);
+    assert_eq!((f.points, f.cells), (90, 30));
+}
+
+#[test]
+fn fits_are_deterministic_and_skip_non_positive_values() {
+    let mut runs = synthetic(5, 2, 0.05, 0.0);
+    runs[0].ejecta_yield = 0.0;
+    runs[1].ejecta_yield = 0.0;
+    let (a, _) = compute_fits(&runs, 100, 300, 9);
+    let (b, _) = compute_fits(&runs, 100, 300, 9);
+    assert_eq!(a, b);
+    let y = row(&a, "yield", "v", "all");
+    assert_eq!((y.points, y.excluded), (runs.len() as i64 - 2, 2));
+    // Another seed moves the interval, not the estimate.
+    let (c, _) = compute_fits(&runs, 100, 300, 10);
+    let yc = row(&c, "yield", "v", "all");
+    assert_eq!(yc.exponent, y.exponent);
+    assert_ne!(yc.ci_lo, y.ci_lo);
+}
+
+#[test]
+fn the_spectrum_fit_recovers_u() {
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    let u = 2.0e-15;
+    // Inverse CDF of p(E) = 2U·E/(E+U)³: F(E) = (E/(E+U))².
+    let energies: Vec<f64> = (0..20_000)
+        .map(|_| {
+            let s = rng.random::<f64>().sqrt();
+            u * s / (1.0 - s)
+        })
+        .collect();
+    let fit = fit_spectrum_u(&energies).unwrap();
+    assert!((fit / u - 1.0).abs() < 0.03, "U = {fit:e}");
+    // Pooled over the impacts of a flagged cell, with an interval around the truth.
+    let runs: Vec<Run> = (0..4)
+        .map(|k| Run {
+            np: 50,
+            v_m_s: 25.0,
+            energy_j: 1.0,
+            volume_m3: 1.0,
+            depth_m: 1.0,
+            radius_m: 1.0,
+            aspect_ratio: 1.0,
+            ejecta_yield: 1.0,
+            spectrum: true,
+            energies_j: energies[k * 500..(k + 1) * 500].to_vec(),
+            mean_origin_depth_m: None,
+        })
+        .collect();
+    let (_, spectra) = compute_fits(&runs, 100, 400, 1);
+    assert_eq!(spectra.len(), 1);
+    let s = &spectra[0];
+    assert_eq!((s.np, s.ejecta, s.impacts), (50, 2000, 4));
+    assert!(s.u_ci95_j[0].unwrap() <= u && u <= s.u_ci95_j[1].unwrap(), "{s:?}");
+}

@@ -1,0 +1,143 @@
+//! Study files: the shipped ones parse to the expected grids; bad files give one-line errors that
+//! name the offending key and value.
+
+use orchestrator::InputError;
+use orchestrator::spec::Spec;
+use std::path::{Path, PathBuf};
+
+fn sweeps_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("sweeps")
+}
+
+#[test]
+fn paper_toml_is_the_papers_grid() {
+    let spec = Spec::load(&sweeps_dir().join("paper.toml")).expect("paper.toml parses");
+    assert_eq!(spec.name, "paper");
+    assert_eq!(spec.cells.len(), 8 * 11);
+    let vs: Vec<f64> = spec.cells.iter().map(|c| c.v_m_s).collect();
+    for v in [5.0, 10.0, 25.0, 50.0, 75.0, 100.0, 150.0, 200.0] {
+        assert_eq!(vs.iter().filter(|x| **x == v).count(), 11, "v = {v}");
+    }
+    for np in [1, 5, 10, 20, 30, 50, 100, 150, 200, 300, 500] {
+        assert_eq!(spec.cells.iter().filter(|c| c.np == np).count(), 8, "np = {np}");
+    }
+    assert_eq!(spec.target.side_m, 70.7e-6);
+    assert_eq!(spec.target.height_m, 70.7e-6);
+    assert_eq!(spec.target.filling, 0.36);
+    assert_eq!(spec.run.steps, 400_000);
+    assert_eq!(spec.run.dt_s, 5e-11);
+    let cell = |np: u32, v: f64| spec.cells.iter().find(|c| c.np == np && c.v_m_s == v).unwrap().clone();
+    // Fig. 10 cells: five impacts, pooled spectra; error-estimate cells: three.
+    for (np, v) in [(50, 25.0), (50, 150.0), (150, 25.0)] {
+        assert_eq!(cell(np, v).impacts, 5);
+        assert!(cell(np, v).spectrum);
+    }
+    assert_eq!(cell(10, 100.0).impacts, 3);
+    assert!(!cell(10, 100.0).spectrum);
+    assert_eq!(cell(500, 200.0).impacts, 1);
+    // 88 cells, 9 error cells with 3 impacts (2 of which are also spectrum cells → 5), and the
+    // spectrum cell (150, 25) with 5: 88 + 7·2 + 2·4 + 4 = 114.
+    let impacts = spec.impacts();
+    assert_eq!(impacts.len(), 114);
+    // Impact k of a cell: shift k and seed + k.
+    let k4: Vec<_> = impacts.iter().filter(|i| i.np == 50 && i.v_m_s == 150.0).collect();
+    assert_eq!(k4.len(), 5);
+    assert_eq!(k4[4].shift_m, [0.0, -3e-6]);
+    assert_eq!(k4[4].seed, spec.run.seed + 4);
+    assert_eq!(spec.fit.np_split, 100);
+}
+
+#[test]
+fn demo_and_smoke_are_small() {
+    let demo = Spec::load(&sweeps_dir().join("demo.toml")).expect("demo.toml parses");
+    assert_eq!(demo.cells.len(), 16);
+    assert_eq!(demo.impacts().len(), 18);
+    assert!(demo.target.side_m <= 30e-6);
+    assert!(demo.cells.iter().any(|c| c.spectrum));
+    let smoke = Spec::load(&sweeps_dir().join("smoke.toml")).expect("smoke.toml parses");
+    assert_eq!(smoke.impacts().len(), 9);
+    // Three distinct values of each variable: every single and joint law can be fitted.
+    assert!(smoke.cells.iter().map(|c| c.v_m_s.to_bits()).collect::<std::collections::BTreeSet<_>>().len() >= 3);
+    assert!(smoke.cells.iter().map(|c| c.np).collect::<std::collections::BTreeSet<_>>().len() >= 3);
+    // Far cheaper than the demo: (grains ∝ side³) × steps.
+    let cost = |s: &Spec| s.impacts().len() as f64 * s.run.steps as f64 * s.target.side_m.powi(3);
+    assert!(cost(&smoke) * 4.0 < cost(&demo));
+}
+
+const GOOD: &str = r#"
+name = "t"
+[target]
+side_m = 20e-6
+filling = 0.36
+[run]
+dt_s = 5e-11
+steps = 1000
+[grid]
+v_m_s = [10, 20, 40]
+np = [1, 2, 4]
+shifts_m = [[0.0, 0.0], [1e-6, 0.0]]
+"#;
+
+#[test]
+fn a_minimal_file_gets_the_defaults() {
+    let s = Spec::from_toml(Path::new("t.toml"), GOOD).unwrap();
+    assert_eq!(s.target.height_m, 20e-6, "height defaults to the side");
+    assert_eq!(s.target.seed, 1);
+    assert_eq!(s.run.checkpoint_every, 50, "steps / 20");
+    assert_eq!(s.run.max_attempts, 3);
+    assert_eq!(s.run.threads_per_job, 1);
+    assert_eq!(s.fit.bootstrap, 1000);
+    assert_eq!(s.impacts().len(), 9);
+    let d = Spec::from_toml(Path::new("t.toml"), &GOOD.replace("steps = 1000", "duration_s = 2e-6")).unwrap();
+    assert_eq!(d.run.steps, 40_000, "duration / dt");
+}
+
+/// `GOOD` with one substitution, and the text the one-line error must contain.
+fn bad_cases() -> Vec<(&'static str, String, &'static str)> {
+    let sub = |from: &str, to: &str| {
+        assert!(GOOD.contains(from), "{from}");
+        GOOD.replace(from, to)
+    };
+    vec![
+        ("unknown top-level key", format!("{GOOD}colour = 3\n"), "unknown field `colour`"),
+        ("unknown key in [run]", sub("steps = 1000", "steps = 1000\ndt = 1e-10"), "unknown field `dt`"),
+        ("unknown section", format!("{GOOD}[plots]\nx = 1\n"), "unknown field `plots`"),
+        ("negative speed", sub("[10, 20, 40]", "[10, -5, 40]"), "grid.v_m_s[1] = -5: must be a finite number > 0 (m/s)"),
+        ("zero speed", sub("[10, 20, 40]", "[0, 20, 40]"), "grid.v_m_s[0] = 0: must be a finite number > 0"),
+        ("NaN speed", sub("[10, 20, 40]", "[10, nan, 40]"), "grid.v_m_s[1] = NaN"),
+        ("empty projectile", sub("np = [1, 2, 4]", "np = [0, 2, 4]"), "grid.np[0] = 0: a projectile has at least 1 grain"),
+        ("negative projectile", sub("np = [1, 2, 4]", "np = [1, -2, 4]"), "invalid value: integer `-2`"),
+        ("negative duration", sub("steps = 1000", "duration_s = -2e-6"), "run.duration_s = -0.000002: must be a finite number > 0 (s)"),
+        ("NaN time step", sub("dt_s = 5e-11", "dt_s = nan"), "run.dt_s = NaN: must be a finite number > 0 (s)"),
+        ("infinite side", sub("side_m = 20e-6", "side_m = inf"), "target.side_m = inf"),
+        ("both lengths", sub("steps = 1000", "steps = 1000\nduration_s = 1e-6"), "either steps or duration_s, not both"),
+        ("no length", sub("steps = 1000", ""), "give the run length as steps or duration_s"),
+        ("filling too high", sub("filling = 0.36", "filling = 1.2"), "target.filling = 1.2: filling factor must be in (0, 0.74)"),
+        ("duplicate speed", sub("[10, 20, 40]", "[10, 20, 10]"), "grid.v_m_s[2] = 10: listed twice"),
+        ("too many impacts", format!("{GOOD}[[cells]]\nimpacts = 3\n"), "cells[0].impacts = 3: more impacts than impact points"),
+        ("cell outside grid", format!("{GOOD}[[cells]]\nnp = [7]\nimpacts = 2\n"), "cells[0].np[0] = 7: not in grid.np"),
+        ("shift outside box", sub("[1e-6, 0.0]", "[1e-5, 0.0]"), "grid.shifts_m[1][0] = 0.00001"),
+        ("wrong type", sub("[10, 20, 40]", "\"fast\""), "invalid type: string \"fast\""),
+        ("malformed TOML", sub("name = \"t\"", "name = "), "line 2, column 8"),
+        ("bad name", sub("name = \"t\"", "name = \"a/b\""), "name = \"a/b\""),
+        ("zero checkpoint interval", sub("steps = 1000", "steps = 1000\ncheckpoint_every = 0"), "run.checkpoint_every = 0"),
+    ]
+}
+
+#[test]
+fn each_kind_of_bad_file_gives_its_one_line_error() {
+    for (what, text, expected) in bad_cases() {
+        let err = Spec::from_toml(Path::new("bad.toml"), &text).expect_err(what);
+        let msg = err.to_string();
+        assert!(matches!(err, InputError::Spec { .. }), "{what}");
+        assert!(!msg.contains('\n'), "{what}: not one line: {msg:?}");
+        assert!(msg.starts_with("bad.toml: "), "{what}: names the file: {msg}");
+        assert!(msg.contains(expected), "{what}: expected {expected:?} in {msg:?}");
+    }
+}
+
+#[test]
+fn a_missing_file_is_bad_input() {
+    let err = Spec::load(Path::new("/nonexistent/study.toml")).unwrap_err();
+    assert!(err.to_string().contains("/nonexistent/study.toml: cannot read the study file"), "{err}");
+}

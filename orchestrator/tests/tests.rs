@@ -1,0 +1,20 @@
+//! Integration tests of the orchestrator: one binary (one link) including every topic module.
+//!
+//! - `spec`: study files parse to the expected grids; each kind of bad file gives its one-line
+//!   error.
+//! - `identity`: job identities are stable (golden value) and sensitive to every parameter.
+//! - `store`: atomic claims under concurrent claimers, idempotent ingestion, jobs shared by
+//!   sweeps, refusal of databases that are not ours.
+//! - `fit`: known exponents recovered within 0.02 with covering 95 % intervals, the coverage
+//!   rate, the spectrum's U.
+//! - `cli`: the `sweep` binary with the fake engine — bad input leaves nothing behind, retries
+//!   within the budget, SIGKILL part-way then resume gives every job exactly once, reuse of done
+//!   jobs across sweeps and databases, the outputs of status/results/fit/plot.
+
+mod util;
+
+mod cli;
+mod fit;
+mod identity;
+mod spec;
+mod store;
