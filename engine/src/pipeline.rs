@@ -207,7 +207,7 @@ impl Simulation {
             let mut scratch = std::mem::take(&mut self.pair_energy);
             scratch.resize(self.pairs.len(), PairEnergy::default());
             self.row_pass::<true>(history_dt_s, &mut scratch);
-            let step = EnergyLedger::of_step(&scratch, history_dt_s);
+            let step = EnergyLedger::of_step(&scratch);
             if let Some(ledger) = self.ledger.as_mut() {
                 ledger.add(&step);
             }
@@ -420,15 +420,15 @@ impl EnergyLedger {
         self.stiffness_work_j += o.stiffness_work_j;
     }
 
-    /// One step's contribution: damping power × Δt plus the per-step energies, summed in fixed
+    /// One step's contribution: the per-pair energies, summed in fixed
     /// chunks (parallel) and then in order.
-    fn of_step(per_pair: &[PairEnergy], dt_s: f64) -> EnergyLedger {
+    fn of_step(per_pair: &[PairEnergy]) -> EnergyLedger {
         let partial: Vec<EnergyLedger> = per_pair
             .par_chunks(LEDGER_CHUNK)
             .map(|chunk| {
                 let mut l = EnergyLedger::default();
                 for e in chunk {
-                    l.damping_j += e.damping_power_w * dt_s;
+                    l.damping_j += e.damping_work_j;
                     l.sliding_yield_j += e.yield_dissipation_j[0];
                     l.rolling_yield_j += e.yield_dissipation_j[1];
                     l.twisting_yield_j += e.yield_dissipation_j[2];

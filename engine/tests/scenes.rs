@@ -260,3 +260,31 @@ fn dumps_open_in_ovito() {
         assert_eq!(v["cell_periodic"], serde_json::json!([true, true, false]), "{line}");
     }
 }
+
+/// The energy budget of an impact closes: E_mech(end) + (damping + yield + break losses −
+/// stiffness work) − E_mech(start), relative to the impact energy E_tot. Measured for N_p = 10 at
+/// 50 m/s into the 25 µm target over 0.25 µs: −1.35e-3 at 50 ps, −4.3e-4 at 25 ps (this test's
+/// projectile); −1.4e-3, −3.1e-4, −1.0e-4 at 50, 25, 12.5 ps through `impact run` (another
+/// projectile seed): close to second order. Tested: below 3e-3 at 50 ps and at least 3×
+/// smaller at 25 ps.
+#[test]
+fn impact_energy_budget_closes_at_second_order() {
+    let m = Material::silica();
+    let closure = |dt: f64| -> f64 {
+        let t = target25();
+        let mut grains = t.grains.clone();
+        let shape = cut_projectile(&m, 10, 0.36, 5).unwrap();
+        launch(&mut grains, &t.domain, &m, &shape, &ProjectileSpec { grains: 10, speed_m_s: 50.0, shift_m: [0.0, 0.0], seed: 5 }).unwrap();
+        let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains, StepSettings { dt_s: dt, ..StepSettings::default() }).unwrap();
+        let e0 = sim.energy().total_j();
+        sim.track_energy();
+        sim.run((0.25e-6 / dt).round() as u64);
+        let ledger = sim.ledger.unwrap();
+        assert!(ledger.damping_j > 0.0 && ledger.sliding_yield_j > 0.0 && ledger.rolling_yield_j > 0.0);
+        (sim.energy().total_j() + ledger.lost_j() - e0) / engine::scenes::projectile::impact_energy_j(10, 50.0, &m)
+    };
+    let (c50, c25) = (closure(5e-11), closure(2.5e-11));
+    eprintln!("budget closure: {c50:.3e} at 50 ps, {c25:.3e} at 25 ps");
+    assert!(c50.abs() <= 3e-3, "closure {c50} at 50 ps");
+    assert!(c25.abs() * 3.0 <= c50.abs(), "closure {c50} → {c25}: below second order");
+}

@@ -17,12 +17,15 @@ pub struct ContactHistory {
     /// twisting stiffnesses follow a(δ) while the springs are held, so the energy budget needs
     /// the previous a to account for the work of that change.
     pub contact_radius_m: f64,
+    /// Normal damping force at the last evaluation (N): the energy ledger integrates the damping
+    /// work with the trapezoidal rule that velocity Verlet applies to the force.
+    pub damping_force_n: f64,
 }
 
 impl ContactHistory {
     /// The state of a fresh contact.
     pub const ZERO: ContactHistory =
-        ContactHistory { slide_m: Vec3::new(0.0, 0.0, 0.0), roll_m: Vec3::new(0.0, 0.0, 0.0), twist_rad: 0.0, contact_radius_m: 0.0 };
+        ContactHistory { slide_m: Vec3::new(0.0, 0.0, 0.0), roll_m: Vec3::new(0.0, 0.0, 0.0), twist_rad: 0.0, contact_radius_m: 0.0, damping_force_n: 0.0 };
 
     /// True when all springs are relaxed.
     pub fn springs_relaxed(&self) -> bool {

@@ -124,13 +124,14 @@ pub struct PairEnergy {
     pub normal_potential_j: f64,
     /// Stored tangential spring energy (sliding + rolling + twisting) (J).
     pub spring_potential_j: f64,
-    /// Power dissipated by normal damping, −f_damp·v_n = f_damp δ̇ (W).
-    pub damping_power_w: f64,
+    /// Work dissipated by normal damping in this step (J): ½(f_d,prev + f_d) δ̇ Δt, the
+    /// trapezoidal rule that velocity Verlet applies to the force's work along the drift.
+    pub damping_work_j: f64,
     /// Energy dissipated by yielding in this step: sliding, rolling, twisting (J).
     pub yield_dissipation_j: [f64; 3],
     /// Work done on the springs by the change of their stiffness with a(δ) at fixed spring
-    /// displacement, ½(k(a) − k(a_prev))|s|² for sliding and twisting (J). The model is not
-    /// conservative without it (LAMMPS `mindlin` behaviour, physics.md §3).
+    /// displacement (J). The model is not conservative without it (LAMMPS `mindlin` behaviour,
+    /// physics.md §3). See [`spring_step_energy`] for the discrete forms of both terms.
     pub stiffness_work_j: f64,
     /// Spring energy lost when the contact breaks and its history is erased (J).
     pub break_loss_j: f64,
@@ -208,7 +209,14 @@ impl ContactLaw {
                 return None;
             }
             if TRACK_ENERGY {
-                *energy = PairEnergy { break_loss_j: self.spring_energy_j(history, history.contact_radius_m), ..PairEnergy::default() };
+                // The damping force of the last contact step still does work along this drift.
+                let d = r_ij.norm();
+                let approach = -v_ij.dot(&r_ij) / d;
+                *energy = PairEnergy {
+                    break_loss_j: self.spring_energy_j(history, history.contact_radius_m),
+                    damping_work_j: 0.5 * history.damping_force_n * approach * dt_s,
+                    ..PairEnergy::default()
+                };
             }
             *history = ContactHistory::ZERO;
             // The contact broke during the last drift: correct the adhesive impulse.
@@ -227,30 +235,44 @@ impl ContactLaw {
                 load.force_i += f;
             }
         }
+        // The non-conservative part of f_rep (with the clamp, whatever it removed).
+        let damping_force = repulsion_n - elastic_n;
         if TRACK_ENERGY {
             energy.normal_potential_j =
                 self.normal.energy_j(k.overlap_m, sqrt_overlap) + self.adhesion.energy_j(k.overlap_m);
-            // The non-conservative part of f_rep (with the clamp, whatever it removed) times δ̇.
-            energy.damping_power_w = (repulsion_n - elastic_n) * k.approach_rate_m_s;
+            energy.damping_work_j = 0.5 * (history.damping_force_n + damping_force) * k.approach_rate_m_s * dt_s;
         }
+        history.damping_force_n = damping_force;
         if !self.tangential {
             history.contact_radius_m = a;
             return Some(load);
         }
         // Tangential springs: frame correction, integration, yield (physics.md §3, steps 1–5).
         // Contact radius a = √(R_red δ) ([P §2.2]).
-        if TRACK_ENERGY {
-            let a_prev = history.contact_radius_m;
-            energy.stiffness_work_j = self.sliding.energy_j(&history.slide_m, a) - self.sliding.energy_j(&history.slide_m, a_prev)
-                + self.twisting.energy_j(history.twist_rad, a)
-                - self.twisting.energy_j(history.twist_rad, a_prev);
-        }
+        let a_prev = history.contact_radius_m;
         history.contact_radius_m = a;
         history.slide_m = project_onto_tangent_plane(history.slide_m, &k.n);
         history.roll_m = project_onto_tangent_plane(history.roll_m, &k.n);
+        let (slide_old, roll_old, twist_old) = (history.slide_m, history.roll_m, history.twist_rad);
         let slide = self.sliding.update(&mut history.slide_m, &k.slip_m_s, dt_s, a);
         let roll = self.rolling.update(&mut history.roll_m, &k.rolling_m_s, dt_s);
         let twist = self.twisting.update(&mut history.twist_rad, k.twist_rate_rad_s, dt_s, a);
+        if TRACK_ENERGY {
+            let k_slide = |a: f64| self.sliding.stiffness_per_radius_pa * a;
+            let k_twist = |a: f64| self.twisting.stiffness_per_volume_pa * a * a * a;
+            let k_roll = self.rolling.stiffness_n * self.rolling.inv_reduced_radius_m;
+            let s = spring_step_energy(k_slide(a_prev), k_slide(a), slide_old, slide_old + k.slip_m_s * dt_s, history.slide_m);
+            let r = spring_step_energy(k_roll, k_roll, roll_old, roll_old + k.rolling_m_s * dt_s, history.roll_m);
+            let t = spring_step_energy(
+                k_twist(a_prev),
+                k_twist(a),
+                Vec3::new(twist_old, 0.0, 0.0),
+                Vec3::new(twist_old + k.twist_rate_rad_s * dt_s, 0.0, 0.0),
+                Vec3::new(history.twist_rad, 0.0, 0.0),
+            );
+            energy.stiffness_work_j = s.0 + t.0;
+            energy.yield_dissipation_j = [s.1, r.1, t.1];
+        }
 
         let sliding_torque = -k.n.cross(&slide.load) * k.lever_m;
         let rolling_torque = k.n.cross(&roll.load);
@@ -260,10 +282,29 @@ impl ContactLaw {
         load.torque_j = sliding_torque - rolling_torque - twisting_torque;
         if TRACK_ENERGY {
             energy.spring_potential_j = self.spring_energy_j(history, a);
-            energy.yield_dissipation_j = [slide.yield_dissipation_j, roll.yield_dissipation_j, twist.yield_dissipation_j];
         }
         Some(load)
     }
+}
+
+/// Energy terms of one spring step in the form that makes the discrete budget close: (stiffness
+/// work W, yield dissipation D), in J.
+///
+/// Velocity Verlet moves the grains along the drift with the trapezoidal average of the old
+/// and new spring forces, so the grains gain −½(k₀ s₀ + k₁ s₁)·Δs while the spring goes from
+/// ½k₀|s₀|² to ½k₁|s₁|², where Δs = s_t − s₀ is the kinematic increment and s₁ = λ s_t the spring
+/// after the yield cap (λ ≤ 1). The sum of both changes is exactly
+/// W − D with W = ½(k₁ − k₀) s₀·s_t (the stiffness change) and D = ½k₁(1 − λ) s_t·(s₀ + λ s_t)
+/// (yielding; → ½k(1 − λ²)|s_t|² for small steps). The continuous forms ½Δk|s|² and
+/// ½k(|s_t|² − |s₁|²) differ from these by O(Δt²) per step — a first-order error in the budget.
+/// `k` here is the energy stiffness (for rolling k_r/R_red); scalars ride in the x component.
+#[inline]
+pub fn spring_step_energy(k_old: f64, k_new: f64, s_old: Vec3, s_trial: Vec3, s_new: Vec3) -> (f64, f64) {
+    let work = 0.5 * (k_new - k_old) * s_old.dot(&s_trial);
+    let trial_sq = s_trial.norm_squared();
+    let lambda = if trial_sq > 0.0 { (s_new.norm_squared() / trial_sq).sqrt() } else { 1.0 };
+    let dissipation = if lambda < 1.0 { 0.5 * k_new * (1.0 - lambda) * s_trial.dot(&(s_old + s_trial * lambda)) } else { 0.0 };
+    (work, dissipation)
 }
 
 impl ContactLaw {
@@ -356,7 +397,7 @@ mod tests {
         let l = law();
         let r = Vec3::new(1.2e-6, 0.5e-6, 0.6e-6);
         let r = r * ((2.0 * l.grain_radius_m - 3e-9) / r.norm());
-        let mut h = ContactHistory { slide_m: Vec3::new(1e-9, -2e-9, 0.5e-9), roll_m: Vec3::new(3e-11, 1e-11, 0.0), twist_rad: 1e-3, contact_radius_m: 1e-8 };
+        let mut h = ContactHistory { slide_m: Vec3::new(1e-9, -2e-9, 0.5e-9), roll_m: Vec3::new(3e-11, 1e-11, 0.0), twist_rad: 1e-3, contact_radius_m: 1e-8, damping_force_n: 0.0 };
         let load =
             eval(&l, r, Vec3::new(0.3, -0.1, 0.2), Vec3::new(1e5, 2e5, -1e5), Vec3::new(-3e5, 0.0, 1e5), &mut h).unwrap();
         let x_i = r * 0.5;

@@ -22,7 +22,7 @@ use crate::pipeline::{EnergyLedger, Simulation, StepSettings};
 
 const MAGIC: &[u8; 8] = b"IMPACTCK";
 /// Bump when the payload layout changes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Writes a checkpoint of `sim` to `path` atomically.
 pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions, run_key: &str) -> Result<(), EngineError> {
@@ -55,6 +55,7 @@ pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions,
         w.vec3(&h.roll_m);
         w.f64(h.twist_rad);
         w.f64(h.contact_radius_m);
+        w.f64(h.damping_force_n);
     }
     match &sim.ledger {
         None => w.u8(0),
@@ -134,7 +135,7 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
             let (i, j) = (r.u32()?, r.u32()?);
             let shift = [r.u8()? as i8, r.u8()? as i8];
             pairs.push(Pair { i, j, shift });
-            history.push(ContactHistory { slide_m: r.vec3()?, roll_m: r.vec3()?, twist_rad: r.f64()?, contact_radius_m: r.f64()? });
+            history.push(ContactHistory { slide_m: r.vec3()?, roll_m: r.vec3()?, twist_rad: r.f64()?, contact_radius_m: r.f64()?, damping_force_n: r.f64()? });
         }
         let ledger = match r.u8()? {
             0 => None,
