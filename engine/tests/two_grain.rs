@@ -28,6 +28,22 @@ fn plain_verlet(v: f64, phase: f64) -> engine::scenes::collide::CollisionOutcome
     c.run().unwrap()
 }
 
+/// Largest |COR − 1| over eight contact phases for `material`, asserting that nothing sticks.
+fn worst_elastic_error(material: Material, v: f64, dt: f64, crossing_correction: bool) -> f64 {
+    (0..8)
+        .map(|k| {
+            let mut c = Collision::new(v);
+            c.material = material;
+            c.dt_s = dt;
+            c.contact_phase = k as f64 / 8.0;
+            c.options.adhesion_crossing_correction = crossing_correction;
+            let o = c.run().unwrap();
+            assert!(!o.stuck, "stuck at v = {v}, dt = {dt}");
+            (o.cor - 1.0).abs()
+        })
+        .fold(0.0, f64::max)
+}
+
 /// Plain velocity Verlet at 50 ps, Eq. 2 adhesion, reproduces the LAMMPS-checked 50 ps
 /// reference column within ±0.005 (contact at the start of a step) for every v of the table,
 /// sticking below 0.4 m/s.
@@ -145,19 +161,7 @@ fn sticking_velocity_for_both_presets() {
 fn undamped_collisions_are_elastic_with_the_crossing_correction() {
     let mut m = Material::silica();
     m.dissipation_a_s = 0.0;
-    let worst = |v: f64, dt: f64| -> f64 {
-        (0..8)
-            .map(|k| {
-                let mut c = Collision::new(v);
-                c.material = m;
-                c.dt_s = dt;
-                c.contact_phase = k as f64 / 8.0;
-                let o = c.run().unwrap();
-                assert!(!o.stuck, "stuck at v = {v}, dt = {dt}");
-                (o.cor - 1.0).abs()
-            })
-            .fold(0.0, f64::max)
-    };
+    let worst = |v: f64, dt: f64| worst_elastic_error(m, v, dt, true);
     for v in [0.05, 0.1, 0.5, 1.0, 10.0, 200.0] {
         let (e50, e12) = (worst(v, 5e-11), worst(v, 1.25e-11));
         // Where the adhesion step dominates (slow collisions), the order is ≥ 1.5.
@@ -180,20 +184,10 @@ fn plain_verlet_undamped_collisions_converge_to_elastic_at_first_order() {
     m.dissipation_a_s = 0.0;
     let m_eff = 0.5 * m.grain_mass_kg();
     let worst = |v: f64, dt: f64| -> f64 {
-        (0..8)
-            .map(|k| {
-                let mut c = Collision::new(v);
-                c.material = m;
-                c.dt_s = dt;
-                c.contact_phase = k as f64 / 8.0;
-                c.options.adhesion_crossing_correction = false;
-                let o = c.run().unwrap();
-                assert!(!o.stuck, "A = 0 stuck at v = {v}, dt = {dt}");
-                let bound = 2.0 * m.adhesion_force_n() * dt / (m_eff * v);
-                assert!((o.cor - 1.0).abs() <= bound, "v = {v}, dt = {dt}: |COR−1| = {} > {bound}", (o.cor - 1.0).abs());
-                (o.cor - 1.0).abs()
-            })
-            .fold(0.0, f64::max)
+        let e = worst_elastic_error(m, v, dt, false);
+        let bound = 2.0 * m.adhesion_force_n() * dt / (m_eff * v);
+        assert!(e <= bound, "v = {v}, dt = {dt}: |COR−1| = {e} > {bound}");
+        e
     };
     for v in [0.05, 1.0, 100.0] {
         let _ = worst(v, 5e-11);
@@ -214,17 +208,7 @@ fn pure_hertz_is_elastic_with_second_order_convergence() {
     let mut m = Material::silica();
     m.dissipation_a_s = 0.0;
     m.surface_energy_j_m2 = 0.0;
-    let worst = |v: f64, dt: f64| -> f64 {
-        (0..8)
-            .map(|k| {
-                let mut c = Collision::new(v);
-                c.material = m;
-                c.dt_s = dt;
-                c.contact_phase = k as f64 / 8.0;
-                (c.run().unwrap().cor - 1.0).abs()
-            })
-            .fold(0.0, f64::max)
-    };
+    let worst = |v: f64, dt: f64| worst_elastic_error(m, v, dt, true);
     for v in [0.5, 5.0, 50.0, 200.0] {
         let (coarse, fine) = (worst(v, 5e-11), worst(v, 1.25e-11));
         assert!(coarse <= 2e-4, "v = {v}: |COR−1| = {coarse} at 50 ps");
