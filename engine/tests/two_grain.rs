@@ -4,9 +4,9 @@
 use engine::material::{AdhesionPreset, Material};
 use engine::scenes::collide::Collision;
 
-/// Reads a reference CSV of shared/reference (columns v, then values).
+/// Reads a reference CSV (copied from shared/reference into tests/data/reference).
 fn reference(name: &str) -> Vec<Vec<f64>> {
-    let path = format!("{}/../../shared/reference/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!("{}/tests/data/reference/{name}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
     text.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect()
 }
