@@ -98,7 +98,6 @@ pub struct Simulation {
     pub drag_time_s: Option<f64>,
     /// Energy ledger, accumulated every step when present (see [`Simulation::track_energy`]).
     pub ledger: Option<EnergyLedger>,
-    pair_energy: Vec<PairEnergy>,
     half_dt_over_mass: f64,
     half_dt_over_inertia: f64,
     max_disp_sq: f64,
@@ -146,7 +145,6 @@ impl Simulation {
             external_torque: Vec::new(),
             drag_time_s: None,
             ledger: None,
-            pair_energy: Vec::new(),
             half_dt_over_mass: 0.5 * settings.dt_s / mass,
             half_dt_over_inertia: 0.5 * settings.dt_s / inertia,
             max_disp_sq: 0.0,
@@ -204,16 +202,12 @@ impl Simulation {
     fn compute_forces(&mut self, history_dt_s: f64) {
         let t0 = Instant::now();
         if self.ledger.is_some() && history_dt_s > 0.0 {
-            let mut scratch = std::mem::take(&mut self.pair_energy);
-            scratch.resize(self.pairs.len(), PairEnergy::default());
-            self.row_pass::<true>(history_dt_s, &mut scratch);
-            let step = EnergyLedger::of_step(&scratch);
+            let step = self.row_pass::<true>(history_dt_s);
             if let Some(ledger) = self.ledger.as_mut() {
-                ledger.add(&step);
+                ledger.add(&step.ledger);
             }
-            self.pair_energy = scratch;
         } else {
-            self.row_pass::<false>(history_dt_s, &mut []);
+            self.row_pass::<false>(history_dt_s);
         }
         let t1 = Instant::now();
         self.times.pair += t1 - t0;
@@ -226,7 +220,7 @@ impl Simulation {
     /// `force`/`torque`, and the j side is stored per pair for [`Self::gather_j`]. Rows are
     /// processed in fixed blocks of grains in parallel; each block writes only its own grains and
     /// pair slots.
-    fn row_pass<const TRACK: bool>(&mut self, dt_s: f64, energy: &mut [PairEnergy]) {
+    fn row_pass<const TRACK: bool>(&mut self, dt_s: f64) -> StepEnergy {
         let law = &self.law;
         let domain = &self.domain;
         let g = &mut self.grains;
@@ -235,48 +229,58 @@ impl Simulation {
         let n = pos.len();
         // Split the per-pair arrays at block boundaries of the rows.
         let mut blocks = Vec::with_capacity(n.div_ceil(ROW_BLOCK));
-        let (mut h_rest, mut l_rest, mut e_rest) = (&mut history[..], &mut load_j[..], &mut energy[..]);
+        let (mut h_rest, mut l_rest) = (&mut history[..], &mut load_j[..]);
         let mut forces = g.force.chunks_mut(ROW_BLOCK).zip(g.torque.chunks_mut(ROW_BLOCK));
         for b in 0..n.div_ceil(ROW_BLOCK) {
             let (lo, hi) = (b * ROW_BLOCK, ((b + 1) * ROW_BLOCK).min(n));
             let len = (row_start[hi] - row_start[lo]) as usize;
             let (h, hr) = std::mem::take(&mut h_rest).split_at_mut(len);
             let (l, lr) = std::mem::take(&mut l_rest).split_at_mut(len);
-            let (e, er) = if TRACK { std::mem::take(&mut e_rest).split_at_mut(len) } else { (&mut [][..], &mut [][..]) };
-            (h_rest, l_rest, e_rest) = (hr, lr, er);
+            (h_rest, l_rest) = (hr, lr);
             let (f, t) = forces.next().expect("one force chunk per block");
-            blocks.push((lo, h, l, e, f, t));
+            blocks.push((lo, h, l, f, t));
         }
         let pairs = &pairs[..];
         let row_start = &row_start[..];
-        blocks.into_par_iter().for_each(|(lo, h, l, e, f, t)| {
-            let base = row_start[lo] as usize;
-            for (local, (fi, ti)) in f.iter_mut().zip(t.iter_mut()).enumerate() {
-                let i = lo + local;
-                let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
-                for k in row_start[i] as usize..row_start[i + 1] as usize {
-                    let pair = &pairs[k];
-                    let j = pair.j as usize;
-                    let r = PairList::separation(pos, pair, domain);
-                    let slot = k - base;
-                    let mut scratch = PairEnergy::default();
-                    let e_slot = if TRACK { &mut e[slot] } else { &mut scratch };
-                    if TRACK {
-                        *e_slot = PairEnergy::default();
-                    }
-                    match law.evaluate::<TRACK>(r, vel[i] - vel[j], omega[i], omega[j], dt_s, &mut h[slot], e_slot) {
-                        Some(load) => {
-                            fs += load.force_i;
-                            ts += load.torque_i;
-                            l[slot] = JLoad { force_n: -load.force_i, torque_n_m: load.torque_j };
+        // Each block sums its pairs' energies in row order; blocks are then summed in order, so
+        // the totals do not depend on the thread count.
+        let per_block: Vec<StepEnergy> = blocks
+            .into_par_iter()
+            .map(|(lo, h, l, f, t)| {
+                let base = row_start[lo] as usize;
+                let mut sum = StepEnergy::default();
+                for (local, (fi, ti)) in f.iter_mut().zip(t.iter_mut()).enumerate() {
+                    let i = lo + local;
+                    let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
+                    for k in row_start[i] as usize..row_start[i + 1] as usize {
+                        let pair = &pairs[k];
+                        let j = pair.j as usize;
+                        let r = PairList::separation(pos, pair, domain);
+                        let slot = k - base;
+                        let mut e = PairEnergy::default();
+                        match law.evaluate::<TRACK>(r, vel[i] - vel[j], omega[i], omega[j], dt_s, &mut h[slot], &mut e) {
+                            Some(load) => {
+                                fs += load.force_i;
+                                ts += load.torque_i;
+                                l[slot] = JLoad { force_n: -load.force_i, torque_n_m: load.torque_j };
+                            }
+                            None => l[slot] = JLoad::default(),
                         }
-                        None => l[slot] = JLoad::default(),
+                        if TRACK {
+                            sum.add_pair(&e);
+                        }
                     }
+                    *fi = fs;
+                    *ti = ts;
                 }
-                *fi = fs;
-                *ti = ts;
-            }
-        });
+                sum
+            })
+            .collect();
+        let mut total = StepEnergy::default();
+        for b in &per_block {
+            total.add(b);
+        }
+        total
     }
 
     /// Adds the j side of every pair onto its grain (in j-incidence order), the external loads
@@ -344,19 +348,18 @@ impl Simulation {
     /// Total energy split into its parts, evaluated at the current (integer-step) state.
     /// Costs one extra pass over the pairs; for diagnostics, not for every step.
     pub fn energy(&mut self) -> EnergyParts {
-        let mut per_pair = vec![PairEnergy::default(); self.pairs.len()];
         // Re-evaluate the loads with Δt = 0 so the springs do not advance; restore what the
         // evaluation overwrites.
         let saved = (self.pairs.history.clone(), self.pairs.load_j.clone(), self.grains.force.clone(), self.grains.torque.clone());
-        self.row_pass::<true>(0.0, &mut per_pair);
+        let sums = self.row_pass::<true>(0.0);
         (self.pairs.history, self.pairs.load_j, self.grains.force, self.grains.torque) = saved;
         let mass = self.material.grain_mass_kg();
         let inertia = self.material.moment_of_inertia_kg_m2();
         EnergyParts {
             translational_j: self.grains.translational_energy_j(mass),
             rotational_j: self.grains.rotational_energy_j(inertia),
-            normal_potential_j: fixed_order_sum(per_pair.iter().map(|e| e.normal_potential_j)),
-            spring_potential_j: fixed_order_sum(per_pair.iter().map(|e| e.spring_potential_j)),
+            normal_potential_j: sums.normal_potential_j,
+            spring_potential_j: sums.spring_potential_j,
         }
     }
 }
@@ -401,9 +404,6 @@ pub struct EnergyLedger {
     pub stiffness_work_j: f64,
 }
 
-/// Pairs per partial sum of the ledger: fixed, so sums never depend on the thread count.
-const LEDGER_CHUNK: usize = 4096;
-
 impl EnergyLedger {
     /// Net energy removed from the mechanical energy (J).
     pub fn lost_j(&self) -> f64 {
@@ -419,34 +419,33 @@ impl EnergyLedger {
         self.break_loss_j += o.break_loss_j;
         self.stiffness_work_j += o.stiffness_work_j;
     }
+}
 
-    /// One step's contribution: the per-pair energies, summed in fixed
-    /// chunks (parallel) and then in order.
-    fn of_step(per_pair: &[PairEnergy]) -> EnergyLedger {
-        let partial: Vec<EnergyLedger> = per_pair
-            .par_chunks(LEDGER_CHUNK)
-            .map(|chunk| {
-                let mut l = EnergyLedger::default();
-                for e in chunk {
-                    l.damping_j += e.damping_work_j;
-                    l.sliding_yield_j += e.yield_dissipation_j[0];
-                    l.rolling_yield_j += e.yield_dissipation_j[1];
-                    l.twisting_yield_j += e.yield_dissipation_j[2];
-                    l.break_loss_j += e.break_loss_j;
-                    l.stiffness_work_j += e.stiffness_work_j;
-                }
-                l
-            })
-            .collect();
-        let mut total = EnergyLedger::default();
-        for l in &partial {
-            total.add(l);
-        }
-        total
+/// Energy sums of one pass over the pairs: the step's ledger terms and the potentials.
+#[derive(Clone, Copy, Debug, Default)]
+struct StepEnergy {
+    ledger: EnergyLedger,
+    normal_potential_j: f64,
+    spring_potential_j: f64,
+}
+
+impl StepEnergy {
+    #[inline]
+    fn add_pair(&mut self, e: &PairEnergy) {
+        self.ledger.damping_j += e.damping_work_j;
+        self.ledger.sliding_yield_j += e.yield_dissipation_j[0];
+        self.ledger.rolling_yield_j += e.yield_dissipation_j[1];
+        self.ledger.twisting_yield_j += e.yield_dissipation_j[2];
+        self.ledger.break_loss_j += e.break_loss_j;
+        self.ledger.stiffness_work_j += e.stiffness_work_j;
+        self.normal_potential_j += e.normal_potential_j;
+        self.spring_potential_j += e.spring_potential_j;
+    }
+
+    fn add(&mut self, o: &StepEnergy) {
+        self.ledger.add(&o.ledger);
+        self.normal_potential_j += o.normal_potential_j;
+        self.spring_potential_j += o.spring_potential_j;
     }
 }
 
-/// A sequential sum (fixed order, independent of threads).
-fn fixed_order_sum(it: impl Iterator<Item = f64>) -> f64 {
-    it.fold(0.0, |a, b| a + b)
-}
