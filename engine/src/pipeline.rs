@@ -31,13 +31,22 @@ const ROW_BLOCK: usize = 512;
 pub struct StepSettings {
     /// Time step Δt (s). [P §2.1]: 50 ps.
     pub dt_s: f64,
-    /// Verlet skin (m): the list holds pairs closer than 2R + skin. physics.md §4 suggests 0.1 R.
+    /// Verlet skin (m): the active list holds pairs closer than 2R + skin. physics.md §4
+    /// suggests 0.1 R.
     pub skin_m: f64,
+    /// Candidate skin (m), ≥ `skin_m`: the cell search lists pairs closer than 2R + this; the
+    /// active list is re-filtered from those candidates (a cheap linear pass) until some grain
+    /// has moved (candidate skin − skin)/2, and only then is the cell search repeated. Equal to
+    /// `skin_m` makes every rebuild a cell search. Default 0.5 R: measured on the 69,000-grain
+    /// bench (50-grain impact at 150 m/s), 0.1/0.3/0.5/0.75/1 R gave 6.4/7.3/8.0/8.6/7.5 M
+    /// particle-steps/s on one thread (noisy machine; the cell search becomes rare, the filter
+    /// pass grows with the candidates).
+    pub candidate_skin_m: f64,
 }
 
 impl Default for StepSettings {
     fn default() -> Self {
-        Self { dt_s: 5e-11, skin_m: 0.1 * 0.76e-6 }
+        Self { dt_s: 5e-11, skin_m: 0.1 * 0.76e-6, candidate_skin_m: 0.5 * 0.76e-6 }
     }
 }
 
@@ -46,6 +55,12 @@ impl StepSettings {
     pub fn validate(&self) -> Result<(), ParamError> {
         crate::material::positive("dt_s", self.dt_s)?;
         crate::material::positive("skin_m", self.skin_m)?;
+        if !(self.candidate_skin_m.is_finite() && self.candidate_skin_m >= self.skin_m) {
+            return Err(ParamError::new(
+                "candidate_skin_m",
+                format!("must be at least the skin {} m, got {}", self.skin_m, self.candidate_skin_m),
+            ));
+        }
         Ok(())
     }
 }
@@ -115,7 +130,7 @@ impl Simulation {
     ) -> Result<Self, ParamError> {
         settings.validate()?;
         let law = ContactLaw::new(&material, &options)?;
-        let cutoff = 2.0 * material.grain_radius_m + settings.skin_m;
+        let cutoff = 2.0 * material.grain_radius_m + settings.candidate_skin_m;
         if domain.period_x_m.min(domain.period_y_m) < 3.0 * cutoff {
             return Err(ParamError::new(
                 "side",
@@ -187,12 +202,33 @@ impl Simulation {
         }
     }
 
-    /// Wraps positions into the box and rebuilds the pair list (history carried over).
+    /// Rebuilds the active pair list (history carried over): by re-filtering the candidates
+    /// while no grain has moved (candidate skin − skin)/2 since the last cell search, otherwise by
+    /// wrapping the positions into the box and searching the cells again. Positions are wrapped
+    /// only at cell searches, because the candidates' periodic shifts refer to the positions of
+    /// that search.
     pub fn rebuild_neighbors(&mut self) {
         let t0 = Instant::now();
-        let domain = self.domain;
-        self.grains.pos.par_iter_mut().with_min_len(MIN_PARALLEL_LEN).for_each(|p| domain.wrap(p));
-        self.pairs.rebuild(&self.grains.pos, &self.domain, self.cutoff_m());
+        let margin = 0.5 * (self.settings.candidate_skin_m - self.settings.skin_m);
+        let candidates_valid = self.pairs.searches > 0
+            && margin > 0.0
+            && self
+                .grains
+                .pos
+                .par_iter()
+                .zip(self.pairs.candidate_pos.par_iter())
+                .with_min_len(MIN_PARALLEL_LEN)
+                .map(|(x, x0)| (x - x0).norm_squared())
+                .reduce(|| 0.0, f64::max)
+                < margin * margin;
+        if candidates_valid {
+            self.pairs.refilter(&self.grains.pos, &self.domain, self.cutoff_m());
+        } else {
+            let domain = self.domain;
+            self.grains.pos.par_iter_mut().with_min_len(MIN_PARALLEL_LEN).for_each(|p| domain.wrap(p));
+            let candidate_cutoff = 2.0 * self.material.grain_radius_m + self.settings.candidate_skin_m;
+            self.pairs.rebuild(&self.grains.pos, &self.domain, candidate_cutoff, self.cutoff_m());
+        }
         self.max_disp_sq = 0.0;
         self.times.neighbor += t0.elapsed();
     }

@@ -5,6 +5,7 @@
 //! the median of `--repeat` runs each, and the 2-thread speed-up measured in the same run.
 //!
 //!     cargo run --release -p engine --bin bench-step -- [--side 70.7e-6] [--steps 1000] [--repeat 3]
+//!         [--skin 7.6e-8] [--candidate-skin 2.28e-7] [--ledger]
 
 use std::time::Instant;
 
@@ -21,7 +22,7 @@ fn arg(name: &str, default: f64) -> f64 {
     args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).map(|v| v.parse().expect("number")).unwrap_or(default)
 }
 
-fn scene(side_m: f64, skin_m: f64) -> Simulation {
+fn scene(side_m: f64, skin_m: f64, candidate_skin_m: f64) -> Simulation {
     let material = Material::silica();
     let domain = engine::domain::Domain::square(side_m).unwrap();
     let r = material.grain_radius_m;
@@ -46,7 +47,7 @@ fn scene(side_m: f64, skin_m: f64) -> Simulation {
     let shape = cut_projectile(&material, 50, 0.36, 2).unwrap();
     let spec = ProjectileSpec { grains: 50, speed_m_s: 150.0, shift_m: [0.0, 0.0], seed: 2 };
     launch(&mut grains, &domain, &material, &shape, &spec).unwrap();
-    Simulation::new(material, ContactOptions::default(), domain, grains, StepSettings { skin_m, ..StepSettings::default() }).unwrap()
+    Simulation::new(material, ContactOptions::default(), domain, grains, StepSettings { skin_m, candidate_skin_m, ..StepSettings::default() }).unwrap()
 }
 
 struct Sample {
@@ -83,8 +84,9 @@ fn main() {
     let repeat = arg("--repeat", 3.0) as usize;
     let t0 = Instant::now();
     let skin = arg("--skin", StepSettings::default().skin_m);
-    let template = scene(side, skin);
-    println!("# bench-step: {} grains (side {:.1} µm, φ 0.36, N_p 50 at 150 m/s), {steps} steps of 50 ps, full model, skin {:.3e} m", template.grains.len(), side * 1e6, skin);
+    let candidate = arg("--candidate-skin", StepSettings::default().candidate_skin_m.max(skin));
+    let template = scene(side, skin, candidate);
+    println!("# bench-step: {} grains (side {:.1} µm, φ 0.36, N_p 50 at 150 m/s), {steps} steps of 50 ps, full model, skin {:.3e} m, candidate skin {:.3e} m", template.grains.len(), side * 1e6, skin, candidate);
     println!("# scene built in {:.1} s; {} threads available", t0.elapsed().as_secs_f64(), std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     println!("threads  median_particle_steps_per_s  wall_s  builds  neighbor%  pair%  gather%  integrate%  (all runs)");
     let mut medians = Vec::new();

@@ -22,7 +22,7 @@ use crate::pipeline::{EnergyLedger, Simulation, StepSettings};
 
 const MAGIC: &[u8; 8] = b"IMPACTCK";
 /// Bump when the payload layout changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Writes a checkpoint of `sim` to `path` atomically.
 pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions, run_key: &str) -> Result<(), EngineError> {
@@ -34,16 +34,25 @@ pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions,
     w.f64(sim.domain.period_y_m);
     w.f64(sim.settings.dt_s);
     w.f64(sim.settings.skin_m);
+    w.f64(sim.settings.candidate_skin_m);
     w.u64(sim.step);
     w.u64(sim.pairs.builds);
+    w.u64(sim.pairs.searches);
     let g = &sim.grains;
     w.u64(g.len() as u64);
     for k in 0..g.len() {
         w.u64(g.id[k]);
         w.u8(g.kind[k]);
-        for v in [&g.pos[k], &g.vel[k], &g.omega[k], &g.force[k], &g.torque[k], &sim.pairs.reference_pos[k]] {
+        for v in [&g.pos[k], &g.vel[k], &g.omega[k], &g.force[k], &g.torque[k], &sim.pairs.reference_pos[k], &sim.pairs.candidate_pos[k]] {
             w.vec3(v);
         }
+    }
+    w.u64(sim.pairs.candidates.len() as u64);
+    for p in &sim.pairs.candidates {
+        w.u32(p.i);
+        w.u32(p.j);
+        w.u8(p.shift[0] as u8);
+        w.u8(p.shift[1] as u8);
     }
     w.u64(sim.pairs.pairs.len() as u64);
     for (p, h) in sim.pairs.pairs.iter().zip(&sim.pairs.history) {
@@ -115,19 +124,27 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         let material = decode_material(r)?;
         let options: ContactOptions = serde_json::from_slice(r.bytes()?).ok()?;
         let domain = Domain { period_x_m: r.f64()?, period_y_m: r.f64()? };
-        let settings = StepSettings { dt_s: r.f64()?, skin_m: r.f64()? };
+        let settings = StepSettings { dt_s: r.f64()?, skin_m: r.f64()?, candidate_skin_m: r.f64()? };
         let step = r.u64()?;
         let builds = r.u64()?;
+        let searches = r.u64()?;
         let n = r.u64()? as usize;
         let mut g = Grains::default();
-        let mut reference = Vec::with_capacity(n);
+        let (mut reference, mut candidate_pos) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for _ in 0..n {
             let (id, kind) = (r.u64()?, r.u8()?);
-            let (x, v, w, f, t, x0) = (r.vec3()?, r.vec3()?, r.vec3()?, r.vec3()?, r.vec3()?, r.vec3()?);
+            let (x, v, w, f, t, x0, xc) = (r.vec3()?, r.vec3()?, r.vec3()?, r.vec3()?, r.vec3()?, r.vec3()?, r.vec3()?);
             g.push(id, kind, x, v, w);
             *g.force.last_mut()? = f;
             *g.torque.last_mut()? = t;
             reference.push(x0);
+            candidate_pos.push(xc);
+        }
+        let nc = r.u64()? as usize;
+        let mut candidates = Vec::with_capacity(nc.min(1 << 28));
+        for _ in 0..nc {
+            let (i, j) = (r.u32()?, r.u32()?);
+            candidates.push(Pair { i, j, shift: [r.u8()? as i8, r.u8()? as i8] });
         }
         let np = r.u64()? as usize;
         let (mut pairs, mut history) = (Vec::with_capacity(np), Vec::with_capacity(np));
@@ -152,7 +169,7 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         let mut sim = Simulation::assemble(material, law, domain, g, settings);
         sim.step = step;
         sim.ledger = ledger;
-        sim.pairs.restore(pairs, history, reference, builds);
+        sim.pairs.restore(candidates, candidate_pos, searches, pairs, history, reference, builds);
         Some((sim, options, key))
     };
     let (sim, options, key) = decode(&mut r).ok_or_else(|| bad("malformed payload".into()))?;

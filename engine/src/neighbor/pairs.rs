@@ -35,10 +35,18 @@ pub struct PairList {
     pub j_start: Vec<u32>,
     /// See [`Self::j_start`].
     pub j_pairs: Vec<u32>,
-    /// Positions at the last build (for the skin criterion).
+    /// Positions at the last build of the active list (for the skin criterion).
     pub reference_pos: Vec<Vec3>,
-    /// Number of builds so far.
+    /// Number of active-list builds so far.
     pub builds: u64,
+    /// Candidate pairs: every pair closer than the candidate cutoff (2R + candidate skin) at the
+    /// last cell search, sorted by (i, j). The active list is filtered from it, so most rebuilds
+    /// need no cell search (see [`Self::refilter`]).
+    pub candidates: Vec<Pair>,
+    /// Positions at the last cell search.
+    pub candidate_pos: Vec<Vec3>,
+    /// Number of cell searches so far.
+    pub searches: u64,
     cells: CellGrid,
     // Buffers of the previous build, reused so that rebuilds do not page in fresh memory.
     spare_pairs: Vec<Pair>,
@@ -118,16 +126,19 @@ impl PairList {
         r
     }
 
-    /// Rebuilds the list for `pos` (x, y already wrapped into the box) with cutoff `cutoff_m`,
-    /// carrying over the history of every pair that is still listed. Grain indices must not have
-    /// changed since the last build. The box must be at least three cutoffs wide.
+    /// Cell search: rebuilds the candidate list for `pos` (x, y already wrapped into the box)
+    /// with cutoff `candidate_cutoff_m`, then filters the active list from it with `cutoff_m`
+    /// ([`Self::refilter`]). Grain indices must not have changed since the last build. The box must
+    /// be at least three candidate cutoffs wide.
     ///
     /// Search: cells of side ≥ cutoff, a half stencil (the cell itself and 13 of its 26
     /// neighbours), so each pair is examined once; periodic images come from the cell wrap, with
     /// no rounding per candidate. The pairs are then put in (i, j) order by a counting sort on i
     /// and a sort of each (short) row on j, which makes the order independent of how the search
     /// was split over threads.
-    pub fn rebuild(&mut self, pos: &[Vec3], domain: &Domain, cutoff_m: f64) {
+    pub fn rebuild(&mut self, pos: &[Vec3], domain: &Domain, candidate_cutoff_m: f64, cutoff_m: f64) {
+        let cutoff_active = cutoff_m;
+        let cutoff_m = candidate_cutoff_m;
         self.cells.build(pos, domain, cutoff_m);
         let cells = &self.cells;
         let [nx, ny, nz] = cells.dims;
@@ -175,8 +186,8 @@ impl PairList {
             })
             .collect();
 
-        // Counting sort on i into the spare buffer, then each row on j.
-        let mut sorted = std::mem::take(&mut self.spare_pairs);
+        // Counting sort on i, then each row on j.
+        let mut sorted = std::mem::take(&mut self.candidates);
         sorted.clear();
         let total: usize = found.iter().map(|v| v.len()).sum();
         sorted.resize(total, Pair { i: 0, j: 0, shift: [0, 0] });
@@ -196,13 +207,29 @@ impl PairList {
             sorted[row_start[g] as usize..row_start[g + 1] as usize].sort_unstable_by_key(|p| p.j);
         }
 
+        self.candidates = sorted;
+        self.candidate_pos.clear();
+        self.candidate_pos.extend_from_slice(pos);
+        self.searches += 1;
+        self.refilter(pos, domain, cutoff_active);
+    }
+
+    /// Rebuilds the active list from the candidates: the pairs now closer than `cutoff_m`,
+    /// keeping (i, j) order, with every contact history carried over. Valid while no grain has
+    /// moved more than (candidate skin − skin)/2 since the last cell search: then every pair that
+    /// can come within the cutoff is a candidate. Costs one pass over the candidates.
+    pub fn refilter(&mut self, pos: &[Vec3], domain: &Domain, cutoff_m: f64) {
+        let cutoff_sq = cutoff_m * cutoff_m;
+        let mut active = std::mem::take(&mut self.spare_pairs);
+        active.clear();
+        active.extend(self.candidates.iter().filter(|p| Self::separation(pos, p, domain).norm_squared() < cutoff_sq));
         let mut history = std::mem::take(&mut self.spare_history);
-        carry_over(&self.pairs, &self.history, &sorted, &mut history);
-        self.spare_pairs = std::mem::replace(&mut self.pairs, sorted);
+        carry_over(&self.pairs, &self.history, &active, &mut history);
+        self.spare_pairs = std::mem::replace(&mut self.pairs, active);
         self.spare_history = std::mem::replace(&mut self.history, history);
         self.load_j.clear();
         self.load_j.resize(self.pairs.len(), JLoad::default());
-        self.build_incidence(n);
+        self.build_incidence(pos.len());
         self.reference_pos.clear();
         self.reference_pos.extend_from_slice(pos);
         self.builds += 1;
@@ -235,10 +262,24 @@ impl PairList {
         self.load_j.iter().filter(|l| l.force_n != Vec3::zeros()).count()
     }
 
-    /// Restores a list from a checkpoint: pairs with their histories; the incidence is recomputed.
-    /// Loads are left zero: they are rewritten by the next step before they are read.
-    pub fn restore(&mut self, pairs: Vec<Pair>, history: Vec<ContactHistory>, reference_pos: Vec<Vec3>, builds: u64) {
+    /// Restores a list from a checkpoint: candidates, active pairs with their histories; the
+    /// incidence is recomputed. Loads are left zero: they are rewritten by the next step before
+    /// they are read.
+    #[allow(clippy::too_many_arguments)]
+    pub fn restore(
+        &mut self,
+        candidates: Vec<Pair>,
+        candidate_pos: Vec<Vec3>,
+        searches: u64,
+        pairs: Vec<Pair>,
+        history: Vec<ContactHistory>,
+        reference_pos: Vec<Vec3>,
+        builds: u64,
+    ) {
         let n = reference_pos.len();
+        self.candidates = candidates;
+        self.candidate_pos = candidate_pos;
+        self.searches = searches;
         self.pairs = pairs;
         self.history = history;
         self.load_j.clear();
@@ -281,7 +322,7 @@ mod tests {
             .collect();
         let cutoff = 1.7e-6;
         let mut list = PairList::default();
-        list.rebuild(&pos, &domain, cutoff);
+        list.rebuild(&pos, &domain, cutoff, cutoff);
         let mut brute = Vec::new();
         for i in 0..pos.len() {
             for j in i + 1..pos.len() {
@@ -313,11 +354,11 @@ mod tests {
         let domain = Domain::square(10e-6).unwrap();
         let pos = vec![Vec3::new(1e-6, 1e-6, 1e-6), Vec3::new(2.4e-6, 1e-6, 1e-6), Vec3::new(9.9e-6, 1e-6, 1e-6)];
         let mut list = PairList::default();
-        list.rebuild(&pos, &domain, 1.7e-6);
+        list.rebuild(&pos, &domain, 1.7e-6, 1.7e-6);
         assert_eq!(list.len(), 2); // (0,1) direct and (0,2) through the periodic boundary.
         list.history[1].twist_rad = 0.25;
         let moved = vec![pos[0], pos[1] + Vec3::new(0.0, 5e-6, 0.0), pos[2]];
-        list.rebuild(&moved, &domain, 1.7e-6);
+        list.rebuild(&moved, &domain, 1.7e-6, 1.7e-6);
         assert_eq!(list.pairs.iter().map(|p| (p.i, p.j)).collect::<Vec<_>>(), vec![(0, 2)]);
         assert_eq!(list.history[0].twist_rad, 0.25);
     }

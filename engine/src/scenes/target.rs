@@ -28,6 +28,10 @@ use crate::grains::{Grains, kind};
 use crate::material::Material;
 use crate::pipeline::{Simulation, StepSettings};
 
+/// Most grains a target may hold: 10 million, 145 × the paper's 69 188 (a 300 µm cube at
+/// φ = 0.36, several GB of state).
+pub const MAX_TARGET_GRAINS: usize = 10_000_000;
+
 /// What target to build.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -87,6 +91,16 @@ impl TargetSpec {
         }
         if !(0.0..=1.0).contains(&self.p_double) {
             return Err(ParamError::new("p_double", format!("{} is outside [0, 1]", self.p_double)));
+        }
+        // A box that holds more grains than any machine this runs on could store (the paper's
+        // has 69 188) is a mistyped length: refuse it before the placement tries to allocate it.
+        let n = self.filling * self.side_m * self.side_m * self.height_m / material.grain_volume_m3();
+        if n > MAX_TARGET_GRAINS as f64 {
+            let field = if self.height_m > self.side_m { "height" } else { "side" };
+            return Err(ParamError::new(
+                field,
+                format!("a {:e} × {:e} × {:e} m box at φ = {} holds {n:.2e} grains, more than {MAX_TARGET_GRAINS:e}", self.side_m, self.side_m, self.height_m, self.filling),
+            ));
         }
         Ok(())
     }
@@ -210,7 +224,8 @@ pub fn build_target(material: &Material, spec: &TargetSpec, progress: &mut dyn F
 /// Number of contacts (d ≤ 2R, [P §3.1]) of each grain.
 pub fn coordination_numbers(pos: &[Vec3], domain: &Domain, grain_radius_m: f64) -> Vec<usize> {
     let mut list = crate::neighbor::PairList::default();
-    list.rebuild(pos, domain, 2.0 * grain_radius_m * (1.0 + 1e-12));
+    let cutoff = 2.0 * grain_radius_m * (1.0 + 1e-12);
+    list.rebuild(pos, domain, cutoff, cutoff);
     let mut c = vec![0usize; pos.len()];
     for p in &list.pairs {
         if PairList::separation(pos, p, domain).norm() <= 2.0 * grain_radius_m {
@@ -227,7 +242,8 @@ use crate::neighbor::PairList;
 /// (d ≤ 2R).
 pub fn connected_components(pos: &[Vec3], domain: &Domain, grain_radius_m: f64) -> Vec<usize> {
     let mut list = PairList::default();
-    list.rebuild(pos, domain, 2.0 * grain_radius_m * (1.0 + 1e-12));
+    let cutoff = 2.0 * grain_radius_m * (1.0 + 1e-12);
+    list.rebuild(pos, domain, cutoff, cutoff);
     let mut parent: Vec<usize> = (0..pos.len()).collect();
     fn root(parent: &mut [usize], mut k: usize) -> usize {
         while parent[k] != k {
