@@ -39,16 +39,20 @@ impl ContactHistory {
 /// (physics.md §3, update step 1).
 #[inline]
 pub fn project_onto_tangent_plane(spring: Vec3, n: &Vec3) -> Vec3 {
-    let old_sq = spring.norm_squared();
-    if old_sq == 0.0 {
+    let along = spring.dot(n);
+    if along == 0.0 {
         return spring;
     }
-    let projected = spring - n * spring.dot(n);
-    let new_sq = projected.norm_squared();
-    if new_sq == 0.0 {
-        return projected;
+    let old_sq = spring.norm_squared();
+    // |s − (s·n)n|² = |s|² − (s·n)² for a unit n; the rescale is 1/√(1 − c²), c² = (s·n)²/|s|².
+    // The normal rotates by ~ΩΔt per step, so c² is tiny (≲ 1e-8) almost always: there the
+    // series 1 + c²/2 + 3c⁴/8 is exact to double precision and saves a square root and a division.
+    let c_sq = along * along / old_sq;
+    if c_sq >= 1.0 {
+        return Vec3::zeros();
     }
-    projected * (old_sq / new_sq).sqrt()
+    let scale = if c_sq < 1e-6 { 1.0 + c_sq * (0.5 + 0.375 * c_sq) } else { (1.0 - c_sq).sqrt().recip() };
+    (spring - n * along) * scale
 }
 
 #[cfg(test)]
