@@ -200,6 +200,14 @@ impl Material {
         let m_eff = 0.5 * self.grain_mass_kg();
         (5.0 * m_eff * speed_m_s * speed_m_s / (4.0 * self.hertz_prefactor_n_m1_5())).powf(0.4)
     }
+
+    /// The relative head-on speed at which the elastic Hertz overlap reaches `overlap_m`: the
+    /// inverse of [`Self::hertz_max_overlap_m`], v = √(4 k_H δ^{5/2} / (5 m_eff)) (m/s). At the run
+    /// guard's 0.3 R this is ≈ 497 m/s for silica (physics.md §4: 0.145 R at 200 m/s).
+    pub fn speed_for_hertz_overlap_m_s(&self, overlap_m: f64) -> f64 {
+        let m_eff = 0.5 * self.grain_mass_kg();
+        (4.0 * self.hertz_prefactor_n_m1_5() * overlap_m.max(0.0).powf(2.5) / (5.0 * m_eff)).sqrt()
+    }
 }
 
 pub(crate) fn positive(name: &'static str, v: f64) -> Result<(), ParamError> {
@@ -246,6 +254,7 @@ mod tests {
         assert!(rel(m.well_depth_j(), 6.85e-17) < 2e-3);
         assert!(rel(m.hertz_contact_time_s(1.0), 4.67e-9) < 2e-3);
         assert!(rel(m.hertz_max_overlap_m(200.0), 110e-9) < 1e-2);
+        assert!(rel(m.speed_for_hertz_overlap_m_s(m.hertz_max_overlap_m(200.0)), 200.0) < 1e-12);
     }
 
     #[test]

@@ -11,7 +11,7 @@ use std::process::Command;
 use std::sync::OnceLock;
 
 /// The 25 µm test target, built once per test binary.
-fn target25() -> &'static Target {
+pub(crate) fn target25() -> &'static Target {
     static T: OnceLock<Target> = OnceLock::new();
     T.get_or_init(|| build_target(&Material::silica(), &TargetSpec::cube(25e-6, 1), &mut |_, _| {}).unwrap())
 }

@@ -129,6 +129,11 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         let builds = r.u64()?;
         let searches = r.u64()?;
         let n = r.u64()? as usize;
+        // Counts come from the file: bound them by what the payload can hold (a grain takes 157
+        // bytes, a pair 10 or 74) so a bad count is an error, never a huge allocation.
+        if n > r.remaining() / 157 {
+            return None;
+        }
         let mut g = Grains::default();
         let (mut reference, mut candidate_pos) = (Vec::with_capacity(n), Vec::with_capacity(n));
         for _ in 0..n {
@@ -141,15 +146,27 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
             candidate_pos.push(xc);
         }
         let nc = r.u64()? as usize;
-        let mut candidates = Vec::with_capacity(nc.min(1 << 28));
+        if nc > r.remaining() / 10 {
+            return None;
+        }
+        let mut candidates = Vec::with_capacity(nc);
         for _ in 0..nc {
             let (i, j) = (r.u32()?, r.u32()?);
+            if i >= j || j as usize >= n {
+                return None;
+            }
             candidates.push(Pair { i, j, shift: [r.u8()? as i8, r.u8()? as i8] });
         }
         let np = r.u64()? as usize;
+        if np > r.remaining() / 74 {
+            return None;
+        }
         let (mut pairs, mut history) = (Vec::with_capacity(np), Vec::with_capacity(np));
         for _ in 0..np {
             let (i, j) = (r.u32()?, r.u32()?);
+            if i >= j || j as usize >= n {
+                return None;
+            }
             let shift = [r.u8()? as i8, r.u8()? as i8];
             pairs.push(Pair { i, j, shift });
             history.push(ContactHistory { slide_m: r.vec3()?, roll_m: r.vec3()?, twist_rad: r.f64()?, contact_radius_m: r.f64()?, damping_force_n: r.f64()? });
@@ -260,6 +277,10 @@ struct Reader<'a> {
 }
 
 impl Reader<'_> {
+    fn remaining(&self) -> usize {
+        self.data.len() - self.at
+    }
+
     fn take(&mut self, n: usize) -> Option<&[u8]> {
         let s = self.data.get(self.at..self.at.checked_add(n)?)?;
         self.at += n;

@@ -266,11 +266,13 @@ struct FrameReader<'a> {
     path: &'a Path,
     /// Line number (1-based) of the last line consumed.
     last: usize,
+    /// Length of the whole text (bytes): bounds how many atom lines it can hold.
+    text_len: usize,
 }
 
 impl<'a> FrameReader<'a> {
     fn new(text: &'a str, path: &'a Path) -> Self {
-        Self { lines: text.lines().enumerate().peekable(), path, last: 0 }
+        Self { lines: text.lines().enumerate().peekable(), path, last: 0, text_len: text.len() }
     }
 
     fn err(&self, line: usize, reason: impl std::fmt::Display) -> EngineError {
@@ -376,6 +378,9 @@ impl<'a> FrameReader<'a> {
             if hi[k] <= lo[k] {
                 return Err(self.err(ln, format!("box on axis {} has hi {} <= lo {}", axis(k), hi[k], lo[k])));
             }
+            if !(hi[k] - lo[k]).is_finite() {
+                return Err(self.err(ln, format!("box on axis {} is infinitely long ({} to {})", axis(k), lo[k], hi[k])));
+            }
         }
         Ok((lo, hi, boundary))
     }
@@ -417,8 +422,9 @@ impl<'a> FrameReader<'a> {
     }
 
     fn parse_atoms(&mut self, cols: &Columns, count: usize, s: &mut Snapshot) -> Result<(), EngineError> {
-        // Reserve from the declared count, but never trust it for more than the file can hold.
-        let cap = count.min(10_000_000);
+        // Reserve from the declared count, but never trust it for more than the file can hold
+        // (an atom line takes at least 10 bytes, "1 1 0 0 0\n").
+        let cap = count.min(10_000_000).min(self.text_len / 10 + 1);
         s.id.reserve(cap);
         s.kind.reserve(cap);
         s.pos.reserve(cap);
@@ -455,6 +461,9 @@ impl<'a> FrameReader<'a> {
             if let PosKind::Scaled = cols.pos_kind {
                 for a in 0..3 {
                     pos[a] = s.box_lo[a] + pos[a] * len[a];
+                    if !pos[a].is_finite() {
+                        return Err(self.err(ln, format!("scaled coordinate '{}' lies infinitely far outside the box", clip(tok[cols.pos[a]]))));
+                    }
                 }
             }
             let vel = match cols.vel {

@@ -70,8 +70,15 @@ pub fn cut_projectile(material: &Material, grains: usize, filling: f64, seed: u6
 pub fn launch(target: &mut Grains, domain: &Domain, material: &Material, shape: &[Vec3], spec: &ProjectileSpec) -> Result<[f64; 2], ParamError> {
     crate::material::positive("v", spec.speed_m_s)?;
     for (k, s) in spec.shift_m.iter().enumerate() {
+        let name = if k == 0 { "shift-x" } else { "shift-y" };
         if !s.is_finite() {
-            return Err(ParamError::new(if k == 0 { "shift-x" } else { "shift-y" }, format!("must be finite, got {s}")));
+            return Err(ParamError::new(name, format!("must be finite, got {s}")));
+        }
+        // Beyond half the period the impact point would lie outside the box: the analysis' impact
+        // axis (box centre + shift) would miss the crater (the sweep files refuse it too).
+        let half = 0.5 * if k == 0 { domain.period_x_m } else { domain.period_y_m };
+        if s.abs() >= half {
+            return Err(ParamError::new(name, format!("{s} m puts the impact point outside the box: |shift| must be below half the side ({half:e} m)")));
         }
     }
     let r = material.grain_radius_m;

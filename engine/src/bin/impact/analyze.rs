@@ -89,6 +89,11 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
     if args.np_type == 0 {
         return Err(UsageError("--np-type: 0 is not a LAMMPS atom type (1..=255)".into()).into());
     }
+    if let Some(dir) = &args.structure_dir {
+        if dir.exists() && !dir.is_dir() {
+            return Err(UsageError(format!("--structure-dir {}: exists and is not a directory", dir.display())).into());
+        }
+    }
     let initial = read_dump(&args.initial)?;
     let final_ = read_dump(&args.final_)?;
     let centre = |k: usize| initial.box_lo[k] + 0.5 * (initial.box_hi[k] - initial.box_lo[k]);
@@ -96,6 +101,20 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
         (None, None) => None,
         (x, y) => Some([finite("--impact-x", x.unwrap_or(centre(0)))?, finite("--impact-y", y.unwrap_or(centre(1)))?]),
     };
+    if let Some(xy) = opts.impact_xy_m {
+        for (k, name) in [(0, "--impact-x"), (1, "--impact-y")] {
+            let (lo, hi) = (initial.box_lo[k], initial.box_hi[k]);
+            if !(xy[k] >= lo && xy[k] <= hi) {
+                return Err(UsageError(format!("{name}: {} m is outside the initial box [{lo:e}, {hi:e}] m", xy[k])).into());
+            }
+        }
+    }
+    // The alpha shape replicates the bed over a margin of twice the probe radius on every side:
+    // a probe wider than the box multiplies the points beyond any use (and memory).
+    let edge = (initial.box_hi[0] - initial.box_lo[0]).min(initial.box_hi[1] - initial.box_lo[1]);
+    if opts.probe_radius_m > edge {
+        return Err(UsageError(format!("--probe-radius: {} m exceeds the lateral box edge {edge:e} m", opts.probe_radius_m)).into());
+    }
     let a = analysis::analyze(&initial, &final_, &opts)?;
     if let Some(dir) = &args.structure_dir {
         analysis::write_structure_files(dir, &a)?;

@@ -46,10 +46,7 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         Err(e) => {
-            // One line: clap's first line without its "error: " prefix (no usage block).
-            let text = e.to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments").trim_start_matches("error: ");
-            eprintln!("impact: {first}");
+            eprintln!("impact: {}", clap_one_line(&e));
             return ExitCode::from(2);
         }
     };
@@ -87,6 +84,64 @@ fn main() -> ExitCode {
     }
 }
 
+/// A clap usage error on one line: its message with the lines that name the values (e.g. the
+/// missing required options, which clap lists below its first line), without the usage block
+/// and help footer.
+fn clap_one_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let mut out = String::new();
+    for l in text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:"))
+        .map(|l| l.strip_prefix("error: ").unwrap_or(l))
+    {
+        if !out.is_empty() {
+            out += if out.ends_with(':') { " " } else { "; " };
+        }
+        out += l;
+    }
+    if out.is_empty() { "invalid arguments".into() } else { out }
+}
+
+/// Most steps one command may take (2 500 × the paper's 400 000): a longer run is a mistyped
+/// duration or time step, not a simulation that could finish.
+pub const MAX_STEPS: u64 = 1_000_000_000;
+
+/// Largest overlap the run guard accepts, as a fraction of R (`RunPlan::max_overlap_fraction`).
+fn guard_overlap_fraction() -> f64 {
+    engine::scenes::impact::RunPlan::default().max_overlap_fraction
+}
+
+/// Refuses an impact speed beyond the model's range: above it even an elastic head-on collision
+/// of two grains overlaps by more than the run guard allows (0.3 R, where Hertz theory and the
+/// time step stop holding; physics.md §4), so the run could only end as unstable.
+pub fn check_speed(material: &engine::Material, v: f64) -> Result<(), engine::ParamError> {
+    let fraction = guard_overlap_fraction();
+    let limit = material.speed_for_hertz_overlap_m_s(fraction * material.grain_radius_m);
+    if v > limit {
+        return Err(engine::ParamError::new(
+            "v",
+            format!("{v} m/s exceeds {limit:.0} m/s, where a head-on grain collision overlaps by {fraction} R (the model's validity limit, physics.md §4)"),
+        ));
+    }
+    Ok(())
+}
+
+/// Refuses a time step that cannot resolve a collision at the impact speed: the elastic Hertz
+/// contact time at relative speed v (physics.md §4) must span at least 10 steps. At 200 m/s
+/// that allows up to 162 ps; the paper's 50 ps gives 32 steps.
+pub fn check_time_step(material: &engine::Material, v: f64, dt: f64) -> Result<(), engine::ParamError> {
+    let limit = material.hertz_contact_time_s(v) / 10.0;
+    if dt > limit {
+        return Err(engine::ParamError::new(
+            "dt",
+            format!("{dt:e} s exceeds the stability limit {limit:.3e} s at {v} m/s (a tenth of the {:.3e} s contact time)", material.hertz_contact_time_s(v)),
+        ));
+    }
+    Ok(())
+}
+
 /// A usage error found by the binary itself (not by the library): exit status 2.
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -122,8 +177,15 @@ fn one_line(err: &anyhow::Error) -> String {
     format!("{err:#}").replace('\n', " ")
 }
 
-/// Refuses an output file whose directory does not exist (before any work is done).
+/// Refuses an output file that cannot be written (before any work is done): no file name, an
+/// existing directory in its place, or a directory that does not exist.
 pub fn check_output_parent(path: &std::path::Path) -> Result<(), UsageError> {
+    if path.file_name().is_none() {
+        return Err(UsageError(format!("--out {}: not a file name", path.display())));
+    }
+    if path.is_dir() {
+        return Err(UsageError(format!("--out {}: is a directory, expected a file name", path.display())));
+    }
     let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
     if parent.is_dir() { Ok(()) } else { Err(UsageError(format!("--out {}: directory {} does not exist", path.display(), parent.display()))) }
 }

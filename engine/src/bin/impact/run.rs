@@ -18,7 +18,7 @@ use engine::io::checkpoint::{self, atomic_write, checkpoint_path, list_checkpoin
 use engine::io::dump::{read_dump, write_dump};
 use engine::pipeline::{Simulation, StepSettings};
 use engine::scenes::impact::{RunEnd, RunHooks, RunPlan, run_loop};
-use engine::scenes::projectile::{ProjectileSpec, cut_projectile, impact_energy_j, launch};
+use engine::scenes::projectile::{MAX_PROJECTILE_GRAINS, ProjectileSpec, cut_projectile, impact_energy_j, launch};
 use engine::scenes::snapshot::{from_snapshot, to_snapshot};
 use engine::{AdhesionPreset, Material};
 
@@ -31,32 +31,35 @@ pub struct RunArgs {
     #[arg(long)]
     target: PathBuf,
     /// Number of projectile grains N_p (1–5000; the paper: 1–500).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     np: usize,
     /// Impact speed (m/s).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     v: f64,
     /// Shift of the impact point from the box centre in x (m).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     shift_x: f64,
     /// Shift of the impact point from the box centre in y (m).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     shift_y: f64,
     /// Seed of the projectile's source realisation.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
     seed: u64,
     /// Simulated time from launch (s); default 20e-6 (the paper's 400,000 steps of 50 ps).
-    #[arg(long, conflicts_with = "steps")]
+    #[arg(long, conflicts_with = "steps", allow_hyphen_values = true)]
     duration: Option<f64>,
     /// Number of steps from launch (instead of --duration).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     steps: Option<u64>,
     /// Time step (s).
-    #[arg(long, default_value_t = 5e-11)]
+    #[arg(long, default_value_t = 5e-11, allow_hyphen_values = true)]
     dt: f64,
-    /// Verlet skin (m); default 0.1 R.
-    #[arg(long)]
+    /// Verlet skin (m); default 0.1 R, at most 2 R.
+    #[arg(long, allow_hyphen_values = true)]
     skin: Option<f64>,
+    /// Candidate skin of the cell search (m), ≥ --skin; default max(0.5 R, skin).
+    #[arg(long, allow_negative_numbers = true)]
+    candidate_skin: Option<f64>,
     /// Adhesion preset (eq2 or dmt-reduced).
     #[arg(long, default_value = "eq2")]
     adhesion: String,
@@ -93,23 +96,10 @@ struct RunIdentity<'a> {
     total_steps: u64,
     dt_s: f64,
     skin_m: f64,
+    candidate_skin_m: f64,
     adhesion: AdhesionPreset,
     options: ContactOptions,
     compat_version: u32,
-}
-
-/// Refuses a time step that cannot resolve a collision at the impact speed: the elastic Hertz
-/// contact time at relative speed v (physics.md §4) must span at least 10 steps. At 200 m/s
-/// that allows up to 162 ps; the paper's 50 ps gives 32 steps.
-fn check_time_step(material: &Material, v: f64, dt: f64) -> Result<(), ParamError> {
-    let limit = material.hertz_contact_time_s(v) / 10.0;
-    if dt > limit {
-        return Err(ParamError::new(
-            "dt",
-            format!("{dt:e} s exceeds the stability limit {limit:.3e} s at {v} m/s (a tenth of the {:.3e} s contact time)", material.hertz_contact_time_s(v)),
-        ));
-    }
-    Ok(())
 }
 
 /// Runs the subcommand.
@@ -127,19 +117,50 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     if args.np == 0 {
         return Err(ParamError::new("np", "must be at least 1").into());
     }
+    if args.np > MAX_PROJECTILE_GRAINS {
+        return Err(ParamError::new("np", format!("{} is outside 1..={MAX_PROJECTILE_GRAINS}", args.np)).into());
+    }
+    crate::check_speed(&material, args.v)?;
     let total_steps = match (args.steps, args.duration) {
         (Some(0), _) => return Err(ParamError::new("steps", "must be at least 1").into()),
+        (Some(s), _) if s > crate::MAX_STEPS => {
+            return Err(ParamError::new("steps", format!("{s} exceeds {} steps", crate::MAX_STEPS)).into());
+        }
         (Some(s), _) => s,
         (None, d) => {
             let d = d.unwrap_or(20e-6);
             positive("duration", d)?;
-            (d / args.dt).round().max(1.0) as u64
+            let steps = (d / args.dt).round().max(1.0);
+            if steps > crate::MAX_STEPS as f64 {
+                return Err(ParamError::new(
+                    "duration",
+                    format!("{d:e} s at dt = {:e} s is {steps:.2e} steps, more than {:e}", args.dt, crate::MAX_STEPS as f64),
+                )
+                .into());
+            }
+            steps as u64
         }
     };
     let skin_m = args.skin.unwrap_or(0.1 * r);
     positive("skin", skin_m)?;
-    check_time_step(&material, args.v, args.dt)?;
-    let settings = StepSettings { dt_s: args.dt, skin_m };
+    if skin_m > 2.0 * r {
+        // A skin beyond a grain diameter only makes the pair list larger (physics.md §4: 0.1 R).
+        return Err(ParamError::new("skin", format!("{skin_m:e} m exceeds 2 R = {:e} m", 2.0 * r)).into());
+    }
+    crate::check_time_step(&material, args.v, args.dt)?;
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(crate::UsageError(format!("--out {}: exists and is not a directory", args.out.display())).into());
+    }
+    let candidate_skin_m = args.candidate_skin.unwrap_or((0.5 * r).max(skin_m));
+    if !(candidate_skin_m.is_finite() && candidate_skin_m >= skin_m && candidate_skin_m <= 2.0 * r) {
+        return Err(ParamError::new(
+            "candidate-skin",
+            format!("{candidate_skin_m:e} m must lie between the skin {skin_m:e} m and 2 R = {:e} m", 2.0 * r),
+        )
+        .into());
+    }
+    let settings = StepSettings { dt_s: args.dt, skin_m, candidate_skin_m };
+    settings.validate()?;
     let options: ContactOptions = serde_json::from_str(&args.contact_options)
         .map_err(|e| crate::UsageError(format!("--contact-options: {e}")))?;
 
@@ -157,6 +178,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         total_steps,
         dt_s: args.dt,
         skin_m,
+        candidate_skin_m,
         adhesion: material.adhesion,
         options,
         compat_version: engine::COMPAT_VERSION,
@@ -170,10 +192,19 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     } else {
         let snapshot = read_dump(&args.target)?;
         let (mut grains, domain) = from_snapshot(&snapshot, r, &args.target.display().to_string())?;
+        check_projectile_fits(&material, args.np, &domain)?;
         let target_summary = summarize_target(&grains, &domain, &material, &args.target);
         let shape = cut_projectile(&material, args.np, 0.36, args.seed)?;
         let impact_xy = launch(&mut grains, &domain, &material, &shape, &spec)?;
         let mut sim = Simulation::new(material, options, domain, grains, settings)?;
+        // A target with grains on top of each other (or any non-finite force) would only fail at
+        // the first guard, after the output exists: it is bad input.
+        engine::scenes::impact::guard(&sim, RunPlan::default().max_overlap_fraction).map_err(|e| match e {
+            EngineError::Unstable { grain, cause, .. } => {
+                EngineError::Input { path: args.target.display().to_string(), reason: format!("grain {grain} at launch: {cause}") }
+            }
+            other => other,
+        })?;
         let initial_energy = sim.energy();
         // Everything is valid: only now touch the output directory.
         fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
@@ -248,6 +279,23 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         let _ = fs::remove_file(path);
     }
     eprintln!("impact: done, {} steps in {:.1} s → {}", sim.step - start_step, wall_s, args.out.join("result.json").display());
+    Ok(())
+}
+
+/// Refuses, before the projectile is cut (which builds a source block of the projectile's size),
+/// an N_p whose aggregate clearly cannot fit the target's periodic box: the same test as
+/// `launch` (2 × extent + 4 R ≤ side), with the extent estimated from the aggregate's nominal
+/// radius r_p = R (N_p/φ)^{1/3}, 10 % smaller so that only hopeless sizes are refused here.
+fn check_projectile_fits(material: &Material, np: usize, domain: &engine::domain::Domain) -> Result<(), ParamError> {
+    let r = material.grain_radius_m;
+    let r_p = engine::scenes::projectile::projectile_radius_m(np, 0.36, r);
+    let side = domain.period_x_m.min(domain.period_y_m);
+    if np > 1 && 2.0 * (0.9 * r_p + r) + 4.0 * r > side {
+        return Err(ParamError::new(
+            "np",
+            format!("a projectile of {np} grains (≈ {:.2e} m across) does not fit the {side:.2e} m target: it would touch its own periodic image", 2.0 * (r_p + r)),
+        ));
+    }
     Ok(())
 }
 

@@ -13,22 +13,22 @@ use crate::progress::Progress;
 #[derive(clap::Args)]
 pub struct TargetArgs {
     /// Lateral side of the periodic box (m). The paper: 70.7e-6.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     side: f64,
     /// Height of the bed (m); default: the side (a cube, as in the paper).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     height: Option<f64>,
     /// Filling factor.
-    #[arg(long, default_value_t = 0.36)]
+    #[arg(long, default_value_t = 0.36, allow_hyphen_values = true)]
     filling: f64,
     /// RNG seed.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true)]
     seed: u64,
     /// Probability of a double-contact insertion (tunes the mean coordination; 0.295 → 2.75).
-    #[arg(long, default_value_t = 0.295)]
+    #[arg(long, default_value_t = 0.295, allow_hyphen_values = true)]
     p_double: f64,
     /// Relaxation steps under drag.
-    #[arg(long, default_value_t = 3000)]
+    #[arg(long, default_value_t = 3000, allow_hyphen_values = true)]
     relax_steps: u64,
     /// Adhesion preset (eq2 or dmt-reduced).
     #[arg(long, default_value = "eq2")]
@@ -50,7 +50,11 @@ pub fn run(args: TargetArgs) -> anyhow::Result<()> {
     spec.p_double = args.p_double;
     spec.relax_steps = args.relax_steps;
     spec.validate(&material)?;
+    if spec.relax_steps.saturating_add(spec.settle_steps) > crate::MAX_STEPS {
+        return Err(engine::ParamError::new("relax-steps", format!("{} exceeds {} steps", spec.relax_steps, crate::MAX_STEPS)).into());
+    }
     crate::check_output_parent(&args.out)?;
+    crate::check_output_parent(&crate::sidecar(&args.out))?;
     let mut progress = Progress::new("target", 1000, 0);
     let target = build_target(&material, &spec, &mut |phase, f| progress.phase(phase, f))?;
     progress.finish();
