@@ -44,7 +44,7 @@ pub enum Command {
 pub enum BackendKind {
     /// Worker processes on this machine.
     Local,
-    /// SLURM job arrays (not available yet).
+    /// SLURM job arrays (`sbatch --array`), one `sweep worker` per array task.
     Slurm,
 }
 
@@ -81,6 +81,55 @@ pub struct RunArgs {
     /// Fit but do not plot at the end.
     #[arg(long)]
     pub no_plot: bool,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub slurm: SlurmArgs,
+}
+
+/// Options of the SLURM backend (only with `--backend slurm`); each overrides the same key of
+/// the study's `[slurm]` table.
+#[derive(Debug, Args, Default)]
+#[command(next_help_heading = "SLURM (with --backend slurm)")]
+pub struct SlurmArgs {
+    /// Partition(s) to submit to (sbatch --partition) [default: slurm.partition, else the
+    /// cluster's default].
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// Account to charge (sbatch --account) [default: slurm.account, else yours].
+    #[arg(long)]
+    pub account: Option<String>,
+    /// Time limit of each array task in seconds, a multiple of 60 (sbatch --time); the worker
+    /// checkpoints before it and the job continues in a new submission [default:
+    /// slurm.time_limit_s, else the partition's].
+    #[arg(long, value_name = "SECONDS")]
+    pub time_limit_s: Option<u64>,
+    /// Array tasks running at once: the K of --array=0-(M-1)%K [default: slurm.max_running,
+    /// else as many as the cluster allows].
+    #[arg(long, value_name = "K")]
+    pub max_running: Option<u32>,
+    /// One more sbatch argument, verbatim; repeat for several (e.g. --sbatch-arg=--qos=debug)
+    /// [default: slurm.sbatch_args].
+    #[arg(long = "sbatch-arg", value_name = "ARG", allow_hyphen_values = true)]
+    pub sbatch_args: Vec<String>,
+}
+
+impl SlurmArgs {
+    /// The first SLURM option given, for the error when the backend is not SLURM.
+    pub fn first_given(&self) -> Option<&'static str> {
+        if self.partition.is_some() {
+            Some("--partition")
+        } else if self.account.is_some() {
+            Some("--account")
+        } else if self.time_limit_s.is_some() {
+            Some("--time-limit-s")
+        } else if self.max_running.is_some() {
+            Some("--max-running")
+        } else if !self.sbatch_args.is_empty() {
+            Some("--sbatch-arg")
+        } else {
+            None
+        }
+    }
 }
 
 /// Selects a database and a sweep in it.
@@ -178,4 +227,8 @@ pub struct WorkerArgs {
     /// orchestrator that started this worker dies, even by SIGKILL.
     #[arg(long)]
     pub watch_stdin: bool,
+    /// Run only if task.json is still this attempt and no other worker has started it (batch
+    /// backends: a task that SLURM starts late, twice, or after a resubmission does nothing).
+    #[arg(long)]
+    pub attempt: Option<u32>,
 }

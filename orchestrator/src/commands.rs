@@ -1,6 +1,7 @@
 //! `sweep status`, `fit`, `results`, `plot` and `plan`: the read side, plus fitting and plotting
 //! (also used at the end of `sweep run`).
 
+use crate::backend::slurm;
 use crate::cli::{DbArgs, FitArgs, Format, PlanArgs, PlotArgs, ResultsArgs, StatusArgs};
 use crate::config;
 use crate::engine;
@@ -8,6 +9,7 @@ use orchestrator::InputError;
 use orchestrator::fit::{compute_fits, paper_exponent, runs_from_rows};
 use orchestrator::identity::{JobParams, TargetParams};
 use orchestrator::procs;
+use orchestrator::rundir::RunDir;
 use orchestrator::spec::{FitSpec, Spec};
 use orchestrator::store::{FitRow, JobRow, SpectrumFitRow, Store, SweepInfo};
 use serde_json::{Value, json};
@@ -100,12 +102,26 @@ async fn stale_count(store: &Store, rows: &[JobRow]) -> anyhow::Result<usize> {
         .count())
 }
 
+/// Where the SLURM tasks of the sweep's running jobs are (`None` if none was submitted to
+/// SLURM). The run directories are next to the database, or in the study's `slurm.shared_dir`.
+async fn slurm_census(store: &Store, sweep_id: i64, rows: &[JobRow]) -> anyhow::Result<Option<slurm::Census>> {
+    let shared = stored_spec(store, sweep_id).await?.and_then(|s| s.slurm.shared_dir);
+    let base = shared.unwrap_or_else(|| store.path().parent().map(Path::to_path_buf).unwrap_or_default());
+    let jobs: Vec<(RunDir, u32)> = rows
+        .iter()
+        .filter(|r| r.state == "running")
+        .map(|r| (RunDir::new(base.join("runs").join(&r.hash)), u32::try_from(r.attempt).unwrap_or(0)))
+        .collect();
+    Ok(slurm::census(&jobs).await)
+}
+
 /// `sweep status`.
 pub async fn status(args: StatusArgs) -> anyhow::Result<u8> {
     let (store, sweep) = open(&args.db).await?;
     let s = store.status(sweep.id).await?;
     let rows = store.rows(sweep.id).await?;
     let stale = stale_count(&store, &rows).await?;
+    let census = slurm_census(&store, sweep.id, &rows).await?;
     let failed: Vec<Value> = rows
         .iter()
         .filter(|r| r.state == "failed")
@@ -121,6 +137,7 @@ pub async fn status(args: StatusArgs) -> anyhow::Result<u8> {
             "failures": s.failures,
             "attempts_by_outcome": s.attempts_by_outcome,
             "failed_jobs": failed,
+            "slurm": census,
         });
         emit(&format!("{}\n", serde_json::to_string_pretty(&v)?));
     } else {
@@ -131,6 +148,18 @@ pub async fn status(args: StatusArgs) -> anyhow::Result<u8> {
         ));
         let by: Vec<String> = s.attempts_by_outcome.iter().map(|(k, n)| format!("{k} {n}")).collect();
         emit(&format!("  attempts  {} ({})\n", s.attempts, by.join(", ")));
+        if let Some(c) = &census {
+            let arrays: Vec<String> = c.arrays.iter().map(u64::to_string).collect();
+            emit(&format!(
+                "  slurm     {} queued · {} running · {} ended (to ingest) · {} lost{} (arrays {})\n",
+                c.queued,
+                c.running,
+                c.ended,
+                c.lost,
+                if c.unknown > 0 { format!(" · {} unknown (squeue does not answer)", c.unknown) } else { String::new() },
+                arrays.join(", ")
+            ));
+        }
         if stale > 0 {
             emit(&format!("  {stale} running jobs have no live orchestrator: `sweep run` resumes them\n"));
         }

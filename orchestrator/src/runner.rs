@@ -6,9 +6,12 @@
 //! how its last attempt ended (`exit.json`, `result.json`, checkpoints); (3) at start-up, jobs
 //! still `running` under an orchestrator that is gone are settled from those files — processes
 //! of the old run still alive are first asked to checkpoint and stop — and then either ingested,
-//! or put back to pending to continue from their checkpoint.
+//! or put back to pending to continue from their checkpoint. With the SLURM backend, a job whose
+//! array task is still queued or running in the cluster (its `slurm.json`) is not stopped but
+//! re-attached: this orchestrator takes over the claim and waits for the task's files.
 
 use crate::backend::local::LocalBackend;
+use crate::backend::slurm::{self, SlurmBackend};
 use crate::backend::{AnyBackend, Backend, Event, Task};
 use crate::commands;
 use crate::config::RunConfig;
@@ -37,6 +40,13 @@ const FOREIGN_LEASE_MS: i64 = 10 * 60 * 1000;
 /// Interruptions by an outside signal tolerated per job before they count as failures.
 const MAX_OUTSIDE_INTERRUPTS: u32 = 5;
 
+/// Stops by SIGUSR1 (the SLURM time-limit warning) tolerated per job and run: a job longer than
+/// the time limit continues over many submissions, but one that never gets anywhere stops.
+const MAX_TIME_LIMIT_STOPS: u32 = 100;
+
+/// The worker's note when SIGUSR1 stopped the engine (`--signal=B:USR1@T` before a time limit).
+const USR1_NOTE: &str = "stopped by SIGUSR1";
+
 struct Signals {
     int: Signal,
     term: Signal,
@@ -55,6 +65,18 @@ impl Signals {
             _ = self.term.recv() => {}
         }
     }
+}
+
+/// How an attempt ended, for [`Runner::settle_job`].
+struct End<'a> {
+    /// The exit record (the worker's, or reconstructed by the backend).
+    record: &'a ExitRecord,
+    /// Wall time of the attempt as seen from here.
+    wall: Duration,
+    /// Settled at start-up for an orchestrator that is gone.
+    recovering: bool,
+    /// The backend lost the task (no exit record): recorded as `lost`, charged to the budget.
+    lost: bool,
 }
 
 /// A task in flight.
@@ -82,6 +104,7 @@ struct Runner {
     stopping: bool,
     flights: HashMap<String, Flight>,
     outside_interrupts: HashMap<String, u32>,
+    time_limit_stops: HashMap<String, u32>,
     target_attempts: HashMap<String, i64>,
 }
 
@@ -190,8 +213,22 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
     let sweep_exe = std::env::current_exe().context("cannot locate the sweep executable")?;
     let mut heartbeat = tokio::time::interval(Duration::from_secs(5));
     heartbeat.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let backend = match &cfg.slurm {
+        Some(settings) => AnyBackend::Slurm(Box::new(SlurmBackend::new(sweep_exe, settings.clone(), cfg.slurm_dir()))),
+        None => AnyBackend::Local(LocalBackend::new(sweep_exe, cfg.workers)),
+    };
+    let how = match &cfg.slurm {
+        Some(s) => format!(
+            "SLURM arrays{}{}, {} CPU{} per job",
+            s.partition.as_deref().map(|p| format!(" on {p}")).unwrap_or_default(),
+            s.max_running.map(|k| format!(" (≤ {k} running)")).unwrap_or_default(),
+            cfg.threads_per_job,
+            if cfg.threads_per_job == 1 { "" } else { "s" }
+        ),
+        None => format!("{} workers × {} threads", cfg.workers, cfg.threads_per_job),
+    };
     let mut r = Runner {
-        backend: AnyBackend::Local(LocalBackend::new(sweep_exe, cfg.workers)),
+        backend,
         progress: Progress::new(status.total as u64, status.done as u64, status.failed as u64),
         cfg,
         store,
@@ -203,16 +240,15 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
         stopping: false,
         flights: HashMap::new(),
         outside_interrupts: HashMap::new(),
+        time_limit_stops: HashMap::new(),
         target_attempts: HashMap::new(),
     };
     r.progress.note(&format!(
-        "{}: {} jobs ({} done, {} failed) · {} workers × {} threads · database {}",
+        "{}: {} jobs ({} done, {} failed) · {how} · database {}",
         r.cfg.spec.name,
         status.total,
         status.done,
         status.failed,
-        r.cfg.workers,
-        r.cfg.threads_per_job,
         r.cfg.db_path.display()
     ));
     r.recover().await?;
@@ -233,6 +269,22 @@ impl Runner {
         self.cfg.targets_dir().join(format!("{hash}.dump"))
     }
 
+    /// Shows what the backend has to say (submissions, squeue trouble).
+    fn backend_notes(&mut self) {
+        if let AnyBackend::Slurm(b) = &mut self.backend {
+            for n in b.take_notes() {
+                self.progress.note(&n);
+            }
+        }
+    }
+
+    /// Submits what was launched (a job array for SLURM).
+    async fn flush(&mut self) -> anyhow::Result<()> {
+        let r = self.backend.flush().await;
+        self.backend_notes();
+        r
+    }
+
     /// Waits for the next task to end while keeping the claims alive and handling signals.
     async fn wait_event(&mut self) -> anyhow::Result<Option<Event>> {
         loop {
@@ -240,7 +292,10 @@ impl Runner {
                 return Ok(None);
             }
             tokio::select! {
-                ev = self.backend.next_event() => return Ok(ev),
+                ev = self.backend.next_event() => {
+                    self.backend_notes();
+                    return Ok(ev);
+                }
                 _ = self.signals.recv() => {
                     if self.stopping {
                         self.progress.note("second interrupt: killing the workers");
@@ -248,13 +303,14 @@ impl Runner {
                     } else {
                         self.stopping = true;
                         self.progress.note(&format!(
-                            "interrupted: asking {} workers to checkpoint and stop (interrupt again to kill them)",
+                            "interrupted: asking {} tasks to checkpoint and stop (interrupt again to kill them)",
                             self.backend.in_flight()
                         ));
                         self.backend.interrupt_all();
                     }
                 }
                 _ = self.heartbeat.tick() => {
+                    self.backend_notes();
                     self.store.heartbeat(&self.owner).await?;
                     self.progress.set_running(self.backend.in_flight());
                 }
@@ -278,6 +334,7 @@ impl Runner {
     async fn recover(&mut self) -> anyhow::Result<()> {
         let running = self.store.running_jobs().await?;
         let mut recovered = 0;
+        let mut reattached = 0;
         for rj in running {
             if self.owner_alive(&rj) {
                 self.progress.note(&format!(
@@ -290,11 +347,15 @@ impl Runner {
             recovered += 1;
             let params = rj.params()?;
             let dir = self.run_dir(&rj.hash);
+            if self.reattach(&rj, &params, &dir).await? {
+                reattached += 1;
+                continue;
+            }
             self.backend.stop_stale(&dir).await;
             match dir.exit_record(rj.attempt as u32) {
                 Some(rec) => {
-                    self.settle_job(&rj.hash, &params, rj.attempt, rj.failures, rj.max_attempts, &rec, Duration::ZERO, true)
-                        .await?;
+                    let end = End { record: &rec, wall: Duration::ZERO, recovering: true, lost: false };
+                    self.settle_job(&rj.hash, &params, rj.attempt, rj.failures, rj.max_attempts, end).await?;
                 }
                 None => {
                     if !self.try_adopt(&rj.hash, &params, rj.attempt).await? {
@@ -308,7 +369,38 @@ impl Runner {
         if recovered > 0 {
             self.progress.note(&format!("recovered {recovered} jobs left running by an earlier sweep run"));
         }
+        if reattached > 0 {
+            self.progress.note(&format!("re-attached to {reattached} of them, still queued or running in SLURM"));
+        }
         Ok(())
+    }
+
+    /// With the SLURM backend: follows a job's array task submitted by an orchestrator that is
+    /// gone, instead of stopping it, if the run directory records one for the running attempt
+    /// and it has not ended. The backend's polling then decides (exit record, or lost).
+    async fn reattach(&mut self, rj: &RunningJob, params: &JobParams, dir: &RunDir) -> anyhow::Result<bool> {
+        let AnyBackend::Slurm(b) = &mut self.backend else { return Ok(false) };
+        if dir.exit_record(rj.attempt as u32).is_some() {
+            return Ok(false);
+        }
+        let Some(sub) = slurm::read_ref(dir).filter(|r| i64::from(r.attempt) == rj.attempt) else { return Ok(false) };
+        if !self.store.take_over_claim(&rj.hash, rj.owner.as_deref(), &self.owner).await? {
+            return Ok(false);
+        }
+        b.adopt(Task { key: rj.hash.clone(), dir: dir.clone(), attempt: rj.attempt as u32 }, sub);
+        self.flights.insert(
+            rj.hash.clone(),
+            Flight {
+                attempt: rj.attempt,
+                failures: rj.failures,
+                max_attempts: rj.max_attempts,
+                label: label(params),
+                params: Some(params.clone()),
+                target_json: None,
+                started: Instant::now(),
+            },
+        );
+        Ok(true)
     }
 
     /// Ingests a complete `result.json` already in the run directory, without running.
@@ -327,15 +419,30 @@ impl Runner {
         let needed = self.store.needed_targets(self.sweep_id).await?;
         let mut queue: VecDeque<(String, String)> =
             needed.into_iter().filter(|(h, _)| !self.target_path(h).is_file()).collect();
-        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let threads = (cores / queue.len().clamp(1, self.cfg.workers)).max(self.cfg.threads_per_job as usize);
+        // Locally the builds share this machine's cores; on SLURM each gets the CPUs of a job.
+        let threads = if self.cfg.slurm.is_some() {
+            self.cfg.threads_per_job as usize
+        } else {
+            let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+            (cores / queue.len().clamp(1, self.cfg.workers)).max(self.cfg.threads_per_job as usize)
+        };
         loop {
             while !self.stopping && self.backend.in_flight() < self.backend.capacity() {
                 let Some((hash, json)) = queue.pop_front() else { break };
                 self.start_target(&hash, &json, threads).await?;
             }
-            self.backend.flush().await?;
+            self.flush().await?;
+            // Jobs re-attached by `recover` may be in flight too; they are settled as they come,
+            // but only target builds are waited for here.
+            let building = self.flights.values().any(|f| f.params.is_none());
+            if !building && (queue.is_empty() || self.stopping) {
+                break;
+            }
             let Some(ev) = self.wait_event().await? else { break };
+            if self.flights.get(&ev.key).is_some_and(|f| f.params.is_some()) {
+                self.settle_event(ev).await?;
+                continue;
+            }
             if let Some(retry) = self.settle_target(ev).await? {
                 queue.push_back(retry);
             }
@@ -463,18 +570,23 @@ impl Runner {
                     return Err(e);
                 }
             }
-            self.backend.flush().await?;
+            self.flush().await?;
             self.progress.set_running(self.backend.in_flight());
             let Some(ev) = self.wait_event().await? else { break };
             self.progress.set_running(self.backend.in_flight());
-            let Some(flight) = self.flights.remove(&ev.key) else { continue };
-            let params = flight.params.clone().expect("job flights carry parameters");
-            let wall = flight.started.elapsed();
-            self.settle_job(&ev.key, &params, flight.attempt, flight.failures, flight.max_attempts, &ev.record, wall, false)
-                .await?;
+            self.settle_event(ev).await?;
             self.progress.set_running(self.backend.in_flight());
         }
         Ok(())
+    }
+
+    /// Settles the end of a job's task.
+    async fn settle_event(&mut self, ev: Event) -> anyhow::Result<()> {
+        let Some(flight) = self.flights.remove(&ev.key) else { return Ok(()) };
+        let params = flight.params.clone().expect("job flights carry parameters");
+        let wall = flight.started.elapsed();
+        let end = End { record: &ev.record, wall, recovering: false, lost: ev.lost };
+        self.settle_job(&ev.key, &params, flight.attempt, flight.failures, flight.max_attempts, end).await
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -500,8 +612,10 @@ impl Runner {
             resume,
             created_ms: now_ms(),
         };
-        dir.clear_attempt_files()?;
+        // task.json first: a late task of the previous attempt (a batch scheduler may start one)
+        // then finds the new attempt number and does nothing, even before exit.json is removed.
         rundir::write_json_atomic(&dir.task(), &task)?;
+        dir.clear_attempt_files()?;
         self.store.begin_attempt(hash, attempt, &self.owner, self.backend.name(), resume).await?;
         self.backend.launch(Task { key: hash.to_string(), dir, attempt: attempt as u32 }).await?;
         self.flights.insert(
@@ -520,7 +634,6 @@ impl Runner {
     }
 
     /// Decides what an ended attempt means for its job and records it.
-    #[allow(clippy::too_many_arguments)]
     async fn settle_job(
         &mut self,
         hash: &str,
@@ -528,10 +641,9 @@ impl Runner {
         attempt: i64,
         failures: i64,
         max_attempts: i64,
-        rec: &ExitRecord,
-        wall: Duration,
-        recovering: bool,
+        end: End<'_>,
     ) -> anyhow::Result<()> {
+        let End { record: rec, wall, recovering, lost } = end;
         let dir = self.run_dir(hash);
         let name = label(params);
         let engine_said = || last_line(&dir.dir.join(rundir::STDERR_FILE));
@@ -552,17 +664,28 @@ impl Runner {
                     why = e;
                 }
             }
-        } else if let Some(l) = engine_said() {
+        } else if let Some(l) = engine_said().filter(|_| !lost) {
+            // (A lost task's engine log, if any, is from an earlier attempt.)
             why = format!("{why}: {l}");
         }
         if class == ExitClass::Interrupted {
-            let n = self.outside_interrupts.entry(hash.to_string()).or_insert(0);
+            // The time-limit warning of SLURM is part of normal operation for jobs longer than
+            // the limit: counted apart, with a much larger allowance.
+            let (counts, cap) = if rec.note.as_deref() == Some(USR1_NOTE) {
+                (&mut self.time_limit_stops, MAX_TIME_LIMIT_STOPS)
+            } else {
+                (&mut self.outside_interrupts, MAX_OUTSIDE_INTERRUPTS)
+            };
+            let n = counts.entry(hash.to_string()).or_insert(0);
             if !(self.stopping || recovering) {
                 *n += 1;
             }
-            if *n <= MAX_OUTSIDE_INTERRUPTS {
+            if *n <= cap {
                 self.store.finish_attempt(hash, attempt, rec.exit_code, Outcome::Interrupted, Some(&why)).await?;
                 self.store.requeue_job(hash, false, None).await?;
+                if !(self.stopping || recovering) {
+                    self.progress.note(&format!("{name}: attempt {attempt} interrupted ({why}); it continues from its checkpoint"));
+                }
                 return Ok(());
             }
             class = ExitClass::Retryable;
@@ -579,7 +702,8 @@ impl Runner {
             self.store.fail_job(hash, true, &msg).await?;
             self.progress.job_failed(&name, &msg);
         } else {
-            self.store.finish_attempt(hash, attempt, rec.exit_code, Outcome::Retryable, Some(&why)).await?;
+            let outcome = if lost { Outcome::Lost } else { Outcome::Retryable };
+            self.store.finish_attempt(hash, attempt, rec.exit_code, outcome, Some(&why)).await?;
             self.store.requeue_job(hash, true, Some(&why)).await?;
             self.progress.note(&format!(
                 "{name}: attempt {attempt} failed ({why}); retrying ({} of {max_attempts} failures used)",

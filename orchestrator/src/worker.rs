@@ -6,6 +6,10 @@
 //! SIGTERM and SIGINT are forwarded to the engine as SIGTERM and SIGUSR1 as SIGUSR1 (the engine
 //! then checkpoints and exits 75). With `--watch-stdin`, end of input — the orchestrator died —
 //! is treated like SIGTERM. An engine that does not stop within the grace time is killed.
+//! With `--attempt N` (batch backends) it runs only if `task.json` is still attempt N, that
+//! attempt has no exit record, and no other worker has claimed it (`.attempt-N.claim`, created
+//! exclusively): a task that the scheduler starts late, twice, or after the orchestrator has
+//! moved on to a new attempt exits 0 without touching anything.
 
 use crate::cli::WorkerArgs;
 use orchestrator::now_ms;
@@ -32,6 +36,36 @@ pub fn main(args: WorkerArgs) -> i32 {
     rt.block_on(run(args))
 }
 
+/// Why attempt `n` must not run here, if it must not; otherwise claims it for this worker.
+fn superseded(rd: &RunDir, task: &TaskFile, n: u32) -> Option<String> {
+    if task.attempt != n {
+        return Some(format!("attempt {n} was superseded by attempt {}", task.attempt));
+    }
+    if rd.exit_record(n).is_some() {
+        return Some(format!("attempt {n} has already ended"));
+    }
+    let claim = rd.dir.join(format!(".attempt-{n}.claim"));
+    let who = format!(
+        "{} pid {} slurm {}_{}\n",
+        procs::hostname(),
+        std::process::id(),
+        std::env::var("SLURM_ARRAY_JOB_ID").unwrap_or_default(),
+        std::env::var("SLURM_ARRAY_TASK_ID").unwrap_or_default()
+    );
+    // O_EXCL creation is atomic, also on NFS (v3 and later): one worker per attempt.
+    match std::fs::OpenOptions::new().write(true).create_new(true).open(&claim) {
+        Ok(mut f) => {
+            let _ = f.write_all(who.as_bytes());
+            None
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+            let by = std::fs::read_to_string(&claim).unwrap_or_default();
+            Some(format!("attempt {n} was already started by another worker ({})", by.trim()))
+        }
+        Err(e) => Some(format!("cannot claim attempt {n} ({}: {e})", claim.display())),
+    }
+}
+
 fn open_append(path: &std::path::Path) -> std::io::Result<std::fs::File> {
     std::fs::OpenOptions::new().create(true).append(true).open(path)
 }
@@ -49,6 +83,12 @@ async fn run(args: WorkerArgs) -> i32 {
             return 2;
         }
     };
+    if let Some(n) = args.attempt {
+        if let Some(why) = superseded(&rd, &task, n) {
+            eprintln!("sweep worker: {}: {why}; nothing to do", rd.dir.display());
+            return 0;
+        }
+    }
     let started_ms = now_ms();
     let finish = |code: Option<i32>, sig: Option<i32>, note: Option<String>| {
         let rec = ExitRecord {

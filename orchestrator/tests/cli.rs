@@ -48,7 +48,7 @@ fn bad_input_exits_2_with_one_line_and_leaves_nothing_behind() {
         ("no such file", None, vec![], "cannot read the study file"),
         ("zero workers", Some(good.clone()), vec!["--workers", "0"], "--workers 0: must be ≥ 1"),
         ("zero threads", Some(good.clone()), vec!["--threads-per-job", "0"], "--threads-per-job 0"),
-        ("slurm", Some(good.clone()), vec!["--backend", "slurm"], "--backend slurm: not available yet"),
+        ("slurm option without slurm", Some(good.clone()), vec!["--partition", "debug"], "--partition: a SLURM option, only with --backend slurm"),
         ("unknown backend", Some(good.clone()), vec!["--backend", "pbs"], "invalid value 'pbs'"),
         ("unknown option", Some(good.clone()), vec!["--frobnicate"], "unexpected argument '--frobnicate'"),
         ("no engine", Some(good.clone()), vec!["--impact-bin", "/nonexistent/impact"], "impact binary not found at /nonexistent/impact"),

@@ -10,11 +10,17 @@
 //! - `cli`: the `sweep` binary with the fake engine — bad input leaves nothing behind, retries
 //!   within the budget, SIGKILL part-way then resume gives every job exactly once, reuse of done
 //!   jobs across sweeps and databases, the outputs of status/results/fit/plot.
+//! - `slurm`: the SLURM backend on the real one-node cluster of `scripts/slurm/start.sh` (job
+//!   arrays, failed/cancelled/lost tasks resubmitted, re-attaching after the orchestrator died,
+//!   the time-limit signal), its `[slurm]` options and bad input, the worker's attempt guard.
 
 mod util;
 
+mod bad_input;
 mod cli;
 mod fit;
 mod identity;
+mod slurm;
 mod spec;
+mod spec_props;
 mod store;

@@ -95,7 +95,7 @@ impl Backend for LocalBackend {
                     })),
                 }
             });
-            Event { key: task.key, record }
+            Event { key: task.key, record, lost: false }
         });
         Ok(())
     }
@@ -126,6 +126,7 @@ impl Backend for LocalBackend {
                         ended_ms: orchestrator::now_ms(),
                         note: Some(format!("lost track of the worker: {e}")),
                     },
+                    lost: false,
                 })
             }
         }
@@ -144,19 +145,25 @@ impl Backend for LocalBackend {
     }
 
     async fn stop_stale(&self, dir: &RunDir) {
-        let Some(hb) = dir.read_heartbeat() else { return };
-        if hb.host != procs::hostname() {
-            // Another machine's worker (shared filesystem): not ours to signal.
-            return;
-        }
-        let marker = dir.dir.display().to_string();
-        if procs::alive(hb.worker_pid, Some(&marker)) {
-            // The worker forwards SIGTERM to the engine and writes exit.json once it has ended.
-            procs::terminate(hb.worker_pid, Some(&marker), STALE_GRACE).await;
-        }
-        if let Some(engine) = hb.engine_pid {
-            // An engine whose worker was killed runs on as an orphan; stop it the same way.
-            procs::terminate(engine, Some(&marker), STALE_GRACE).await;
-        }
+        stop_local_stale(dir).await;
+    }
+}
+
+/// Stops a worker and engine of an earlier orchestrator still working in `dir` on this machine
+/// (found through its heartbeat): SIGTERM so that the engine checkpoints, SIGKILL after a grace.
+pub async fn stop_local_stale(dir: &RunDir) {
+    let Some(hb) = dir.read_heartbeat() else { return };
+    if hb.host != procs::hostname() {
+        // Another machine's worker (shared filesystem): not ours to signal.
+        return;
+    }
+    let marker = dir.dir.display().to_string();
+    if procs::alive(hb.worker_pid, Some(&marker)) {
+        // The worker forwards SIGTERM to the engine and writes exit.json once it has ended.
+        procs::terminate(hb.worker_pid, Some(&marker), STALE_GRACE).await;
+    }
+    if let Some(engine) = hb.engine_pid {
+        // An engine whose worker was killed runs on as an orphan; stop it the same way.
+        procs::terminate(engine, Some(&marker), STALE_GRACE).await;
     }
 }

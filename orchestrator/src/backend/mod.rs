@@ -5,13 +5,14 @@
 //!
 //! - [`local::LocalBackend`]: worker processes on this machine, each in its own process group,
 //!   watching a pipe from the orchestrator so that they checkpoint and stop when it dies.
-//! - SLURM (issue 6, not built yet) fits the same trait: `launch` queues tasks into a manifest,
-//!   `flush` submits them as one `sbatch --array=0-(M-1)%K` job array, `next_event` polls run
-//!   directories for exit records (the files decide, not `squeue`), `interrupt_all` signals the
-//!   array (`scancel --signal=USR1`), and `stop_stale` cancels a task found in a heartbeat left
-//!   by an earlier orchestrator.
+//! - [`slurm::SlurmBackend`]: `launch` queues tasks, `flush` submits them as one
+//!   `sbatch --array=0-(M-1)%K` job array over a manifest, `next_event` polls the run directories
+//!   for exit records (the files decide, not `squeue`; squeue only tells that a task without one
+//!   is lost), `interrupt_all` cancels the pending tasks and sends SIGTERM to the running
+//!   workers, and `stop_stale` cancels a task recorded by an earlier orchestrator.
 
 pub mod local;
+pub mod slurm;
 
 use orchestrator::rundir::{ExitRecord, RunDir};
 use std::future::Future;
@@ -35,6 +36,9 @@ pub struct Event {
     pub key: String,
     /// How it ended.
     pub record: ExitRecord,
+    /// The backend lost the task: it stopped without an exit record (e.g. a SLURM task
+    /// cancelled while pending); the record is reconstructed.
+    pub lost: bool,
 }
 
 /// The interface every backend implements (static dispatch; see [`AnyBackend`]).
@@ -64,52 +68,67 @@ pub trait Backend {
 pub enum AnyBackend {
     /// Local worker processes.
     Local(local::LocalBackend),
+    /// SLURM job arrays.
+    Slurm(Box<slurm::SlurmBackend>),
 }
 
 impl Backend for AnyBackend {
     fn name(&self) -> &'static str {
         match self {
             AnyBackend::Local(b) => b.name(),
+            AnyBackend::Slurm(b) => b.name(),
         }
     }
     fn capacity(&self) -> usize {
         match self {
             AnyBackend::Local(b) => b.capacity(),
+            AnyBackend::Slurm(b) => b.capacity(),
         }
     }
     fn in_flight(&self) -> usize {
         match self {
             AnyBackend::Local(b) => b.in_flight(),
+            AnyBackend::Slurm(b) => b.in_flight(),
         }
     }
     async fn launch(&mut self, task: Task) -> anyhow::Result<()> {
         match self {
             AnyBackend::Local(b) => b.launch(task).await,
+            AnyBackend::Slurm(b) => b.launch(task).await,
         }
     }
     async fn flush(&mut self) -> anyhow::Result<()> {
         match self {
             AnyBackend::Local(b) => b.flush().await,
+            AnyBackend::Slurm(b) => b.flush().await,
         }
     }
     async fn next_event(&mut self) -> Option<Event> {
         match self {
             AnyBackend::Local(b) => b.next_event().await,
+            AnyBackend::Slurm(b) => b.next_event().await,
         }
     }
     fn interrupt_all(&mut self) {
         match self {
             AnyBackend::Local(b) => b.interrupt_all(),
+            AnyBackend::Slurm(b) => b.interrupt_all(),
         }
     }
     fn kill_all(&mut self) {
         match self {
             AnyBackend::Local(b) => b.kill_all(),
+            AnyBackend::Slurm(b) => b.kill_all(),
         }
     }
     async fn stop_stale(&self, dir: &RunDir) {
         match self {
-            AnyBackend::Local(b) => b.stop_stale(dir).await,
+            // A run directory may name a SLURM task from an earlier `--backend slurm` run.
+            AnyBackend::Local(b) => {
+                slurm::cancel_stale(dir).await;
+                b.stop_stale(dir).await
+            }
+            AnyBackend::Slurm(b) => b.stop_stale(dir).await,
         }
     }
 }

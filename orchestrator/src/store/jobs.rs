@@ -364,6 +364,21 @@ impl Store {
         Ok(())
     }
 
+    /// Takes over the claim of a running job held by `old_owner` (an orchestrator that is gone);
+    /// false if the job is no longer running under that owner.
+    pub async fn take_over_claim(&self, job: &str, old_owner: Option<&str>, owner: &Owner) -> Result<bool, StoreError> {
+        let r = sqlx::query(include_str!("../../queries/take_over_claim.sql"))
+            .bind(job)
+            .bind(&owner.id)
+            .bind(i64::from(owner.pid))
+            .bind(&owner.host)
+            .bind(now_ms())
+            .bind(old_owner)
+            .execute(&self.pool)
+            .await?;
+        Ok(r.rows_affected() == 1)
+    }
+
     /// Every job in state `running` (any sweep, any owner).
     pub async fn running_jobs(&self) -> Result<Vec<RunningJob>, StoreError> {
         Ok(sqlx::query_as(include_str!("../../queries/running_jobs.sql")).fetch_all(&self.pool).await?)
