@@ -58,10 +58,10 @@ pub struct RunArgs {
     #[arg(long)]
     pub db: Option<PathBuf>,
     /// Concurrent jobs [default: available cores / threads per job].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub workers: Option<usize>,
     /// Engine threads per job (RAYON_NUM_THREADS) [default: run.threads_per_job of the study].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub threads_per_job: Option<u32>,
     /// Where jobs run.
     #[arg(long, value_enum, default_value = "local")]
@@ -101,11 +101,11 @@ pub struct SlurmArgs {
     /// Time limit of each array task in seconds, a multiple of 60 (sbatch --time); the worker
     /// checkpoints before it and the job continues in a new submission [default:
     /// slurm.time_limit_s, else the partition's].
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     pub time_limit_s: Option<u64>,
     /// Array tasks running at once: the K of --array=0-(M-1)%K [default: slurm.max_running,
     /// else as many as the cluster allows].
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", allow_negative_numbers = true)]
     pub max_running: Option<u32>,
     /// One more sbatch argument, verbatim; repeat for several (e.g. --sbatch-arg=--qos=debug)
     /// [default: slurm.sbatch_args].
@@ -164,10 +164,10 @@ pub struct FitArgs {
     #[arg(long)]
     pub json: bool,
     /// Bootstrap replicates [default: fit.bootstrap of the study].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub bootstrap: Option<u32>,
     /// Bootstrap seed [default: fit.seed of the study].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub seed: Option<u64>,
 }
 
@@ -208,7 +208,7 @@ pub struct PlanArgs {
     /// The study file (TOML).
     pub spec: PathBuf,
     /// Engine compat version for the identities [default: asked from the engine].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub compat: Option<u32>,
     /// The engine binary (as for `sweep run`).
     #[arg(long)]
@@ -229,6 +229,6 @@ pub struct WorkerArgs {
     pub watch_stdin: bool,
     /// Run only if task.json is still this attempt and no other worker has started it (batch
     /// backends: a task that SLURM starts late, twice, or after a resubmission does nothing).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub attempt: Option<u32>,
 }

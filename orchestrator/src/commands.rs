@@ -390,6 +390,10 @@ pub async fn plot_into(store: &Store, sweep_id: i64, dir: &Path) -> anyhow::Resu
 
 /// `sweep plot`.
 pub async fn plot(args: PlotArgs) -> anyhow::Result<u8> {
+    // Bad input before anything is opened: --out must be a directory or not exist yet.
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(InputError::Option(format!("--out {}: exists and is not a directory", args.out.display())).into());
+    }
     let (store, sweep) = open(&args.db).await?;
     let files = plot_into(&store, sweep.id, &args.out).await?;
     for f in &files {

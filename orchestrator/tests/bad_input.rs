@@ -184,6 +184,10 @@ fn read_commands_refuse_bad_databases_and_options() {
     failures.extend(refused(d, &["fit", "--db", db, "--bootstrap", "many"], &["'many'", "--bootstrap"]));
     failures.extend(refused(d, &["fit", "--db", db, "--seed", "1.5"], &["'1.5'", "--seed"]));
     failures.extend(refused(d, &["results", "--db", db, "--format", "xml"], &["'xml'", "--format"]));
+    // Negative numbers name their option; a file where the plot directory should be is refused.
+    failures.extend(refused(d, &["fit", "--db", db, "--seed", "-1"], &["'-1'", "--seed"]));
+    failures.extend(refused(d, &["fit", "--db", db, "--bootstrap", "-1"], &["'-1'", "--bootstrap"]));
+    failures.extend(refused(d, &["plot", "--db", db, "--out", "plot_here"], &["--out plot_here", "not a directory"]));
     failures.extend(refused(d, &["status", "--db", db, "--json", "extra"], &["'extra'"]));
     assert!(failures.is_empty(), "{} cases misbehave:\n{}", failures.len(), failures.join("\n"));
     // The same commands with good values work on this database.
