@@ -85,16 +85,10 @@ pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions,
     atomic_write(path, &file)
 }
 
-/// Writes `bytes` to `path` through a synced temporary file and a rename.
+/// Writes `bytes` to `path` atomically (synced temporary file in the same directory, then a
+/// rename), through the one implementation in [`crate::io::dump::write_atomic`].
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), EngineError> {
-    let tmp = path.with_extension("tmp");
-    let ctx = |what: &str| format!("{what} {}", tmp.display());
-    let mut f = fs::File::create(&tmp).map_err(|e| EngineError::io(ctx("creating"), e))?;
-    f.write_all(bytes).map_err(|e| EngineError::io(ctx("writing"), e))?;
-    f.sync_all().map_err(|e| EngineError::io(ctx("syncing"), e))?;
-    drop(f);
-    fs::rename(&tmp, path).map_err(|e| EngineError::io(format!("renaming to {}", path.display()), e))?;
-    Ok(())
+    crate::io::dump::write_atomic(path, |w| w.write_all(bytes))
 }
 
 /// Reads and verifies a checkpoint; rebuilds the simulation exactly as it was. Fails with an

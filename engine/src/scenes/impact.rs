@@ -14,7 +14,6 @@ use std::sync::{Arc, OnceLock};
 
 use crate::contact::Vec3;
 use crate::error::EngineError;
-use crate::grains::kind;
 use crate::pipeline::Simulation;
 
 /// How long to run and what to do between steps.
@@ -134,9 +133,4 @@ pub fn guard(sim: &Simulation, max_overlap_fraction: f64) -> Result<(), EngineEr
         }
     }
     Ok(())
-}
-
-/// Counts of a launched scene, for the report.
-pub fn projectile_grains(sim: &Simulation) -> usize {
-    sim.grains.kind.iter().filter(|&&k| k == kind::PROJECTILE).count()
 }

@@ -275,8 +275,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         },
     });
     atomic_write(&args.out.join("result.json"), serde_json::to_string_pretty(&result)?.as_bytes())?;
-    for (_, path) in list_checkpoints(&args.out) {
+    // The run is complete: its checkpoints (and their first-contact side files) are no longer needed.
+    for (step, path) in list_checkpoints(&args.out) {
         let _ = fs::remove_file(path);
+        let _ = fs::remove_file(first_contact_file(&args.out, step));
     }
     eprintln!("impact: done, {} steps in {:.1} s → {}", sim.step - start_step, wall_s, args.out.join("result.json").display());
     Ok(())
