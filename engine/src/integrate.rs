@@ -18,7 +18,9 @@ use crate::contact::Vec3;
 pub const MIN_PARALLEL_LEN: usize = 2048;
 
 /// Step 1 and 2 fused: half kick then drift. Returns the largest squared displacement from
-/// `reference` (the positions at the last neighbour-list build).
+/// `reference` (the positions at the last neighbour-list build). With `state` (the sleep state
+/// of [`crate::sleep`]), only awake grains move.
+#[allow(clippy::too_many_arguments)]
 pub fn kick_drift(
     pos: &mut [Vec3],
     vel: &mut [Vec3],
@@ -26,14 +28,32 @@ pub fn kick_drift(
     force: &[Vec3],
     torque: &[Vec3],
     reference: &[Vec3],
+    state: Option<&[u8]>,
     half_dt_over_mass: f64,
     half_dt_over_inertia: f64,
     dt_s: f64,
 ) -> f64 {
-    pos.par_iter_mut()
+    let grains = pos
+        .par_iter_mut()
         .zip(vel.par_iter_mut())
         .zip(omega.par_iter_mut())
-        .zip(force.par_iter().zip(torque.par_iter()).zip(reference.par_iter()))
+        .zip(force.par_iter().zip(torque.par_iter()).zip(reference.par_iter()));
+    if let Some(state) = state {
+        return grains
+            .zip(state.par_iter())
+            .with_min_len(MIN_PARALLEL_LEN)
+            .map(|((((x, v), w), ((f, t), x0)), &s)| {
+                if s != crate::sleep::AWAKE {
+                    return 0.0;
+                }
+                *v += f * half_dt_over_mass;
+                *w += t * half_dt_over_inertia;
+                *x += *v * dt_s;
+                (*x - x0).norm_squared()
+            })
+            .reduce(|| 0.0, f64::max);
+    }
+    grains
         .with_min_len(MIN_PARALLEL_LEN)
         .map(|(((x, v), w), ((f, t), x0))| {
             *v += f * half_dt_over_mass;

@@ -13,9 +13,12 @@
 //! - [`neighbor`]: cell list + Verlet pair list with a skin; contact history survives rebuilds.
 //! - [`integrate`]: velocity Verlet for translation and rotation (LAMMPS `nve/sphere`).
 //! - [`pipeline`]: the step as explicit, timed phases; thread-count-independent results.
+//! - [`sleep`]: quiescent grains leave the force and integration loops (fast mode).
 //! - [`scenes`]: two-grain collisions, targets, projectiles, impact runs.
 //! - [`io`]: LAMMPS text dumps and checkpoints.
 //! - [`analysis`]: crater and ejecta observables (physics.md §9).
+//! - [`limits`]: the parameter limits known before a run (speed, time step, steps, N_p), shared
+//!   by `impact` and the orchestrator's study validation.
 //!
 //! Units: SI everywhere; names carry them (`dt_s`, `youngs_modulus_pa`).
 #![warn(missing_docs)]
@@ -27,10 +30,12 @@ pub mod error;
 pub mod grains;
 pub mod integrate;
 pub mod io;
+pub mod limits;
 pub mod material;
 pub mod neighbor;
 pub mod pipeline;
 pub mod scenes;
+pub mod sleep;
 
 pub use error::{EngineError, ParamError};
 pub use material::{AdhesionPreset, Material};

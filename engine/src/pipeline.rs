@@ -1,8 +1,10 @@
 //! The step pipeline: one time step as explicit, timed phases (after rapier's `step_inner`).
 //!
 //! Phases, in order: kick + drift → (neighbour rebuild, when a grain moved more than skin/2) →
-//! pair loads row by row (i side summed on the spot) → gather of the j side + kick. [`PhaseTimes`] accumulates the wall time of each, like the
-//! Pair/Neigh/Modify table of a LAMMPS log.
+//! pair loads row by row (i side summed on the spot) → gather of the j side + kick (→ every few
+//! steps, the sleep check, when grains may sleep: [`crate::sleep`]). [`PhaseTimes`] accumulates
+//! the wall time of each, like the Pair/Neigh/Modify table of a LAMMPS log; [`WorkCounts`] the
+//! pair evaluations and integrated grain-steps.
 //!
 //! Determinism: every phase is element-wise over grains or pairs (no shared accumulators), the
 //! per-grain sums run over the grain's row and then its j-incidence list in a fixed order, and reductions are either max
@@ -20,6 +22,7 @@ use crate::grains::Grains;
 use crate::integrate::{self, MIN_PARALLEL_LEN};
 use crate::material::Material;
 use crate::neighbor::{JLoad, PairList};
+use crate::sleep::{self, Sleep};
 
 /// Grains per block of the row pass: fixed, so the work split never depends on the thread count
 /// (the results would not anyway: every block writes only its own slots).
@@ -76,13 +79,25 @@ pub struct PhaseTimes {
     pub gather: Duration,
     /// First half kick and drift.
     pub integrate: Duration,
+    /// Sleep checks (quiescent grains).
+    pub sleep: Duration,
 }
 
 impl PhaseTimes {
     /// Sum of all phases.
     pub fn total(&self) -> Duration {
-        self.neighbor + self.pair + self.gather + self.integrate
+        self.neighbor + self.pair + self.gather + self.integrate + self.sleep
     }
+}
+
+/// Work counts of a run since this process started it (or resumed it): a measure of cost that,
+/// unlike wall time, does not depend on the machine's load.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct WorkCounts {
+    /// Pair evaluations of the contact law.
+    pub pair_evaluations: u64,
+    /// Grain-steps integrated (awake grains summed over force evaluations).
+    pub integrated_grain_steps: u64,
 }
 
 /// A system of grains advancing in time.
@@ -103,6 +118,8 @@ pub struct Simulation {
     pub step: u64,
     /// Wall time per phase.
     pub times: PhaseTimes,
+    /// Work done so far (counts, reproducible where wall times are not).
+    pub work: WorkCounts,
     /// Constant external force per grain (N), added in the gather; empty for none (impacts have
     /// no external force [P §1]; tests use it to load single contacts).
     pub external_force: Vec<Vec3>,
@@ -113,6 +130,9 @@ pub struct Simulation {
     pub drag_time_s: Option<f64>,
     /// Energy ledger, accumulated every step when present (see [`Simulation::track_energy`]).
     pub ledger: Option<EnergyLedger>,
+    /// Quiescent-grain state, when grains may sleep (see [`crate::sleep`]); `None` integrates
+    /// every grain (the reference mode).
+    pub sleep: Option<Sleep>,
     half_dt_over_mass: f64,
     half_dt_over_inertia: f64,
     max_disp_sq: f64,
@@ -156,10 +176,12 @@ impl Simulation {
             pairs: PairList::default(),
             step: 0,
             times: PhaseTimes::default(),
+            work: WorkCounts::default(),
             external_force: Vec::new(),
             external_torque: Vec::new(),
             drag_time_s: None,
             ledger: None,
+            sleep: None,
             half_dt_over_mass: 0.5 * settings.dt_s / mass,
             half_dt_over_inertia: 0.5 * settings.dt_s / inertia,
             max_disp_sq: 0.0,
@@ -182,6 +204,7 @@ impl Simulation {
             &g.force,
             &g.torque,
             &self.pairs.reference_pos,
+            self.sleep.as_ref().map(|s| &s.state[..]),
             self.half_dt_over_mass,
             self.half_dt_over_inertia,
             self.settings.dt_s,
@@ -193,6 +216,56 @@ impl Simulation {
         }
         self.compute_forces(self.settings.dt_s);
         self.step += 1;
+        if let Some(every) = self.sleep.as_ref().map(|s| s.settings.check_every as u64) {
+            if self.step % every == 0 {
+                let t0 = Instant::now();
+                self.sleep_check();
+                self.times.sleep += t0.elapsed();
+            }
+        }
+    }
+
+    /// Lets grains sleep from now on (issue 7, [`crate::sleep`]): all start awake; still ones
+    /// fall asleep at the following checks.
+    pub fn enable_sleep(&mut self, settings: sleep::SleepSettings) -> Result<(), ParamError> {
+        self.sleep = Some(Sleep::new(settings, &self.material, &self.grains.pos)?);
+        Ok(())
+    }
+
+    /// The periodic sleep check: awake grains still for `quiet_checks` checks in a row are put
+    /// to rest (the kinetic energy removed goes to the ledger), then the halo is rebuilt.
+    fn sleep_check(&mut self) {
+        let Some(sl) = self.sleep.as_mut() else { return };
+        let g = &mut self.grains;
+        let step_m = sl.settings.speed_m_s * sl.settings.check_every as f64 * self.settings.dt_s;
+        let (mass, inertia) = (self.material.grain_mass_kg(), self.material.moment_of_inertia_kg_m2());
+        let domain = self.domain;
+        let mut removed_j = 0.0;
+        for k in 0..g.len() {
+            if sl.state[k] != sleep::AWAKE {
+                continue;
+            }
+            // Positions are wrapped at cell searches: measure the displacement as a minimum image.
+            let moved = domain.separation(&g.pos[k], &sl.check_pos[k]);
+            sl.check_pos[k] = g.pos[k];
+            let still = moved.norm_squared() < step_m * step_m && !sl.pushed(&g.force[k], &g.torque[k]);
+            if !still {
+                sl.quiet[k] = 0;
+                continue;
+            }
+            sl.quiet[k] = sl.quiet[k].saturating_add(1);
+            if sl.quiet[k] >= sl.settings.quiet_checks {
+                removed_j += 0.5 * (mass * g.vel[k].norm_squared() + inertia * g.omega[k].norm_squared());
+                g.vel[k] = Vec3::zeros();
+                g.omega[k] = Vec3::zeros();
+                sl.state[k] = sleep::ASLEEP;
+                sl.quiet[k] = 0;
+            }
+        }
+        sl.rebuild_halo(&self.pairs);
+        if let Some(ledger) = self.ledger.as_mut() {
+            ledger.sleep_removed_j += removed_j;
+        }
     }
 
     /// Advances `n` steps.
@@ -229,6 +302,10 @@ impl Simulation {
             let candidate_cutoff = 2.0 * self.material.grain_radius_m + self.settings.candidate_skin_m;
             self.pairs.rebuild(&self.grains.pos, &self.domain, candidate_cutoff, self.cutoff_m());
         }
+        if let Some(sl) = self.sleep.as_mut() {
+            // New pairs may link an awake grain with a resting one.
+            sl.rebuild_halo(&self.pairs);
+        }
         self.max_disp_sq = 0.0;
         self.times.neighbor += t0.elapsed();
     }
@@ -237,14 +314,20 @@ impl Simulation {
     /// (when `history_dt_s > 0`) the second half kick.
     fn compute_forces(&mut self, history_dt_s: f64) {
         let t0 = Instant::now();
-        if self.ledger.is_some() && history_dt_s > 0.0 {
-            let step = self.row_pass::<true>(history_dt_s);
+        let evaluated = if self.ledger.is_some() && history_dt_s > 0.0 {
+            let step = self.row_pass::<true>(history_dt_s, false);
             if let Some(ledger) = self.ledger.as_mut() {
                 ledger.add(&step.ledger);
             }
+            step.evaluated_pairs
         } else {
-            self.row_pass::<false>(history_dt_s);
-        }
+            self.row_pass::<false>(history_dt_s, false).evaluated_pairs
+        };
+        self.work.pair_evaluations += evaluated;
+        self.work.integrated_grain_steps += match &self.sleep {
+            Some(sl) => sl.state.iter().filter(|&&s| s == sleep::AWAKE).count() as u64,
+            None => self.grains.len() as u64,
+        };
         let t1 = Instant::now();
         self.times.pair += t1 - t0;
         self.gather_j(history_dt_s > 0.0);
@@ -255,10 +338,12 @@ impl Simulation {
     /// where it is i, so its side of each load is summed on the spot (in row order) into
     /// `force`/`torque`, and the j side is stored per pair for [`Self::gather_j`]. Rows are
     /// processed in fixed blocks of grains in parallel; each block writes only its own grains and
-    /// pair slots.
-    fn row_pass<const TRACK: bool>(&mut self, dt_s: f64) -> StepEnergy {
+    /// pair slots. With sleeping grains, pairs of two resting grains are skipped (their stored j
+    /// loads stay as they were; no awake or halo grain reads them) unless `all` is set.
+    fn row_pass<const TRACK: bool>(&mut self, dt_s: f64, all: bool) -> StepEnergy {
         let law = &self.law;
         let domain = &self.domain;
+        let state: Option<&[u8]> = if all { None } else { self.sleep.as_ref().map(|s| &s.state[..]) };
         let g = &mut self.grains;
         let (pos, vel, omega) = (&g.pos, &g.vel, &g.omega);
         let PairList { pairs, history, load_j, row_start, .. } = &mut self.pairs;
@@ -288,9 +373,13 @@ impl Simulation {
                 for (local, (fi, ti)) in f.iter_mut().zip(t.iter_mut()).enumerate() {
                     let i = lo + local;
                     let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
+                    let resting_i = state.is_some_and(|s| s[i] == sleep::ASLEEP);
                     for k in row_start[i] as usize..row_start[i + 1] as usize {
                         let pair = &pairs[k];
                         let j = pair.j as usize;
+                        if resting_i && state.is_some_and(|s| s[j] == sleep::ASLEEP) {
+                            continue;
+                        }
                         let r = PairList::separation(pos, pair, domain);
                         let slot = k - base;
                         let mut e = PairEnergy::default();
@@ -305,6 +394,7 @@ impl Simulation {
                         if TRACK {
                             sum.add_pair(&e);
                         }
+                        sum.evaluated_pairs += 1;
                     }
                     *fi = fs;
                     *ti = ts;
@@ -320,8 +410,12 @@ impl Simulation {
     }
 
     /// Adds the j side of every pair onto its grain (in j-incidence order), the external loads
-    /// and drag; optionally applies the second half kick in the same pass.
+    /// and drag; optionally applies the second half kick in the same pass. With sleeping grains,
+    /// resting grains are skipped, and a halo grain whose net load exceeds the wake threshold
+    /// wakes here and receives this step's half kick (see [`crate::sleep`]).
     fn gather_j(&mut self, kick: bool) {
+        /// Marks a halo grain that woke in this pass, until [`Self::gather_j`] spreads the halo.
+        const WOKEN: u8 = 3;
         let PairList { load_j, j_start, j_pairs, .. } = &self.pairs;
         let (hm, hi) = (self.half_dt_over_mass, self.half_dt_over_inertia);
         let (ext_f, ext_t) = (&self.external_force, &self.external_torque);
@@ -331,35 +425,68 @@ impl Simulation {
             None => (0.0, 0.0),
         };
         let g = &mut self.grains;
-        g.force
-            .par_iter_mut()
-            .zip(g.torque.par_iter_mut())
-            .zip(g.vel.par_iter_mut().zip(g.omega.par_iter_mut()))
-            .enumerate()
-            .with_min_len(MIN_PARALLEL_LEN)
-            .for_each(|(k, ((f, t), (v, w)))| {
-                let (mut fs, mut ts) = (*f, *t);
-                for &p in &j_pairs[j_start[k] as usize..j_start[k + 1] as usize] {
-                    let l: &JLoad = &load_j[p as usize];
-                    fs += l.force_n;
-                    ts += l.torque_n_m;
-                }
-                if !ext_f.is_empty() {
-                    fs += ext_f[k];
-                }
-                if !ext_t.is_empty() {
-                    ts += ext_t[k];
-                }
-                if drag_f != 0.0 {
-                    fs -= *v * drag_f;
-                    ts -= *w * drag_t;
-                }
-                *f = fs;
-                *t = ts;
+        let sum = |k: usize, f: &mut Vec3, t: &mut Vec3, v: &Vec3, w: &Vec3| {
+            let (mut fs, mut ts) = (*f, *t);
+            for &p in &j_pairs[j_start[k] as usize..j_start[k + 1] as usize] {
+                let l: &JLoad = &load_j[p as usize];
+                fs += l.force_n;
+                ts += l.torque_n_m;
+            }
+            if !ext_f.is_empty() {
+                fs += ext_f[k];
+            }
+            if !ext_t.is_empty() {
+                ts += ext_t[k];
+            }
+            if drag_f != 0.0 {
+                fs -= *v * drag_f;
+                ts -= *w * drag_t;
+            }
+            *f = fs;
+            *t = ts;
+        };
+        let grains = g.force.par_iter_mut().zip(g.torque.par_iter_mut()).zip(g.vel.par_iter_mut().zip(g.omega.par_iter_mut()));
+        let Some(sl) = self.sleep.as_mut() else {
+            grains.enumerate().with_min_len(MIN_PARALLEL_LEN).for_each(|(k, ((f, t), (v, w)))| {
+                sum(k, f, t, v, w);
                 if kick {
-                    integrate::kick(v, w, &fs, &ts, hm, hi);
+                    integrate::kick(v, w, f, t, hm, hi);
                 }
             });
+            return;
+        };
+        let (wake_f_sq, wake_t_sq) = (sl.wake_force_n * sl.wake_force_n, sl.wake_torque_n_m * sl.wake_torque_n_m);
+        let woke = grains
+            .zip(sl.state.par_iter_mut())
+            .enumerate()
+            .with_min_len(MIN_PARALLEL_LEN)
+            .map(|(k, (((f, t), (v, w)), s))| {
+                if *s == sleep::ASLEEP {
+                    return 0usize;
+                }
+                sum(k, f, t, v, w);
+                if *s == sleep::HALO {
+                    if !(kick && (f.norm_squared() > wake_f_sq || t.norm_squared() > wake_t_sq)) {
+                        return 0;
+                    }
+                    *s = WOKEN;
+                }
+                if kick {
+                    integrate::kick(v, w, f, t, hm, hi);
+                }
+                (*s == WOKEN) as usize
+            })
+            .sum::<usize>();
+        if woke > 0 {
+            for k in 0..sl.state.len() {
+                if sl.state[k] == WOKEN {
+                    sl.state[k] = sleep::AWAKE;
+                    sl.quiet[k] = 0;
+                    sl.wakes += 1;
+                    sl.spread_halo(k, &self.pairs);
+                }
+            }
+        }
     }
 
     /// Starts accumulating the energy ledger (dissipation and non-conservative work) from now on.
@@ -376,6 +503,18 @@ impl Simulation {
         self.compute_forces(0.0);
     }
 
+    /// Heap memory of the simulation state (bytes): grains, pair list with its buffers, sleep
+    /// state, external loads. Issue 7's goal is under 1 KiB per grain.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let g = &self.grains;
+        let grains = g.id.capacity() * size_of::<u64>()
+            + g.kind.capacity()
+            + (g.pos.capacity() + g.vel.capacity() + g.omega.capacity() + g.force.capacity() + g.torque.capacity()) * size_of::<Vec3>();
+        let sleep = self.sleep.as_ref().map_or(0, |s| s.state.capacity() + s.quiet.capacity() * 2 + s.check_pos.capacity() * size_of::<Vec3>());
+        grains + self.pairs.heap_bytes() + sleep + (self.external_force.capacity() + self.external_torque.capacity()) * size_of::<Vec3>()
+    }
+
     /// Simulated time since step 0 (s).
     pub fn time_s(&self) -> f64 {
         self.step as f64 * self.settings.dt_s
@@ -387,7 +526,7 @@ impl Simulation {
         // Re-evaluate the loads with Δt = 0 so the springs do not advance; restore what the
         // evaluation overwrites.
         let saved = (self.pairs.history.clone(), self.pairs.load_j.clone(), self.grains.force.clone(), self.grains.torque.clone());
-        let sums = self.row_pass::<true>(0.0);
+        let sums = self.row_pass::<true>(0.0, true);
         (self.pairs.history, self.pairs.load_j, self.grains.force, self.grains.torque) = saved;
         let mass = self.material.grain_mass_kg();
         let inertia = self.material.moment_of_inertia_kg_m2();
@@ -438,12 +577,16 @@ pub struct EnergyLedger {
     pub break_loss_j: f64,
     /// Work done on the springs by stiffness changes at fixed displacement (enters the springs).
     pub stiffness_work_j: f64,
+    /// Kinetic energy of grains put to rest by the sleep checks ([`crate::sleep`]).
+    #[serde(default)]
+    pub sleep_removed_j: f64,
 }
 
 impl EnergyLedger {
     /// Net energy removed from the mechanical energy (J).
     pub fn lost_j(&self) -> f64 {
         self.damping_j + self.sliding_yield_j + self.rolling_yield_j + self.twisting_yield_j + self.break_loss_j
+            + self.sleep_removed_j
             - self.stiffness_work_j
     }
 
@@ -454,6 +597,7 @@ impl EnergyLedger {
         self.twisting_yield_j += o.twisting_yield_j;
         self.break_loss_j += o.break_loss_j;
         self.stiffness_work_j += o.stiffness_work_j;
+        self.sleep_removed_j += o.sleep_removed_j;
     }
 }
 
@@ -463,6 +607,8 @@ struct StepEnergy {
     ledger: EnergyLedger,
     normal_potential_j: f64,
     spring_potential_j: f64,
+    /// Pairs evaluated (a work count, not an energy).
+    evaluated_pairs: u64,
 }
 
 impl StepEnergy {
@@ -482,6 +628,7 @@ impl StepEnergy {
         self.ledger.add(&o.ledger);
         self.normal_potential_j += o.normal_potential_j;
         self.spring_potential_j += o.spring_potential_j;
+        self.evaluated_pairs += o.evaluated_pairs;
     }
 }
 

@@ -10,3 +10,4 @@ mod stability;
 mod two_grain;
 mod analysis;
 mod bad_input;
+mod fast_mode;

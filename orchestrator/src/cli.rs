@@ -32,6 +32,10 @@ pub enum Command {
     Results(ResultsArgs),
     /// Figures like the paper's Figs. 5, 6, 8, 9 and 10, as SVG and PNG.
     Plot(PlotArgs),
+    /// Regenerate REPORT.md and CSV exports from the database alone: every quantitative result of
+    /// the paper beside ours with a verdict, the fits, Table 1, U, the two-grain collisions
+    /// (run with `impact collide` and stored when missing), the model choices, the figures.
+    Report(ReportArgs),
     /// Validate a study file and list its jobs with their identities, without running anything.
     Plan(PlanArgs),
     /// Internal: run one task of a run directory (used by the backends; not for users).
@@ -200,6 +204,39 @@ pub struct PlotArgs {
     /// Output directory (created if missing).
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// Where `sweep report` takes the two-grain collisions from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TwoGrainArg {
+    /// Stored ones for the study's engine, else run the engine (if found) and store them.
+    Auto,
+    /// Stored ones only; never run the engine.
+    Stored,
+    /// Run the engine again and replace the stored ones.
+    Recompute,
+}
+
+/// `sweep report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub db: DbArgs,
+    /// Output directory (created if missing): REPORT.md, results.csv, fits.csv,
+    /// spectrum_fits.csv, comparison.csv, two_grain.csv and figures/.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The engine binary for the two-grain collisions [default: $SWEEP_IMPACT_BIN, else `impact`
+    /// next to `sweep`; without one, only stored collisions are used].
+    #[arg(long)]
+    pub impact_bin: Option<PathBuf>,
+    /// Where the two-grain collisions come from.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub two_grain: TwoGrainArg,
+    /// Do not draw the figures into DIR/figures/.
+    #[arg(long)]
+    pub no_plot: bool,
 }
 
 /// `sweep plan`.

@@ -59,21 +59,52 @@ pub fn resolve_db(arg: Option<&Path>) -> Result<PathBuf, InputError> {
 }
 
 /// Opens the database and picks the sweep: `--sweep`, else the only or most recently run one.
+/// The store is closed again if no sweep can be picked.
 pub async fn open(args: &DbArgs) -> anyhow::Result<(Store, SweepInfo)> {
     let path = resolve_db(args.db.as_deref())?;
     let store = Store::open(&path).await?;
-    let sweep = match &args.sweep {
-        Some(name) => store.sweep_by_name(name).await?.ok_or_else(|| {
-            InputError::Database(format!("--sweep {name}: no such sweep in {}", path.display()))
-        })?,
-        None => store
-            .sweeps()
-            .await?
-            .into_iter()
-            .next()
-            .ok_or_else(|| InputError::Database(format!("{}: holds no sweep yet", path.display())))?,
-    };
+    let sweep = closing_on_error(&store, async {
+        Ok(match &args.sweep {
+            Some(name) => store.sweep_by_name(name).await?.ok_or_else(|| {
+                InputError::Database(format!("--sweep {name}: no such sweep in {}", path.display()))
+            })?,
+            None => store
+                .sweeps()
+                .await?
+                .into_iter()
+                .next()
+                .ok_or_else(|| InputError::Database(format!("{}: holds no sweep yet", path.display())))?,
+        })
+    })
+    .await?;
     Ok((store, sweep))
+}
+
+/// Awaits `body` and closes the store whatever it returns. Every command closes its store on
+/// every path, errors included: a pool dropped unclosed at exit leaves SQLite's `-wal` and `-shm`
+/// files next to the database. Output is printed after this, so that a closed pipe (which ends
+/// the program in [`emit`]) cannot skip the close either.
+async fn closing<T>(store: &Store, body: impl Future<Output = anyhow::Result<T>>) -> anyhow::Result<T> {
+    let result = body.await;
+    store.close().await;
+    result
+}
+
+/// Awaits `body` and closes the store only if it fails (the caller goes on using it otherwise).
+async fn closing_on_error<T>(store: &Store, body: impl Future<Output = anyhow::Result<T>>) -> anyhow::Result<T> {
+    let result = body.await;
+    if result.is_err() {
+        store.close().await;
+    }
+    result
+}
+
+/// Refuses a `--bootstrap` below 100 replicates (too few for a 95 % interval).
+fn check_bootstrap(bootstrap: u32) -> Result<(), InputError> {
+    if bootstrap < 100 {
+        return Err(InputError::Option(format!("--bootstrap {bootstrap}: use at least 100 replicates")));
+    }
+    Ok(())
 }
 
 /// The study a sweep was last run from, as stored (for its fit settings and target).
@@ -118,16 +149,24 @@ async fn slurm_census(store: &Store, sweep_id: i64, rows: &[JobRow]) -> anyhow::
 /// `sweep status`.
 pub async fn status(args: StatusArgs) -> anyhow::Result<u8> {
     let (store, sweep) = open(&args.db).await?;
+    let text = closing(&store, status_text(&store, &sweep, args.json)).await?;
+    emit(&text);
+    Ok(0)
+}
+
+/// What `sweep status` prints.
+async fn status_text(store: &Store, sweep: &SweepInfo, json: bool) -> anyhow::Result<String> {
+    let mut out = String::new();
     let s = store.status(sweep.id).await?;
     let rows = store.rows(sweep.id).await?;
-    let stale = stale_count(&store, &rows).await?;
-    let census = slurm_census(&store, sweep.id, &rows).await?;
+    let stale = stale_count(store, &rows).await?;
+    let census = slurm_census(store, sweep.id, &rows).await?;
     let failed: Vec<Value> = rows
         .iter()
         .filter(|r| r.state == "failed")
         .map(|r| json!({"job": r.hash, "np": r.np, "v_m_s": r.v_m_s, "error": r.last_error}))
         .collect();
-    if args.json {
+    if json {
         let v = json!({
             "sweep": sweep.name,
             "db": store.path().display().to_string(),
@@ -139,18 +178,18 @@ pub async fn status(args: StatusArgs) -> anyhow::Result<u8> {
             "failed_jobs": failed,
             "slurm": census,
         });
-        emit(&format!("{}\n", serde_json::to_string_pretty(&v)?));
+        out = format!("{}\n", serde_json::to_string_pretty(&v)?);
     } else {
-        emit(&format!("sweep {} ({})\n", sweep.name, store.path().display()));
-        emit(&format!(
+        out.push_str(&format!("sweep {} ({})\n", sweep.name, store.path().display()));
+        out.push_str(&format!(
             "  jobs      {} total · {} done · {} running · {} pending · {} failed\n",
             s.total, s.done, s.running, s.pending, s.failed
         ));
         let by: Vec<String> = s.attempts_by_outcome.iter().map(|(k, n)| format!("{k} {n}")).collect();
-        emit(&format!("  attempts  {} ({})\n", s.attempts, by.join(", ")));
+        out.push_str(&format!("  attempts  {} ({})\n", s.attempts, by.join(", ")));
         if let Some(c) = &census {
             let arrays: Vec<String> = c.arrays.iter().map(u64::to_string).collect();
-            emit(&format!(
+            out.push_str(&format!(
                 "  slurm     {} queued · {} running · {} ended (to ingest) · {} lost{} (arrays {})\n",
                 c.queued,
                 c.running,
@@ -161,14 +200,13 @@ pub async fn status(args: StatusArgs) -> anyhow::Result<u8> {
             ));
         }
         if stale > 0 {
-            emit(&format!("  {stale} running jobs have no live orchestrator: `sweep run` resumes them\n"));
+            out.push_str(&format!("  {stale} running jobs have no live orchestrator: `sweep run` resumes them\n"));
         }
         for f in &failed {
-            emit(&format!("  failed    np={} v={} m/s: {}\n", f["np"], f["v_m_s"], f["error"].as_str().unwrap_or("")));
+            out.push_str(&format!("  failed    np={} v={} m/s: {}\n", f["np"], f["v_m_s"], f["error"].as_str().unwrap_or("")));
         }
     }
-    store.close().await;
-    Ok(0)
+    Ok(out)
 }
 
 /// Computes every fit of a sweep and stores it.
@@ -180,9 +218,7 @@ pub async fn fit_and_store(
 ) -> anyhow::Result<(Vec<FitRow>, Vec<SpectrumFitRow>)> {
     let settings = stored_spec(store, sweep_id).await?.map(|s| s.fit).unwrap_or_default();
     let fs = FitSpec { bootstrap: bootstrap.unwrap_or(settings.bootstrap), seed: seed.unwrap_or(settings.seed), ..settings };
-    if fs.bootstrap < 100 {
-        return Err(InputError::Option(format!("--bootstrap {}: use at least 100 replicates", fs.bootstrap)).into());
-    }
+    check_bootstrap(fs.bootstrap)?;
     let runs = runs_from_rows(&store.rows(sweep_id).await?);
     let (fits, spectra) = compute_fits(&runs, fs.np_split, fs.bootstrap, fs.seed);
     store.store_fits(sweep_id, &fits, &spectra, fs.bootstrap, fs.seed).await?;
@@ -254,15 +290,19 @@ pub fn fit_table(fits: &[FitRow], spectra: &[SpectrumFitRow], brief: bool) -> St
 
 /// `sweep fit`.
 pub async fn fit(args: FitArgs) -> anyhow::Result<u8> {
+    // Bad options before the database is opened (the study's own fit.bootstrap is checked when
+    // the study is loaded).
+    if let Some(b) = args.bootstrap {
+        check_bootstrap(b)?;
+    }
     let (store, sweep) = open(&args.db).await?;
-    let (fits, spectra) = fit_and_store(&store, sweep.id, args.bootstrap, args.seed).await?;
+    let (fits, spectra) = closing(&store, fit_and_store(&store, sweep.id, args.bootstrap, args.seed)).await?;
     if args.json {
         let v: Vec<Value> = fits.iter().map(fit_json).collect();
         emit(&format!("{}\n", serde_json::to_string_pretty(&v)?));
     } else {
         emit(&fit_table(&fits, &spectra, false));
     }
-    store.close().await;
     Ok(0)
 }
 
@@ -308,47 +348,51 @@ fn clusters(result: &Value) -> String {
         .unwrap_or_default()
 }
 
+/// The CSV of `sweep results` (one header line, then one row per job of `rows`; also
+/// `results.csv` of `sweep report`).
+pub fn results_csv(sweep_name: &str, rows: &[JobRow]) -> String {
+    let mut head = vec![
+        "job", "sweep", "np", "v_m_s", "shift_x_m", "shift_y_m", "seed", "impact_index", "spectrum", "steps",
+        "dt_s", "state", "attempts", "failures",
+    ];
+    head.extend(OBSERVABLES.iter().map(|c| c.0));
+    head.extend(["cluster_sizes", "ejecta_energies", "engine_version", "last_error"]);
+    let mut out = head.join(",") + "\n";
+    for r in rows {
+        let result: Value =
+            r.result_json.as_deref().and_then(|t| serde_json::from_str(t).ok()).unwrap_or(Value::Null);
+        let mut f: Vec<String> = vec![
+            r.hash.clone(),
+            csv_field(sweep_name),
+            r.np.to_string(),
+            csv_num(r.v_m_s),
+            csv_num(r.shift_x_m),
+            csv_num(r.shift_y_m),
+            r.seed.to_string(),
+            r.impact_index.to_string(),
+            r.spectrum.to_string(),
+            r.steps.to_string(),
+            csv_num(r.dt_s),
+            r.state.clone(),
+            r.attempt.to_string(),
+            r.failures.to_string(),
+        ];
+        f.extend(OBSERVABLES.iter().map(|c| c.1(r).map(csv_num).unwrap_or_default()));
+        f.push(csv_field(&clusters(&result)));
+        f.push(orchestrator::ingest::ejecta_energies(&result).len().to_string());
+        f.push(csv_field(r.engine_version.as_deref().unwrap_or("")));
+        f.push(csv_field(r.last_error.as_deref().unwrap_or("")));
+        out += &(f.join(",") + "\n");
+    }
+    out
+}
+
 /// `sweep results`.
 pub async fn results(args: ResultsArgs) -> anyhow::Result<u8> {
     let (store, sweep) = open(&args.db).await?;
-    let rows = store.rows(sweep.id).await?;
+    let rows = closing(&store, async { Ok(store.rows(sweep.id).await?) }).await?;
     match args.format {
-        Format::Csv => {
-            let mut head = vec![
-                "job", "sweep", "np", "v_m_s", "shift_x_m", "shift_y_m", "seed", "impact_index", "spectrum", "steps",
-                "dt_s", "state", "attempts", "failures",
-            ];
-            head.extend(OBSERVABLES.iter().map(|c| c.0));
-            head.extend(["cluster_sizes", "ejecta_energies", "engine_version", "last_error"]);
-            let mut out = head.join(",") + "\n";
-            for r in &rows {
-                let result: Value =
-                    r.result_json.as_deref().and_then(|t| serde_json::from_str(t).ok()).unwrap_or(Value::Null);
-                let mut f: Vec<String> = vec![
-                    r.hash.clone(),
-                    csv_field(&sweep.name),
-                    r.np.to_string(),
-                    csv_num(r.v_m_s),
-                    csv_num(r.shift_x_m),
-                    csv_num(r.shift_y_m),
-                    r.seed.to_string(),
-                    r.impact_index.to_string(),
-                    r.spectrum.to_string(),
-                    r.steps.to_string(),
-                    csv_num(r.dt_s),
-                    r.state.clone(),
-                    r.attempt.to_string(),
-                    r.failures.to_string(),
-                ];
-                f.extend(OBSERVABLES.iter().map(|c| c.1(r).map(csv_num).unwrap_or_default()));
-                f.push(csv_field(&clusters(&result)));
-                f.push(orchestrator::ingest::ejecta_energies(&result).len().to_string());
-                f.push(csv_field(r.engine_version.as_deref().unwrap_or("")));
-                f.push(csv_field(r.last_error.as_deref().unwrap_or("")));
-                out += &(f.join(",") + "\n");
-            }
-            emit(&out);
-        }
+        Format::Csv => emit(&results_csv(&sweep.name, &rows)),
         Format::Json => {
             let v: Vec<Value> = rows
                 .iter()
@@ -370,7 +414,6 @@ pub async fn results(args: ResultsArgs) -> anyhow::Result<u8> {
             emit(&format!("{}\n", serde_json::to_string_pretty(&v)?));
         }
     }
-    store.close().await;
     Ok(0)
 }
 
@@ -395,11 +438,10 @@ pub async fn plot(args: PlotArgs) -> anyhow::Result<u8> {
         return Err(InputError::Option(format!("--out {}: exists and is not a directory", args.out.display())).into());
     }
     let (store, sweep) = open(&args.db).await?;
-    let files = plot_into(&store, sweep.id, &args.out).await?;
+    let files = closing(&store, plot_into(&store, sweep.id, &args.out)).await?;
     for f in &files {
         emit(&format!("{}\n", f.display()));
     }
-    store.close().await;
     Ok(0)
 }
 

@@ -13,6 +13,8 @@
 //!   and impacts, and the maximum-likelihood fit of the ejecta energy spectrum (physics.md §9–§10).
 //! - [`plot`]: the paper's Figs. 5, 6, 8, 9 and 10 as SVG and PNG.
 //! - [`procs`]: liveness checks and signals for worker processes (no `unsafe`).
+//! - [`report`]: REPORT.md and CSV exports of a study regenerated from its database (`sweep report`),
+//!   with the paper's results side by side and the two-grain collisions of the engine.
 //!
 //! The binary (`src/main.rs`) adds the CLI, the backends and the run loop, with `anyhow`.
 //! Units are SI everywhere and carried in names (`v_m_s`, `dt_s`, `volume_m3`).
@@ -24,6 +26,7 @@ pub mod identity;
 pub mod ingest;
 pub mod plot;
 pub mod procs;
+pub mod report;
 pub mod rundir;
 pub mod spec;
 pub mod store;

@@ -7,7 +7,9 @@
 //!
 //! Parsing is two-stage, as in ripgrep: `Raw*` structs mirror the file (serde,
 //! `deny_unknown_fields`), then [`Spec::from_toml`] checks every value and builds [`Spec`]. Any
-//! problem is one [`InputError::Spec`] line naming the key and the value.
+//! problem is one [`InputError::Spec`] line naming the key and the value. Everything the engine
+//! would refuse (speeds, time step, step count, projectile sizes, target size and filling) is
+//! refused here with the engine's own limit functions, before `sweep run` creates anything.
 //!
 //! ```toml
 //! name = "demo"
@@ -468,12 +470,7 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
     let t = raw.target;
     let side_m = positive("target.side_m", t.side_m, "m")?;
     let height_m = positive("target.height_m", t.height_m.unwrap_or(side_m), "m")?;
-    if !(t.filling.is_finite() && t.filling > 0.0 && t.filling < 0.74) {
-        return Err(format!(
-            "target.filling = {}: filling factor must be in (0, 0.74) (0.74 is the densest sphere packing)",
-            t.filling
-        ));
-    }
+    check_target_limits(side_m, height_m, t.filling)?;
     let target = TargetSpec { side_m, height_m, filling: t.filling, seed: t.seed, extra_args: t.extra_args };
 
     // Run.
@@ -493,6 +490,10 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
             n as u64
         }
     };
+    if let Err(e) = engine::limits::check_steps("steps", steps) {
+        let key = r.duration_s.map_or(format!("run.steps = {steps}"), |d| format!("run.duration_s = {d} ({steps} steps of {dt_s} s)"));
+        return Err(format!("{key}: {}", e.reason));
+    }
     let checkpoint_every = r.checkpoint_every.unwrap_or((steps / 20).max(1));
     if checkpoint_every == 0 {
         return Err("run.checkpoint_every = 0: must be ≥ 1 step".into());
@@ -541,6 +542,7 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
             return Err(format!("grid.np[{i}] = {np}: listed twice"));
         }
     }
+    check_impact_limits(side_m, dt_s, &g.v_m_s, &g.np)?;
     let shifts_m = g.shifts_m.unwrap_or_else(|| vec![[0.0, 0.0]]);
     if shifts_m.is_empty() {
         return Err("grid.shifts_m = []: give at least one impact point, e.g. [[0.0, 0.0]]".into());
@@ -628,6 +630,50 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
         cells,
         slurm,
     })
+}
+
+/// The grains of every study: the paper's silica [P §2.2]. None of the limits below depends on
+/// the adhesion preset (an `--adhesion` in `extra_args`), only on the grains' size, mass and
+/// elasticity.
+fn material() -> engine::Material {
+    engine::Material::silica()
+}
+
+/// Refuses a target that `impact target` refuses (`TargetSpec::validate` of the engine: side
+/// and height of at least 8 grain radii, filling factor in (0, 0.5] as random sticky insertion
+/// cannot go denser, at most `MAX_TARGET_GRAINS` grains), so that `sweep run` fails before it
+/// creates anything instead of at the target build.
+fn check_target_limits(side_m: f64, height_m: f64, filling: f64) -> Result<(), String> {
+    let mut t = engine::scenes::target::TargetSpec::cube(side_m, 1);
+    t.height_m = height_m;
+    t.filling = filling;
+    t.validate(&material()).map_err(|e| match e.field {
+        "side" => format!("target.side_m = {side_m}: {}", e.reason),
+        "height" => format!("target.height_m = {height_m}: {}", e.reason),
+        "filling" => format!("target.filling = {filling}: {}", e.reason),
+        _ => format!("target: {e}"),
+    })
+}
+
+/// Refuses speeds, a time step and projectile sizes that `impact run` refuses, with the engine's
+/// own functions (`engine::limits`): v up to the model's validity limit (≈ 497 m/s, physics.md
+/// §4), dt at most a tenth of the Hertz contact time at the study's fastest impact (physics.md
+/// §4), N_p in 1..=5000 and small enough for the periodic box.
+fn check_impact_limits(side_m: f64, dt_s: f64, v_m_s: &[f64], np: &[u32]) -> Result<(), String> {
+    use engine::limits;
+    let m = material();
+    for (i, &v) in v_m_s.iter().enumerate() {
+        limits::check_speed(&m, v).map_err(|e| format!("grid.v_m_s[{i}] = {v}: {}", e.reason))?;
+    }
+    let v_max = v_m_s.iter().copied().fold(0.0, f64::max);
+    limits::check_time_step(&m, v_max, dt_s).map_err(|e| format!("run.dt_s = {dt_s}: {}", e.reason))?;
+    for (i, &n) in np.iter().enumerate() {
+        let n = n as usize;
+        limits::check_projectile_grains(n)
+            .and_then(|()| limits::check_projectile_fits(&m, n, side_m))
+            .map_err(|e| format!("grid.np[{i}] = {n}: {}", e.reason))?;
+    }
+    Ok(())
 }
 
 fn validate_slurm(r: RawSlurm) -> Result<SlurmSpec, String> {

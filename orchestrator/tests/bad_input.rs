@@ -2,11 +2,13 @@
 //! speed ≤ 0, N_p < 1, negative duration, NaN step, missing file, zero workers or threads,
 //! backends, unknown option, unusable engine, a text file as `--db` for `run`, missing database
 //! for status/fit/results/plot): study files that are directories, empty, truncated or binary;
-//! infinite and absurd values; missing arguments; databases that are directories or not
-//! databases, unknown sweeps, and out-of-range options of fit/results/plot/plan. Each must exit
-//! with status 2 and one line on stderr naming the value, print nothing on stdout, and leave
-//! the directory as it was (for commands on an existing sweep database, SQLite's own `-wal` and
-//! `-shm` files next to it are not counted).
+//! infinite and absurd values; values the engine would refuse (speed, time step, step count,
+//! N_p, target size and filling); missing arguments; databases that are directories, empty
+//! files, not databases or other programs' SQLite databases, unknown sweeps, and out-of-range
+//! options of fit/results/plot/plan. Each must exit with status 2 and one line on stderr naming
+//! the value, print nothing on stdout, and leave the directory exactly as it was: no new file or
+//! directory (SQLite's `-wal` and `-shm` files included) and every file byte-identical (a sweep
+//! database included).
 
 use crate::util::*;
 use std::collections::BTreeSet;
@@ -20,10 +22,7 @@ fn listing(dir: &Path) -> BTreeSet<String> {
     while let Some(d) = stack.pop() {
         for e in std::fs::read_dir(&d).unwrap().flatten() {
             let p = e.path();
-            let name = p.strip_prefix(dir).unwrap().display().to_string();
-            if !(name.ends_with(".sqlite-wal") || name.ends_with(".sqlite-shm")) {
-                out.insert(name);
-            }
+            out.insert(p.strip_prefix(dir).unwrap().display().to_string());
             if p.is_dir() {
                 stack.push(p);
             }
@@ -32,13 +31,11 @@ fn listing(dir: &Path) -> BTreeSet<String> {
     out
 }
 
-/// Contents of every file under `dir` (sorted by path), to check that nothing was modified;
-/// the sweep database of `Study` (res/study.sqlite) is left out, as SQLite may checkpoint its WAL
-/// into it on any open.
+/// Contents of every file under `dir` (sorted by path), to check that nothing was modified.
 fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut out: Vec<(String, Vec<u8>)> = listing(dir)
         .into_iter()
-        .filter(|n| dir.join(n).is_file() && n != "res/study.sqlite")
+        .filter(|n| dir.join(n).is_file())
         .map(|n| {
             let bytes = std::fs::read(dir.join(&n)).unwrap();
             (n, bytes)
@@ -73,9 +70,12 @@ fn refused(dir: &Path, args: &[&str], expected: &[&str]) -> Vec<String> {
     }
     let after = (listing(dir), contents(dir));
     if after.0 != before.0 {
-        problems.push(format!("files changed: {:?} → {:?}", before.0, after.0));
+        let added: Vec<_> = after.0.difference(&before.0).collect();
+        let removed: Vec<_> = before.0.difference(&after.0).collect();
+        problems.push(format!("files added {added:?}, removed {removed:?}"));
     } else if after.1 != before.1 {
-        problems.push("a file's contents changed".to_string());
+        let changed: Vec<&String> = after.1.iter().zip(&before.1).filter(|(a, b)| a != b).map(|(a, _)| &a.0).collect();
+        problems.push(format!("contents changed: {changed:?}"));
     }
     if problems.is_empty() { vec![] } else { vec![format!("{args:?}: {}; stderr {stderr:?}", problems.join(", "))] }
 }
@@ -195,4 +195,112 @@ fn read_commands_refuse_bad_databases_and_options() {
         let out = output(study.sweep(&args), Duration::from_secs(60));
         assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
     }
+}
+
+/// Studies that parse but that the engine would refuse (issue 8, gap A): `sweep run` and `sweep
+/// plan` refuse them naming the key and the engine's limit, before the database, `runs/` or
+/// `cache/` exist (an existing `results/` directory stays empty).
+#[test]
+fn run_and_plan_refuse_studies_the_engine_would_refuse() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("results")).unwrap();
+    let sub = |from: &str, to: &str| {
+        assert!(GOOD.contains(from), "{from}");
+        GOOD.replace(from, to)
+    };
+    let files: Vec<(&str, String, Vec<&str>)> = vec![
+        ("np_huge.toml", sub("np = [5, 10]", "np = [5, 100000]"), vec!["grid.np[1] = 100000", "outside 1..=5000"]),
+        // 20 µm: N_p ≤ 517 passes the engine's pre-cut test (`np_limits_are_the_engines`).
+        ("np_box.toml", sub("np = [5, 10]", "np = [5, 600]"), vec!["grid.np[1] = 600", "does not fit", "periodic image"]),
+        ("side_tiny.toml", sub("side_m = 20e-6", "side_m = 1e-9"), vec!["target.side_m = 0.000000001", "below 8 grain radii"]),
+        ("height_tiny.toml", sub("side_m = 20e-6", "side_m = 20e-6\nheight_m = 1e-6"), vec!["target.height_m = 0.000001", "below 8 grain radii"]),
+        ("side_huge.toml", sub("side_m = 20e-6", "side_m = 1e-3"), vec!["target.side_m = 0.001", "grains, more than"]),
+        ("filling_dense.toml", sub("filling = 0.36", "filling = 0.6"), vec!["target.filling = 0.6", "outside (0, 0.5]"]),
+        ("v_fast.toml", sub("v_m_s = [25.0, 50.0]", "v_m_s = [25.0, 500.0]"), vec!["grid.v_m_s[1] = 500", "exceeds 497 m/s"]),
+        // 0.2 ns resolves a contact at 25 m/s (limit 0.245 ns) but not at 200 m/s (0.162 ns).
+        ("dt_large.toml", sub("dt_s = 5e-11", "dt_s = 2e-10").replace("v_m_s = [25.0, 50.0]", "v_m_s = [25.0, 200.0]"), vec!["run.dt_s = 0.0000000002", "stability limit", "at 200 m/s"]),
+        ("steps_many.toml", sub("steps = 100", "steps = 2000000000"), vec!["run.steps = 2000000000", "exceeds 1000000000 steps"]),
+        ("duration_long.toml", sub("steps = 100", "duration_s = 1.0"), vec!["run.duration_s = 1 (20000000000 steps", "exceeds 1000000000 steps"]),
+    ];
+    for (name, text, _) in &files {
+        std::fs::write(d.join(name), text).unwrap();
+    }
+    let mut failures = Vec::new();
+    for (name, _, expected) in &files {
+        failures.extend(refused(d, &["run", name, "--db", "results/x.sqlite"], expected));
+        failures.extend(refused(d, &["run", name], expected));
+        failures.extend(refused(d, &["plan", name, "--compat", "1"], expected));
+    }
+    assert!(failures.is_empty(), "{} cases misbehave:\n{}", failures.len(), failures.join("\n"));
+    assert_eq!(std::fs::read_dir(d.join("results")).unwrap().count(), 0, "results/ stays empty");
+}
+
+/// A throw-away tokio runtime for making SQLite files with sqlx.
+fn block_on<T>(f: impl std::future::Future<Output = T>) -> T {
+    tokio::runtime::Builder::new_current_thread().enable_all().build().unwrap().block_on(f)
+}
+
+/// A SQLite database of another program at `path` (WAL or rollback journal), closed cleanly: one
+/// connection, closed explicitly, so that its side files are gone when this returns.
+fn foreign_db(path: &Path, wal: bool) {
+    use sqlx::Connection;
+    block_on(async {
+        let mode = if wal { sqlx::sqlite::SqliteJournalMode::Wal } else { sqlx::sqlite::SqliteJournalMode::Delete };
+        let opts = sqlx::sqlite::SqliteConnectOptions::new().filename(path).create_if_missing(true).journal_mode(mode);
+        let mut conn = sqlx::SqliteConnection::connect_with(&opts).await.unwrap();
+        sqlx::query("CREATE TABLE photos (id INTEGER PRIMARY KEY, name TEXT)").execute(&mut conn).await.unwrap();
+        sqlx::query("INSERT INTO photos (name) VALUES ('cat.jpg')").execute(&mut conn).await.unwrap();
+        conn.close().await.unwrap();
+    });
+    let side_files = ["-wal", "-shm", "-journal"].map(|s| Path::new(&format!("{}{s}", path.display())).exists());
+    assert_eq!(side_files, [false; 3], "{}", path.display());
+}
+
+/// Files that are not sweep databases given as `--db` (issue 8, gap B): an empty file, SQLite
+/// databases of another program (rollback journal and WAL mode), a file with a SQLite header
+/// and garbage after it, text, a missing path. Every command refuses them (exit 2) and leaves
+/// every byte as it was, with no `-wal`/`-shm` file (the WAL pragma would have rewritten a
+/// foreign header). Only `sweep run` takes an empty file, as a new database.
+#[test]
+fn databases_that_are_not_ours_are_refused_byte_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("study.toml"), spec_text("e", &[25.0], &[5], 100, 50, "")).unwrap();
+    std::fs::write(d.join("empty.sqlite"), b"").unwrap();
+    foreign_db(&d.join("photos.sqlite"), false);
+    foreign_db(&d.join("photos_wal.sqlite"), true);
+    assert_eq!(&std::fs::read(d.join("photos_wal.sqlite")).unwrap()[18..20], &[2, 2], "made in WAL mode");
+    let mut fake = b"SQLite format 3\0".to_vec();
+    fake.extend([0xab; 200]);
+    std::fs::write(d.join("fake_header.sqlite"), fake).unwrap();
+    std::fs::write(d.join("notes.sqlite"), "not a database, only some text in a file\n").unwrap();
+    let mut failures = Vec::new();
+    let foreign = ["photos.sqlite", "photos_wal.sqlite", "fake_header.sqlite", "notes.sqlite"];
+    for db in foreign.iter().chain(&["empty.sqlite", "missing.sqlite"]) {
+        let expect: &[&str] = match *db {
+            "empty.sqlite" => &["empty.sqlite: empty, not a sweep database"],
+            "missing.sqlite" => &["no sweep database at missing.sqlite"],
+            "photos.sqlite" | "photos_wal.sqlite" => &[db, "not a sweep database"],
+            _ => &[db, "not a"],
+        };
+        for sub in ["status", "fit", "results"] {
+            failures.extend(refused(d, &[sub, "--db", db], expect));
+        }
+        failures.extend(refused(d, &["plot", "--db", db, "--out", "figs"], expect));
+    }
+    for db in foreign {
+        failures.extend(refused(d, &["run", "study.toml", "--db", db, "--no-plot"], &[db, "not a"]));
+    }
+    assert!(failures.is_empty(), "{} cases misbehave:\n{}", failures.len(), failures.join("\n"));
+
+    // `sweep run` makes an empty file its database (there is nothing in it to lose).
+    let mut c = Command::new(sweep_bin());
+    c.args(["run", "study.toml", "--db", "empty.sqlite", "--no-plot"]).current_dir(d).env("SWEEP_IMPACT_BIN", fake_bin());
+    let out = output(c, Duration::from_secs(90));
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut c = Command::new(sweep_bin());
+    c.args(["status", "--db", "empty.sqlite", "--json"]).current_dir(d);
+    let status: serde_json::Value = serde_json::from_slice(&output(c, Duration::from_secs(30)).stdout).unwrap();
+    assert_eq!((status["total"].as_i64(), status["done"].as_i64()), (Some(1), Some(1)), "{status}");
 }

@@ -112,7 +112,7 @@ fn bad_cases() -> Vec<(&'static str, String, &'static str)> {
         ("infinite side", sub("side_m = 20e-6", "side_m = inf"), "target.side_m = inf"),
         ("both lengths", sub("steps = 1000", "steps = 1000\nduration_s = 1e-6"), "either steps or duration_s, not both"),
         ("no length", sub("steps = 1000", ""), "give the run length as steps or duration_s"),
-        ("filling too high", sub("filling = 0.36", "filling = 1.2"), "target.filling = 1.2: filling factor must be in (0, 0.74)"),
+        ("filling too high", sub("filling = 0.36", "filling = 1.2"), "target.filling = 1.2: 1.2 is outside (0, 0.5]"),
         ("duplicate speed", sub("[10, 20, 40]", "[10, 20, 10]"), "grid.v_m_s[2] = 10: listed twice"),
         ("too many impacts", format!("{GOOD}[[cells]]\nimpacts = 3\n"), "cells[0].impacts = 3: more impacts than impact points"),
         ("cell outside grid", format!("{GOOD}[[cells]]\nnp = [7]\nimpacts = 2\n"), "cells[0].np[0] = 7: not in grid.np"),

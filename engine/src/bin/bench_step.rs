@@ -86,7 +86,9 @@ fn main() {
     let skin = arg("--skin", StepSettings::default().skin_m);
     let candidate = arg("--candidate-skin", StepSettings::default().candidate_skin_m.max(skin));
     let template = scene(side, skin, candidate);
+    let per_grain = template.heap_bytes() as f64 / template.grains.len() as f64;
     println!("# bench-step: {} grains (side {:.1} µm, φ 0.36, N_p 50 at 150 m/s), {steps} steps of 50 ps, full model, skin {:.3e} m, candidate skin {:.3e} m", template.grains.len(), side * 1e6, skin, candidate);
+    println!("# simulation state: {:.1} MB on the heap, {per_grain:.0} bytes per grain ({} listed pairs, {} candidates)", template.heap_bytes() as f64 / 1e6, template.pairs.len(), template.pairs.candidates.len());
     println!("# scene built in {:.1} s; {} threads available", t0.elapsed().as_secs_f64(), std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     println!("threads  median_particle_steps_per_s  wall_s  builds  neighbor%  pair%  gather%  integrate%  (all runs)");
     let mut medians = Vec::new();

@@ -22,7 +22,10 @@ use crate::pipeline::{EnergyLedger, Simulation, StepSettings};
 
 const MAGIC: &[u8; 8] = b"IMPACTCK";
 /// Bump when the payload layout changes.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
+/// The oldest format still read: 3 lacks the sleep state and the ledger's sleep term (read as
+/// no sleep and zero).
+const OLDEST_READABLE: u32 = 3;
 
 /// Writes a checkpoint of `sim` to `path` atomically.
 pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions, run_key: &str) -> Result<(), EngineError> {
@@ -70,8 +73,21 @@ pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions,
         None => w.u8(0),
         Some(l) => {
             w.u8(1);
-            for x in [l.damping_j, l.sliding_yield_j, l.rolling_yield_j, l.twisting_yield_j, l.break_loss_j, l.stiffness_work_j] {
+            for x in [l.damping_j, l.sliding_yield_j, l.rolling_yield_j, l.twisting_yield_j, l.break_loss_j, l.stiffness_work_j, l.sleep_removed_j] {
                 w.f64(x);
+            }
+        }
+    }
+    match &sim.sleep {
+        None => w.u8(0),
+        Some(sl) => {
+            w.u8(1);
+            w.bytes(serde_json::to_string(&sl.settings).expect("sleep settings serialise").as_bytes());
+            w.u64(sl.wakes);
+            w.bytes(&sl.state);
+            for (&q, x) in sl.quiet.iter().zip(&sl.check_pos) {
+                w.u32(q as u32);
+                w.vec3(x);
             }
         }
     }
@@ -100,8 +116,8 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         return Err(bad("not a checkpoint (bad magic)".into()));
     }
     let version = u32::from_le_bytes(data[8..12].try_into().unwrap());
-    if version != FORMAT_VERSION {
-        return Err(bad(format!("checkpoint format {version}, this engine reads {FORMAT_VERSION}")));
+    if !(OLDEST_READABLE..=FORMAT_VERSION).contains(&version) {
+        return Err(bad(format!("checkpoint format {version}, this engine reads {OLDEST_READABLE}..={FORMAT_VERSION}")));
     }
     let len = u64::from_le_bytes(data[12..20].try_into().unwrap()) as usize;
     let crc = u32::from_le_bytes(data[20..24].try_into().unwrap());
@@ -174,12 +190,32 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
                 twisting_yield_j: r.f64()?,
                 break_loss_j: r.f64()?,
                 stiffness_work_j: r.f64()?,
+                sleep_removed_j: if version >= 4 { r.f64()? } else { 0.0 },
             }),
+        };
+        let sleep = match if version >= 4 { r.u8()? } else { 0 } {
+            0 => None,
+            _ => {
+                let settings: crate::sleep::SleepSettings = serde_json::from_slice(r.bytes()?).ok()?;
+                let wakes = r.u64()?;
+                let state = r.bytes()?.to_vec();
+                if state.len() != n || state.iter().any(|&s| s > crate::sleep::AWAKE) || r.remaining() < 28 * n {
+                    return None;
+                }
+                let mut sl = crate::sleep::Sleep::new(settings, &material, &g.pos).ok()?;
+                for k in 0..n {
+                    sl.quiet[k] = r.u32()?.min(u16::MAX as u32) as u16;
+                    sl.check_pos[k] = r.vec3()?;
+                }
+                (sl.state, sl.wakes) = (state, wakes);
+                Some(sl)
+            }
         };
         let law = crate::contact::ContactLaw::new(&material, &options).ok()?;
         let mut sim = Simulation::assemble(material, law, domain, g, settings);
         sim.step = step;
         sim.ledger = ledger;
+        sim.sleep = sleep;
         sim.pairs.restore(candidates, candidate_pos, searches, pairs, history, reference, builds);
         Some((sim, options, key))
     };

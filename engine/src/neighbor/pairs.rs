@@ -262,6 +262,20 @@ impl PairList {
         self.load_j.iter().filter(|l| l.force_n != Vec3::zeros()).count()
     }
 
+    /// Heap memory held by the list, its spare buffers and its cell grid (bytes).
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.pairs.capacity() * size_of::<Pair>()
+            + self.history.capacity() * size_of::<ContactHistory>()
+            + self.load_j.capacity() * size_of::<JLoad>()
+            + (self.row_start.capacity() + self.j_start.capacity() + self.j_pairs.capacity()) * size_of::<u32>()
+            + (self.reference_pos.capacity() + self.candidate_pos.capacity()) * size_of::<Vec3>()
+            + self.candidates.capacity() * size_of::<Pair>()
+            + self.spare_pairs.capacity() * size_of::<Pair>()
+            + self.spare_history.capacity() * size_of::<ContactHistory>()
+            + (self.cells.start.capacity() + self.cells.grains.capacity() + self.cells.cell_of.capacity()) * size_of::<u32>()
+    }
+
     /// Restores a list from a checkpoint: candidates, active pairs with their histories; the
     /// incidence is recomputed. Loads are left zero: they are rewritten by the next step before
     /// they are read.

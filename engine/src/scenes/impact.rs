@@ -47,6 +47,11 @@ pub trait RunHooks {
     fn checkpoint(&mut self, sim: &Simulation, first_contact_step: Option<u64>) -> Result<(), EngineError>;
     /// Progress: steps done of the total.
     fn progress(&mut self, sim: &Simulation, total_steps: u64);
+    /// Early termination (see [`crate::scenes::settle`]): called after every step; returns true
+    /// when the run has settled and may stop here. The default never stops.
+    fn settled(&mut self, _sim: &Simulation) -> Result<bool, EngineError> {
+        Ok(false)
+    }
 }
 
 /// How a run loop ended.
@@ -56,6 +61,8 @@ pub enum RunEnd {
     Completed,
     /// A signal asked the run to stop; a checkpoint of the current step was written.
     Interrupted,
+    /// [`RunHooks::settled`] ended the run before its last step.
+    Settled,
 }
 
 /// Set by SIGTERM or SIGUSR1 (the binary registers it with `signal_hook::flag`); read between
@@ -92,6 +99,10 @@ pub fn run_loop(
         }
         if plan.dump_every > 0 && sim.step % plan.dump_every == 0 {
             hooks.frame(sim)?;
+        }
+        if hooks.settled(sim)? {
+            guard(sim, plan.max_overlap_fraction)?;
+            return Ok(RunEnd::Settled);
         }
         if stop_flag().load(Ordering::Relaxed) {
             hooks.checkpoint(sim, *first_contact_step)?;

@@ -4,11 +4,13 @@
 //! - [`placement`], [`target`]: the porous target bed (physics.md §8).
 //! - [`projectile`]: the aggregate projectile, cut from an independent realisation.
 //! - [`impact`]: the run loop of one impact (checkpoints, signals, guards).
+//! - [`settle`]: early termination once crater and ejecta have settled.
 //! - [`snapshot`]: conversions between the grain store and dump snapshots.
 
 pub mod collide;
 pub mod impact;
 pub mod placement;
 pub mod projectile;
+pub mod settle;
 pub mod snapshot;
 pub mod target;

@@ -1,7 +1,8 @@
 //! `fake-impact`: a test double of the engine's `impact` binary, for the orchestrator's tests.
 //!
 //! It speaks the engine contract (interfaces.md) — `version --json`, `target … --out F --json`,
-//! `run … --out DIR [--resume]` with exit statuses 0 / 1 / 2 / 75 — but simulates nothing: a run
+//! `run … --out DIR [--resume]`, `collide --v V [--adhesion eq2|dmt-reduced] [--dt DT] --json`
+//! with exit statuses 0 / 1 / 2 / 75 — but simulates nothing: a run
 //! sleeps through its steps, writes a checkpoint (`DIR/checkpoint.json`, the step reached) every
 //! `--checkpoint-every` steps and on SIGTERM/SIGUSR1/SIGINT (then exits 75), continues from it
 //! with `--resume`, and finally writes `result.json` with synthetic, physically shaped
@@ -14,6 +15,10 @@
 //!   U = 1.4e-15 J · (v/25)^0.75 (Eq. 13);
 //! - each multiplied by exp(σ·z), z standard normal from the hash, σ = `FAKE_IMPACT_NOISE`
 //!   (default 0.05).
+//!
+//! A `collide` answers with a physically shaped head-on collision: stuck below the sticking
+//! velocity of physics.md §7 at 50 ps (0.4167 m/s for `eq2`, 0.212 m/s for `dmt-reduced`), above it
+//! COR = 0.6·(v/2 m/s)^(−0.1)·√(1 − (v_stick/v)²) and a Hertz-like contact time ∝ v^(−1/5).
 //!
 //! Behaviour is steered by environment variables:
 //! `FAKE_IMPACT_LEDGER` (file: one line per start / interruption / completion / failure),
@@ -279,6 +284,35 @@ fn run(args: &[String]) -> Result<(), Fail> {
     Ok(())
 }
 
+/// `collide --v V [--adhesion P] [--dt DT] --json`: a synthetic head-on collision.
+fn collide(args: &[String]) -> Result<(), Fail> {
+    let (kv, _) = parse(args);
+    let v: f64 = get(&kv, "--v")?;
+    let dt: f64 = kv.get("--dt").map_or(Ok(5e-11), |_| get(&kv, "--dt"))?;
+    let adhesion = kv.get("--adhesion").map_or("eq2", String::as_str);
+    if !(v.is_finite() && v > 0.0) {
+        return Err(Fail(2, format!("--v {v}: must be a positive finite number")));
+    }
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Fail(2, format!("--dt {dt}: must be a positive finite number")));
+    }
+    let v_stick = match adhesion {
+        "eq2" => 0.4167,
+        "dmt-reduced" => 0.212,
+        other => return Err(Fail(2, format!("--adhesion {other}: expected eq2 or dmt-reduced"))),
+    };
+    ledger(&format!("collide v={v} adhesion={adhesion}"));
+    let out = if v < v_stick {
+        serde_json::json!({"v_in_m_s": v, "v_out_m_s": 0.0, "cor": 0.0, "stuck": true, "contact_time_s": 3.0035e-7})
+    } else {
+        let cor = 0.6 * (v / 2.0).powf(-0.1) * (1.0 - (v_stick / v).powi(2)).sqrt();
+        serde_json::json!({"v_in_m_s": v, "v_out_m_s": cor * v, "cor": cor, "stuck": false,
+                           "contact_time_s": 5.4e-9 * v.powf(-0.2)})
+    };
+    println!("{out}");
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
@@ -289,6 +323,7 @@ fn main() -> ExitCode {
         }
         Some("target") => target(&args[1..]),
         Some("run") => run(&args[1..]),
+        Some("collide") => collide(&args[1..]),
         other => Err(Fail(2, format!("unknown subcommand {other:?}"))),
     };
     match result {

@@ -1,5 +1,6 @@
 //! The SQLite job store: pool set-up (WAL, `synchronous=NORMAL`, busy timeout), migrations, and
-//! typed queries whose SQL lives in `queries/*.sql`.
+//! typed queries whose SQL lives in `queries/*.sql`. A file is checked to be ours (or empty)
+//! without writing to it before any of that: a foreign file is never modified.
 //!
 //! Only the orchestrator opens the database; workers report through run directories
 //! ([`crate::rundir`]). Claims are single `UPDATE … RETURNING` statements, so concurrent claimers
@@ -12,7 +13,9 @@ pub use jobs::{ClaimedJob, NewJob, Outcome, Owner, RunningJob, SweepInfo};
 pub use report::{AttemptRow, FitRow, JobRow, SpectrumFitRow, StatusCounts};
 
 use crate::error::InputError;
-use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous};
+use sqlx::Connection;
+use sqlx::sqlite::{SqliteConnectOptions, SqliteConnection, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -51,50 +54,102 @@ fn options(path: &Path, create: bool) -> SqliteConnectOptions {
         .foreign_keys(true)
 }
 
+/// What a database path holds, found without writing to it.
+#[derive(Debug, PartialEq)]
+enum Found {
+    /// No file.
+    Missing,
+    /// Nothing in it: a 0-byte file, or a SQLite database without any schema.
+    Empty,
+    /// A sweep database.
+    Ours,
+}
+
+/// The first bytes of every SQLite 3 database file (the header's magic string).
+const SQLITE_MAGIC: &[u8; 16] = b"SQLite format 3\0";
+
+/// Looks at `path` without changing it in any way, and refuses what is neither missing, empty
+/// nor ours. Only then may a connection set WAL mode or migrate: both would write to a foreign
+/// file (WAL mode rewrites its header and leaves `-wal`/`-shm` files next to it).
+///
+/// The schema is read through an `immutable` connection (no locks, no side files), which sees
+/// everything when there is no `-wal` file; if there is one (the database is open elsewhere, or
+/// was not closed), a read-only connection reads it too — its side files are there already.
+async fn inspect(path: &Path) -> Result<Found, StoreError> {
+    let bad = |why: String| StoreError::from(InputError::Database(format!("{}: {why}", path.display())));
+    let meta = match std::fs::metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Found::Missing),
+        Err(e) => return Err(bad(format!("cannot read: {e}"))),
+        Ok(m) => m,
+    };
+    if !meta.is_file() {
+        return Err(bad("not a file".into()));
+    }
+    if meta.len() == 0 {
+        return Ok(Found::Empty);
+    }
+    let mut head = [0u8; 16];
+    let mut file = std::fs::File::open(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    if file.read_exact(&mut head).is_err() || &head != SQLITE_MAGIC {
+        return Err(bad("not a database (no SQLite header); left untouched".into()));
+    }
+    let wal = side_file(path, "-wal").exists();
+    let options = SqliteConnectOptions::new().filename(path).read_only(true).immutable(!wal);
+    let mut conn = SqliteConnection::connect_with(&options)
+        .await
+        .map_err(|e| bad(format!("cannot open as SQLite: {e}")))?;
+    let names: Result<Vec<String>, _> = sqlx::query_scalar("SELECT name FROM sqlite_master").fetch_all(&mut conn).await;
+    let _ = conn.close().await;
+    let names = names.map_err(|e| bad(format!("not a readable SQLite database ({e}); left untouched")))?;
+    if names.is_empty() {
+        Ok(Found::Empty)
+    } else if names.iter().any(|t| t == "_sqlx_migrations") && names.iter().any(|t| t == "sweeps") {
+        Ok(Found::Ours)
+    } else {
+        Err(bad("not a sweep database (a SQLite database of something else); left untouched".into()))
+    }
+}
+
+/// `path` with `suffix` appended (SQLite's `-wal` and `-shm` files).
+fn side_file(path: &Path, suffix: &str) -> PathBuf {
+    let mut s = path.as_os_str().to_owned();
+    s.push(suffix);
+    s.into()
+}
+
 impl Store {
-    /// Opens the database at `path`, creating it (and running the migrations) if needed.
-    /// The parent directory must exist.
+    /// Opens the sweep database at `path`, creating it where there is no file or an empty one
+    /// (a 0-byte file or a SQLite database without any schema: nothing there can be damaged),
+    /// and runs the migrations. Anything else is refused untouched. The parent directory must
+    /// exist.
     pub async fn create(path: &Path) -> Result<Store, StoreError> {
-        let pool = SqlitePoolOptions::new()
-            .max_connections(4)
-            .connect_with(options(path, true))
-            .await
-            .map_err(|e| InputError::Database(format!("{}: cannot open as SQLite: {e}", path.display())))?;
-        let store = Store { pool, path: path.to_path_buf() };
-        store.ensure_ours(true).await?;
-        sqlx::migrate!("./migrations").run(&store.pool).await?;
-        Ok(store)
+        inspect(path).await?;
+        Store::connect(path, true).await
     }
 
-    /// Opens an existing sweep database; bad input if it is missing or not a sweep database.
+    /// Opens an existing sweep database; bad input, with the file left untouched, if it is
+    /// missing or not a sweep database (an empty file is not one).
     pub async fn open(path: &Path) -> Result<Store, StoreError> {
-        if !path.is_file() {
-            return Err(InputError::Database(format!("no sweep database at {}", path.display())).into());
+        match inspect(path).await? {
+            Found::Ours => Store::connect(path, false).await,
+            Found::Missing => Err(InputError::Database(format!("no sweep database at {}", path.display())).into()),
+            Found::Empty => Err(InputError::Database(format!("{}: empty, not a sweep database; left untouched", path.display())).into()),
         }
+    }
+
+    /// The pool in WAL mode, migrated: only for a path that [`inspect`] let through.
+    async fn connect(path: &Path, create: bool) -> Result<Store, StoreError> {
         let pool = SqlitePoolOptions::new()
             .max_connections(4)
-            .connect_with(options(path, false))
+            .connect_with(options(path, create))
             .await
             .map_err(|e| InputError::Database(format!("{}: cannot open as SQLite: {e}", path.display())))?;
         let store = Store { pool, path: path.to_path_buf() };
-        store.ensure_ours(false).await?;
-        sqlx::migrate!("./migrations").run(&store.pool).await?;
-        Ok(store)
-    }
-
-    /// Refuses a SQLite file that holds other tables than ours (we would otherwise add ours to it).
-    async fn ensure_ours(&self, allow_empty: bool) -> Result<(), StoreError> {
-        let tables: Vec<String> =
-            sqlx::query_scalar("SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%'")
-                .fetch_all(&self.pool)
-                .await
-                .map_err(|e| InputError::Database(format!("{}: not a SQLite database ({e})", self.path.display())))?;
-        let ours = tables.iter().any(|t| t == "_sqlx_migrations") && tables.iter().any(|t| t == "sweeps");
-        if ours || (allow_empty && tables.is_empty()) {
-            Ok(())
-        } else {
-            Err(InputError::Database(format!("{}: not a sweep database", self.path.display())).into())
+        if let Err(e) = sqlx::migrate!("./migrations").run(&store.pool).await {
+            store.close().await;
+            return Err(e.into());
         }
+        Ok(store)
     }
 
     /// The pool (for tests and ad-hoc queries).
@@ -107,8 +162,20 @@ impl Store {
         &self.path
     }
 
-    /// Closes the pool (flushes the WAL on the last connection).
+    /// Closes the pool; the last connection to close checkpoints the WAL and removes SQLite's
+    /// `-wal` and `-shm` files.
+    ///
+    /// sqlx's `Pool::close` can return with a connection still open (sqlx issue #3217): one on its
+    /// way back to the pool (a spawned task) lands in the idle queue after the last drain, and is
+    /// closed only when the pool is dropped, by its worker thread, perhaps after the process has
+    /// exited, which leaves the side files behind. So close again until none is left (at most 5 s).
     pub async fn close(&self) {
-        self.pool.close().await;
+        for _ in 0..500 {
+            self.pool.close().await;
+            if self.pool.size() == 0 {
+                return;
+            }
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
     }
 }

@@ -104,43 +104,9 @@ fn clap_one_line(e: &clap::Error) -> String {
     if out.is_empty() { "invalid arguments".into() } else { out }
 }
 
-/// Most steps one command may take (2 500 × the paper's 400 000): a longer run is a mistyped
-/// duration or time step, not a simulation that could finish.
-pub const MAX_STEPS: u64 = 1_000_000_000;
-
-/// Largest overlap the run guard accepts, as a fraction of R (`RunPlan::max_overlap_fraction`).
-fn guard_overlap_fraction() -> f64 {
-    engine::scenes::impact::RunPlan::default().max_overlap_fraction
-}
-
-/// Refuses an impact speed beyond the model's range: above it even an elastic head-on collision
-/// of two grains overlaps by more than the run guard allows (0.3 R, where Hertz theory and the
-/// time step stop holding; physics.md §4), so the run could only end as unstable.
-pub fn check_speed(material: &engine::Material, v: f64) -> Result<(), engine::ParamError> {
-    let fraction = guard_overlap_fraction();
-    let limit = material.speed_for_hertz_overlap_m_s(fraction * material.grain_radius_m);
-    if v > limit {
-        return Err(engine::ParamError::new(
-            "v",
-            format!("{v} m/s exceeds {limit:.0} m/s, where a head-on grain collision overlaps by {fraction} R (the model's validity limit, physics.md §4)"),
-        ));
-    }
-    Ok(())
-}
-
-/// Refuses a time step that cannot resolve a collision at the impact speed: the elastic Hertz
-/// contact time at relative speed v (physics.md §4) must span at least 10 steps. At 200 m/s
-/// that allows up to 162 ps; the paper's 50 ps gives 32 steps.
-pub fn check_time_step(material: &engine::Material, v: f64, dt: f64) -> Result<(), engine::ParamError> {
-    let limit = material.hertz_contact_time_s(v) / 10.0;
-    if dt > limit {
-        return Err(engine::ParamError::new(
-            "dt",
-            format!("{dt:e} s exceeds the stability limit {limit:.3e} s at {v} m/s (a tenth of the {:.3e} s contact time)", material.hertz_contact_time_s(v)),
-        ));
-    }
-    Ok(())
-}
+// The limits live in the library (`engine::limits`), where the orchestrator checks whole studies
+// against the same functions; the subcommands use them through these names.
+pub use engine::limits::{MAX_STEPS, check_speed, check_time_step};
 
 /// A usage error found by the binary itself (not by the library): exit status 2.
 #[derive(Debug, thiserror::Error)]

@@ -20,6 +20,8 @@ use engine::pipeline::{Simulation, StepSettings};
 use engine::scenes::impact::{RunEnd, RunHooks, RunPlan, run_loop};
 use engine::scenes::projectile::{MAX_PROJECTILE_GRAINS, ProjectileSpec, cut_projectile, impact_energy_j, launch};
 use engine::scenes::snapshot::{from_snapshot, to_snapshot};
+use engine::scenes::settle::{EarlyStopSettings, Settle, StopReport};
+use engine::sleep::SleepSettings;
 use engine::{AdhesionPreset, Material};
 
 use crate::progress::Progress;
@@ -83,6 +85,27 @@ pub struct RunArgs {
     /// ("half-distance" | "grain-radius"), normal_only, no_yielding, adhesion_crossing_correction.
     #[arg(long, default_value = "{}")]
     contact_options: String,
+    /// Fast mode: --early-stop with its default criteria (what results/bench/ measured as
+    /// safe; --sleep is separate because the ringing, drifting bed of an impact keeps most
+    /// grains awake).
+    #[arg(long)]
+    fast: bool,
+    /// Quiescent grains leave the force and integration loops and wake when pushed (issue 7;
+    /// error against the reference mode in results/bench/).
+    #[arg(long)]
+    sleep: bool,
+    /// Sleep thresholds as JSON (implies --sleep): speed_m_s, wake_force_fraction, check_every,
+    /// quiet_checks.
+    #[arg(long)]
+    sleep_options: Option<String>,
+    /// End the run once crater and ejecta have settled, carrying the free-flying ejecta
+    /// ballistically to the end time (issue 7; the reason and every check go to result.json).
+    #[arg(long)]
+    early_stop: bool,
+    /// Early-stop criteria as JSON (implies --early-stop): check_every_s, min_time_s,
+    /// bed_kinetic_fraction, crater_tolerance, yield_tolerance.
+    #[arg(long)]
+    early_stop_options: Option<String>,
 }
 
 /// The parameters that define a run; their hash keys checkpoints to it.
@@ -100,6 +123,11 @@ struct RunIdentity<'a> {
     adhesion: AdhesionPreset,
     options: ContactOptions,
     compat_version: u32,
+    /// Absent in the reference mode, so reference runs keep their keys.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    sleep: Option<SleepSettings>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    early_stop: Option<EarlyStopSettings>,
 }
 
 /// Runs the subcommand.
@@ -163,6 +191,22 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     settings.validate()?;
     let options: ContactOptions = serde_json::from_str(&args.contact_options)
         .map_err(|e| crate::UsageError(format!("--contact-options: {e}")))?;
+    let sleep: Option<SleepSettings> = match (&args.sleep_options, args.sleep) {
+        (Some(json), _) => Some(serde_json::from_str(json).map_err(|e| crate::UsageError(format!("--sleep-options: {e}")))?),
+        (None, true) => Some(SleepSettings::default()),
+        (None, false) => None,
+    };
+    if let Some(s) = &sleep {
+        s.validate()?;
+    }
+    let early_stop: Option<EarlyStopSettings> = match (&args.early_stop_options, args.early_stop || args.fast) {
+        (Some(json), _) => Some(serde_json::from_str(json).map_err(|e| crate::UsageError(format!("--early-stop-options: {e}")))?),
+        (None, true) => Some(EarlyStopSettings::default()),
+        (None, false) => None,
+    };
+    if let Some(s) = &early_stop {
+        s.validate()?;
+    }
 
     let target_bytes = fs::read(&args.target).map_err(|e| EngineError::Input {
         path: args.target.display().to_string(),
@@ -182,17 +226,19 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         adhesion: material.adhesion,
         options,
         compat_version: engine::COMPAT_VERSION,
+        sleep,
+        early_stop,
     };
     let run_key = format!("{:x}", Sha256::digest(serde_json::to_vec(&identity)?));
     let spec = ProjectileSpec { grains: args.np, speed_m_s: args.v, shift_m: [args.shift_x, args.shift_y], seed: args.seed };
 
     let resumable = args.resume && !list_checkpoints(&args.out).is_empty();
-    let (mut sim, mut first_contact, impact_xy, target_summary) = if resumable {
+    let (mut sim, mut first_contact, impact_xy, target_summary, probes) = if resumable {
         resume(&args.out, &run_key)?
     } else {
         let snapshot = read_dump(&args.target)?;
         let (mut grains, domain) = from_snapshot(&snapshot, r, &args.target.display().to_string())?;
-        check_projectile_fits(&material, args.np, &domain)?;
+        engine::limits::check_projectile_fits(&material, args.np, domain.period_x_m.min(domain.period_y_m))?;
         let target_summary = summarize_target(&grains, &domain, &material, &args.target);
         let shape = cut_projectile(&material, args.np, 0.36, args.seed)?;
         let impact_xy = launch(&mut grains, &domain, &material, &shape, &spec)?;
@@ -211,12 +257,27 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         let run_json = json!({"identity": identity, "run_key": run_key, "impact_xy_m": impact_xy, "target": target_summary, "initial_energy": initial_energy});
         atomic_write(&args.out.join("run.json"), serde_json::to_string_pretty(&run_json)?.as_bytes())?;
         write_dump(&args.out.join("initial.dump"), &to_snapshot(&sim.grains, &sim.domain, r, 0))?;
-        (sim, None, impact_xy, target_summary)
+        (sim, None, impact_xy, target_summary, Vec::new())
     };
     sim.track_energy();
+    if let (Some(settings), None) = (sleep, &sim.sleep) {
+        sim.enable_sleep(settings)?;
+    }
 
     let plan = RunPlan { total_steps, dump_every: args.dump_every, checkpoint_every: args.checkpoint_every, ..RunPlan::default() };
-    let mut hooks = FileHooks { dir: args.out.clone(), options, run_key: run_key.clone(), progress: Progress::new("impact", total_steps, sim.step) };
+    let e_tot = impact_energy_j(args.np, args.v, &material);
+    let settle = match early_stop {
+        Some(settings) => Some(EarlyStop {
+            monitor: Settle { probes, ..Settle::new(settings)? },
+            initial: read_dump(&args.out.join("initial.dump"))?,
+            options: analysis_options(impact_xy, e_tot),
+            impact_energy_j: e_tot,
+            total_steps,
+            report: None,
+        }),
+        None => None,
+    };
+    let mut hooks = FileHooks { dir: args.out.clone(), options, run_key: run_key.clone(), progress: Progress::new("impact", total_steps, sim.step), settle };
     let wall = Instant::now();
     let start_step = sim.step;
     let end = run_loop(&mut sim, &plan, &mut first_contact, &mut hooks)?;
@@ -226,10 +287,17 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     }
     let wall_s = wall.elapsed().as_secs_f64();
 
-    write_dump(&args.out.join("final.dump"), &to_snapshot(&sim.grains, &sim.domain, r, sim.step))?;
+    let early: Option<StopReport> = hooks.settle.as_mut().and_then(|s| s.report.take());
+    if let Some(report) = &early {
+        // The free clusters fly on to the end time; the bed is left as it settled.
+        let projected = engine::scenes::settle::project_free_clusters(&sim, report.projected_to_s).grains;
+        write_dump(&args.out.join("final.dump"), &to_snapshot(&projected, &sim.domain, r, total_steps))?;
+        eprintln!("impact: stopped early at step {} of {total_steps}: {}", sim.step, report.reason);
+    } else {
+        write_dump(&args.out.join("final.dump"), &to_snapshot(&sim.grains, &sim.domain, r, sim.step))?;
+    }
     let energy = sim.energy();
     let ledger = sim.ledger.unwrap_or_default();
-    let e_tot = impact_energy_j(args.np, args.v, &material);
     let run_meta: serde_json::Value = serde_json::from_slice(&fs::read(args.out.join("run.json"))?)?;
     let initial_energy: engine::pipeline::EnergyParts = serde_json::from_value(run_meta["initial_energy"].clone())?;
     // Budget closure (issue 8): E_mech(end) + energy lost − E_mech(start), relative to E_tot.
@@ -267,8 +335,19 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 "pair": sim.times.pair.as_secs_f64(),
                 "gather": sim.times.gather.as_secs_f64(),
                 "integrate": sim.times.integrate.as_secs_f64(),
+                "sleep": sim.times.sleep.as_secs_f64(),
             },
             "neighbor_builds": sim.pairs.builds,
+            "planned_steps": total_steps,
+            "work": sim.work,
+            "state_heap_bytes": sim.heap_bytes(),
+            "state_heap_bytes_per_grain": sim.heap_bytes() as f64 / sim.grains.len() as f64,
+            "early_stop": early,
+            "early_stop_probes": hooks.settle.as_ref().map(|s| &s.monitor.probes),
+            "sleep": sim.sleep.as_ref().map(|sl| {
+                let (awake, halo, asleep) = sl.counts();
+                json!({"settings": sl.settings, "wakes": sl.wakes, "final_awake": awake, "final_halo": halo, "final_asleep": asleep})
+            }),
             "engine_version": engine::ENGINE_VERSION,
             "compat_version": engine::COMPAT_VERSION,
             "run_key": run_key,
@@ -284,34 +363,21 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Refuses, before the projectile is cut (which builds a source block of the projectile's size),
-/// an N_p whose aggregate clearly cannot fit the target's periodic box: the same test as
-/// `launch` (2 × extent + 4 R ≤ side), with the extent estimated from the aggregate's nominal
-/// radius r_p = R (N_p/φ)^{1/3}, 10 % smaller so that only hopeless sizes are refused here.
-fn check_projectile_fits(material: &Material, np: usize, domain: &engine::domain::Domain) -> Result<(), ParamError> {
-    let r = material.grain_radius_m;
-    let r_p = engine::scenes::projectile::projectile_radius_m(np, 0.36, r);
-    let side = domain.period_x_m.min(domain.period_y_m);
-    if np > 1 && 2.0 * (0.9 * r_p + r) + 4.0 * r > side {
-        return Err(ParamError::new(
-            "np",
-            format!("a projectile of {np} grains (≈ {:.2e} m across) does not fit the {side:.2e} m target: it would touch its own periodic image", 2.0 * (r_p + r)),
-        ));
-    }
-    Ok(())
-}
-
 /// The analysis of physics.md §9 on the run's initial and final snapshots.
 fn analyze_run_dir(dir: &Path, impact_xy: [f64; 2], impact_energy_j: f64) -> anyhow::Result<serde_json::Value> {
     let initial = read_dump(&dir.join("initial.dump"))?;
     let final_ = read_dump(&dir.join("final.dump"))?;
-    let opts = engine::analysis::AnalysisOptions {
+    let opts = analysis_options(impact_xy, impact_energy_j);
+    let analysis = engine::analysis::analyze(&initial, &final_, &opts)?;
+    Ok(serde_json::to_value(&analysis)?)
+}
+
+fn analysis_options(impact_xy: [f64; 2], impact_energy_j: f64) -> engine::analysis::AnalysisOptions {
+    engine::analysis::AnalysisOptions {
         impact_xy_m: Some(impact_xy),
         impact_energy_j: Some(impact_energy_j),
         ..engine::analysis::AnalysisOptions::default()
-    };
-    let analysis = engine::analysis::analyze(&initial, &final_, &opts)?;
-    Ok(serde_json::to_value(&analysis)?)
+    }
 }
 
 fn positive(name: &'static str, v: f64) -> Result<(), ParamError> {
@@ -335,7 +401,8 @@ fn summarize_target(grains: &engine::grains::Grains, domain: &engine::domain::Do
 }
 
 /// Loads the newest valid checkpoint (a corrupted one is reported and skipped).
-fn resume(dir: &Path, run_key: &str) -> anyhow::Result<(Simulation, Option<u64>, [f64; 2], serde_json::Value)> {
+#[allow(clippy::type_complexity)]
+fn resume(dir: &Path, run_key: &str) -> anyhow::Result<(Simulation, Option<u64>, [f64; 2], serde_json::Value, Vec<engine::scenes::settle::SettleProbe>)> {
     let meta: serde_json::Value = serde_json::from_slice(&fs::read(dir.join("run.json")).context("reading run.json")?)?;
     if meta["run_key"].as_str() != Some(run_key) {
         return Err(EngineError::Input {
@@ -349,9 +416,11 @@ fn resume(dir: &Path, run_key: &str) -> anyhow::Result<(Simulation, Option<u64>,
     for (_, path) in list_checkpoints(dir) {
         match checkpoint::read_checkpoint(&path, run_key) {
             Ok((sim, _options)) => {
-                let first_contact = read_first_contact(dir, sim.step);
+                let side = read_side_file(dir, sim.step);
+                let first_contact = side["first_contact_step"].as_u64();
+                let probes = serde_json::from_value(side["settle_probes"].clone()).unwrap_or_default();
                 eprintln!("impact: resuming from {} (step {})", path.display(), sim.step);
-                return Ok((sim, first_contact, impact_xy, meta["target"].clone()));
+                return Ok((sim, first_contact, impact_xy, meta["target"].clone(), probes));
             }
             Err(e) => {
                 eprintln!("impact: skipping checkpoint {}: {e}", path.display());
@@ -366,9 +435,19 @@ fn first_contact_file(dir: &Path, step: u64) -> PathBuf {
     dir.join(format!("checkpoint-{step:012}.json"))
 }
 
-fn read_first_contact(dir: &Path, step: u64) -> Option<u64> {
-    let v: serde_json::Value = serde_json::from_slice(&fs::read(first_contact_file(dir, step)).ok()?).ok()?;
-    v["first_contact_step"].as_u64()
+/// The checkpoint's side file: the step of first contact and the early-stop checks so far.
+fn read_side_file(dir: &Path, step: u64) -> serde_json::Value {
+    fs::read(first_contact_file(dir, step)).ok().and_then(|b| serde_json::from_slice(&b).ok()).unwrap_or_default()
+}
+
+/// The early-stop monitor with what its checks need.
+struct EarlyStop {
+    monitor: Settle,
+    initial: engine::io::dump::Snapshot,
+    options: engine::analysis::AnalysisOptions,
+    impact_energy_j: f64,
+    total_steps: u64,
+    report: Option<StopReport>,
 }
 
 struct FileHooks {
@@ -376,6 +455,7 @@ struct FileHooks {
     options: ContactOptions,
     run_key: String,
     progress: Progress,
+    settle: Option<EarlyStop>,
 }
 
 impl RunHooks for FileHooks {
@@ -387,7 +467,8 @@ impl RunHooks for FileHooks {
 
     fn checkpoint(&mut self, sim: &Simulation, first_contact_step: Option<u64>) -> Result<(), EngineError> {
         // The side file first: a checkpoint without it would lose t₀ on resume.
-        atomic_write(&first_contact_file(&self.dir, sim.step), json!({"first_contact_step": first_contact_step}).to_string().as_bytes())?;
+        let probes = self.settle.as_ref().map(|s| &s.monitor.probes);
+        atomic_write(&first_contact_file(&self.dir, sim.step), json!({"first_contact_step": first_contact_step, "settle_probes": probes}).to_string().as_bytes())?;
         checkpoint::write_checkpoint(&checkpoint_path(&self.dir, sim.step), sim, &self.options, &self.run_key)?;
         // Keep the newest two: if the newest is damaged, the one before still resumes the run.
         for (step, path) in list_checkpoints(&self.dir).into_iter().skip(2) {
@@ -399,5 +480,20 @@ impl RunHooks for FileHooks {
 
     fn progress(&mut self, sim: &Simulation, total_steps: u64) {
         self.progress.update(sim.step, total_steps, sim.time_s());
+    }
+
+    fn settled(&mut self, sim: &Simulation) -> Result<bool, EngineError> {
+        let Some(s) = self.settle.as_mut() else { return Ok(false) };
+        if !s.monitor.due(sim.step, sim.settings.dt_s) || sim.step >= s.total_steps {
+            return Ok(false);
+        }
+        s.report = s.monitor.check(sim, &s.initial, &s.options, s.impact_energy_j, s.total_steps)?;
+        if let (Some(p), Some(sl)) = (s.monitor.probes.last(), sim.sleep.as_ref()) {
+            let (awake, halo, asleep) = sl.counts();
+            eprintln!("impact: step {}: unsettled kinetic energy {:.2e} E_tot, bed drift {:.3} m/s, {} free grains ({} returning), crater {:?}, yield {:?}; grains awake {awake}, halo {halo}, asleep {asleep}", p.step, p.bed_kinetic_fraction, p.bed_drift_z_m_s, p.free_grains, p.returning_grains, p.crater, p.yield_grains);
+        } else if let Some(p) = s.monitor.probes.last() {
+            eprintln!("impact: step {}: unsettled kinetic energy {:.2e} E_tot, bed drift {:.3} m/s, {} free grains ({} returning), crater {:?}, yield {:?}", p.step, p.bed_kinetic_fraction, p.bed_drift_z_m_s, p.free_grains, p.returning_grains, p.crater, p.yield_grains);
+        }
+        Ok(s.report.is_some())
     }
 }

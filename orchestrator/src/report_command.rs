@@ -1,0 +1,146 @@
+//! `sweep report [--db PATH] [--sweep NAME] --out DIR`: REPORT.md, the CSV exports and the
+//! figures of a study, regenerated from its database (the library's [`orchestrator::report`]
+//! makes the text). Bad input (a missing database, `--out` that is a file, an engine given but
+//! unusable) is refused before anything is written. Files are written under temporary names and
+//! renamed, REPORT.md last.
+
+use crate::cli::{ReportArgs, TwoGrainArg};
+use crate::commands::{emit, fit_and_store, open, plot_into, results_csv};
+use crate::{config, engine};
+use orchestrator::InputError;
+use orchestrator::report::two_grain::Engine;
+use orchestrator::report::{self, Input, TwoGrainMode, db};
+use orchestrator::rundir::write_atomic;
+use orchestrator::spec::Spec;
+use orchestrator::store::{Store, SweepInfo};
+use std::path::{Path, PathBuf};
+
+/// The engine for the two-grain collisions: `None` with the reason when none is configured and
+/// the default one is missing; bad input when one is named (or `--two-grain recompute`) but
+/// unusable.
+async fn find_engine(args: &ReportArgs) -> Result<(Option<Engine>, String), InputError> {
+    if args.two_grain == TwoGrainArg::Stored {
+        return Ok((None, "`--two-grain stored` runs no engine".into()));
+    }
+    let named = args.impact_bin.is_some() || std::env::var_os("SWEEP_IMPACT_BIN").is_some_and(|v| !v.is_empty());
+    let must = named || args.two_grain == TwoGrainArg::Recompute;
+    let bin = match config::impact_bin(args.impact_bin.as_deref()) {
+        Ok(b) => b,
+        Err(e) if must => return Err(e),
+        Err(e) => return Ok((None, format!("no engine to run them ({e})"))),
+    };
+    match engine::probe(&bin).await {
+        Ok(e) => Ok((
+            Some(Engine { bin: e.bin, engine_version: e.engine_version, compat_version: i64::from(e.compat_version) }),
+            String::new(),
+        )),
+        Err(e) if must => Err(e),
+        Err(e) => Ok((None, format!("no usable engine ({e})"))),
+    }
+}
+
+/// `git rev-parse --short=12 HEAD` in `dir`, if it is in a work tree.
+fn commit_of(dir: &Path) -> Option<String> {
+    let out = std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .current_dir(dir)
+        .stdin(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .output()
+        .ok()?;
+    let c = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    (out.status.success() && !c.is_empty()).then_some(c)
+}
+
+/// `sweep report`.
+pub async fn run(args: ReportArgs) -> anyhow::Result<u8> {
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(InputError::Option(format!("--out {}: exists and is not a directory", args.out.display())).into());
+    }
+    let (engine, no_engine) = find_engine(&args).await?;
+    let (store, sweep) = open(&args.db).await?;
+    let result = generate(&args, &store, &sweep, engine.as_ref(), &no_engine).await;
+    store.close().await;
+    let files = result?;
+    let mut out = String::new();
+    for f in files {
+        out += &format!("{}\n", f.display());
+    }
+    emit(&out);
+    Ok(0)
+}
+
+/// Everything after the database is open; returns the files written.
+async fn generate(
+    args: &ReportArgs,
+    store: &Store,
+    sweep: &SweepInfo,
+    engine: Option<&Engine>,
+    no_engine: &str,
+) -> anyhow::Result<Vec<PathBuf>> {
+    let (fits, spectra) = fit_and_store(store, sweep.id, None, None).await?;
+    let rows = store.rows(sweep.id).await?;
+    let (spec_path, spec_text) = store.sweep_spec(sweep.id).await?;
+    let fit_spec = Spec::from_toml(Path::new(&spec_path), &spec_text).map(|s| s.fit).unwrap_or_default();
+    let targets = db::sweep_targets(store, sweep.id).await?;
+    let (last_ingested_ms, spec_sha256) = db::sweep_provenance(store, sweep.id).await?;
+    // The study's time step: the most common one of its jobs.
+    let mut dts: Vec<u64> = rows.iter().map(|r| r.dt_s.to_bits()).collect();
+    dts.sort_unstable();
+    let dt_s = dts.chunk_by(|a, b| a == b).max_by_key(|c| c.len()).map_or(5e-11, |c| f64::from_bits(c[0]));
+    let mode = match args.two_grain {
+        TwoGrainArg::Auto => TwoGrainMode::Auto,
+        TwoGrainArg::Stored => TwoGrainMode::Stored,
+        TwoGrainArg::Recompute => TwoGrainMode::Recompute,
+    };
+    let two_grain = report::two_grain_results(store, sweep, dt_s, mode, engine, no_engine).await?;
+
+    std::fs::create_dir_all(&args.out).map_err(|e| anyhow::anyhow!("{}: {e}", args.out.display()))?;
+    let mut written = Vec::new();
+    let mut figures = Vec::new();
+    if !args.no_plot {
+        for f in plot_into(store, sweep.id, &args.out.join("figures")).await? {
+            if let Ok(rel) = f.strip_prefix(&args.out) {
+                figures.push(rel.display().to_string());
+            }
+            written.push(f);
+        }
+    }
+    let db_dir = store
+        .path()
+        .parent()
+        .map(Path::to_path_buf)
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or_else(|| PathBuf::from("."));
+    let input = Input {
+        db_display: store.path().display().to_string(),
+        out_display: args.out.display().to_string(),
+        sweep: sweep.clone(),
+        spec_sha256,
+        last_ingested_ms,
+        commit: commit_of(&db_dir),
+        sweep_version: env!("CARGO_PKG_VERSION").into(),
+        rows: &rows,
+        targets,
+        fits: &fits,
+        spectra: &spectra,
+        fit_spec,
+        two_grain,
+        figures,
+    };
+    let files = report::build(&input);
+    let done: Vec<_> = rows.iter().filter(|r| r.state == "done").cloned().collect();
+    for (name, text) in [
+        ("results.csv", results_csv(&sweep.name, &done)),
+        ("fits.csv", files.fits_csv),
+        ("spectrum_fits.csv", files.spectra_csv),
+        ("comparison.csv", files.comparison_csv),
+        ("two_grain.csv", files.two_grain_csv),
+        ("REPORT.md", files.report_md),
+    ] {
+        let path = args.out.join(name);
+        write_atomic(&path, text.as_bytes()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        written.push(path);
+    }
+    Ok(written)
+}
