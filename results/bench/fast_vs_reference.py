@@ -61,6 +61,8 @@ def ensure_run(args, np_, v, mode):
     result = os.path.join(out, "result.json")
     if os.path.exists(result):
         return json.load(open(result)), True
+    if args.no_run:
+        return None, False
     cmd = [args.impact, "run", "--target", args.target, "--np", str(np_), "--v", str(v), "--out", out,
            "--threads", str(args.threads)] + MODES[mode]
     if os.path.isdir(out):
@@ -91,6 +93,7 @@ def main():
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--cases", default="50:150,10:25", help="np:v pairs")
     p.add_argument("--modes", default="perturbed,fast,fast-dt100,sleep-fast")
+    p.add_argument("--no-run", action="store_true", help="report only the runs that exist; run nothing")
     args = p.parse_args()
     if not os.path.exists(args.target):
         sys.exit(f"fast_vs_reference: target {args.target} missing; build it with "
@@ -108,6 +111,9 @@ def main():
     print("#   the absolute wall times); work = ratio of integrated grain-steps (machine-independent)")
     for np_, v in cases:
         ref, reused = ensure_run(args, np_, v, "reference")
+        if ref is None:
+            print(f"\n## N_p = {np_}, v = {v:g} m/s: reference not run yet")
+            continue
         ref_wall = ref["run"]["wall_s"]
         ref_work = ref["run"]["steps"] * ref["target"]["grains"]
         print(f"\n## N_p = {np_}, v = {v:g} m/s: reference {ref['run']['steps']} steps, wall {ref_wall:.0f} s"
@@ -118,6 +124,9 @@ def main():
         print(header)
         for mode in modes:
             res, _ = ensure_run(args, np_, v, mode)
+            if res is None:
+                print(f"{mode:13} not run yet")
+                continue
             diffs = " ".join(f"{fmt(rel(fn(res), fn(ref))):>8}" for _, fn in OBSERVABLES)
             run = res["run"]
             stop_us = run["steps"] * run["dt_s"] * 1e6
