@@ -232,37 +232,10 @@ impl Simulation {
         Ok(())
     }
 
-    /// The periodic sleep check: awake grains still for `quiet_checks` checks in a row are put
-    /// to rest (the kinetic energy removed goes to the ledger), then the halo is rebuilt.
+    /// The periodic sleep check ([`Sleep::check`]); the kinetic energy removed goes to the ledger.
     fn sleep_check(&mut self) {
         let Some(sl) = self.sleep.as_mut() else { return };
-        let g = &mut self.grains;
-        let step_m = sl.settings.speed_m_s * sl.settings.check_every as f64 * self.settings.dt_s;
-        let (mass, inertia) = (self.material.grain_mass_kg(), self.material.moment_of_inertia_kg_m2());
-        let domain = self.domain;
-        let mut removed_j = 0.0;
-        for k in 0..g.len() {
-            if sl.state[k] != sleep::AWAKE {
-                continue;
-            }
-            // Positions are wrapped at cell searches: measure the displacement as a minimum image.
-            let moved = domain.separation(&g.pos[k], &sl.check_pos[k]);
-            sl.check_pos[k] = g.pos[k];
-            let still = moved.norm_squared() < step_m * step_m && !sl.pushed(&g.force[k], &g.torque[k]);
-            if !still {
-                sl.quiet[k] = 0;
-                continue;
-            }
-            sl.quiet[k] = sl.quiet[k].saturating_add(1);
-            if sl.quiet[k] >= sl.settings.quiet_checks {
-                removed_j += 0.5 * (mass * g.vel[k].norm_squared() + inertia * g.omega[k].norm_squared());
-                g.vel[k] = Vec3::zeros();
-                g.omega[k] = Vec3::zeros();
-                sl.state[k] = sleep::ASLEEP;
-                sl.quiet[k] = 0;
-            }
-        }
-        sl.rebuild_halo(&self.pairs);
+        let removed_j = sl.check(&mut self.grains, &self.pairs, &self.domain, &self.material, self.settings.dt_s);
         if let Some(ledger) = self.ledger.as_mut() {
             ledger.sleep_removed_j += removed_j;
         }

@@ -31,7 +31,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::contact::Vec3;
+use crate::domain::Domain;
 use crate::error::ParamError;
+use crate::grains::Grains;
 use crate::material::Material;
 use crate::neighbor::PairList;
 
@@ -90,7 +93,7 @@ pub struct Sleep {
     /// Consecutive still checks per grain.
     pub quiet: Vec<u16>,
     /// Position of each grain at the previous check (m).
-    pub check_pos: Vec<crate::contact::Vec3>,
+    pub check_pos: Vec<Vec3>,
     /// Wake threshold on |F| (N).
     pub wake_force_n: f64,
     /// Wake threshold on |τ| (N m).
@@ -101,7 +104,7 @@ pub struct Sleep {
 
 impl Sleep {
     /// All `n` grains awake.
-    pub fn new(settings: SleepSettings, material: &Material, pos: &[crate::contact::Vec3]) -> Result<Self, ParamError> {
+    pub fn new(settings: SleepSettings, material: &Material, pos: &[Vec3]) -> Result<Self, ParamError> {
         let n = pos.len();
         settings.validate()?;
         let f = settings.wake_force_fraction * material.adhesion_force_n();
@@ -127,7 +130,7 @@ impl Sleep {
 
     /// True when a resting grain with net force `f` and torque `t` must wake.
     #[inline]
-    pub fn pushed(&self, f: &crate::contact::Vec3, t: &crate::contact::Vec3) -> bool {
+    pub fn pushed(&self, f: &Vec3, t: &Vec3) -> bool {
         f.norm_squared() > self.wake_force_n * self.wake_force_n || t.norm_squared() > self.wake_torque_n_m * self.wake_torque_n_m
     }
 
@@ -146,6 +149,37 @@ impl Sleep {
                 self.state[i] = HALO;
             }
         }
+    }
+
+    /// The periodic check: awake grains still for `quiet_checks` checks in a row are put to rest
+    /// (velocity and spin set to zero), then the halo is rebuilt. Returns the kinetic energy
+    /// removed (J).
+    pub fn check(&mut self, g: &mut Grains, pairs: &PairList, domain: &Domain, material: &Material, dt_s: f64) -> f64 {
+        let step_m = self.settings.speed_m_s * self.settings.check_every as f64 * dt_s;
+        let (mass, inertia) = (material.grain_mass_kg(), material.moment_of_inertia_kg_m2());
+        let mut removed_j = 0.0;
+        for k in 0..g.len() {
+            if self.state[k] != AWAKE {
+                continue;
+            }
+            // Positions are wrapped at cell searches: measure the displacement as a minimum image.
+            let moved = domain.separation(&g.pos[k], &self.check_pos[k]);
+            self.check_pos[k] = g.pos[k];
+            if moved.norm_squared() >= step_m * step_m || self.pushed(&g.force[k], &g.torque[k]) {
+                self.quiet[k] = 0;
+                continue;
+            }
+            self.quiet[k] = self.quiet[k].saturating_add(1);
+            if self.quiet[k] >= self.settings.quiet_checks {
+                removed_j += 0.5 * (mass * g.vel[k].norm_squared() + inertia * g.omega[k].norm_squared());
+                g.vel[k] = Vec3::zeros();
+                g.omega[k] = Vec3::zeros();
+                self.state[k] = ASLEEP;
+                self.quiet[k] = 0;
+            }
+        }
+        self.rebuild_halo(pairs);
+        removed_j
     }
 
     /// Makes the resting neighbours of grain `g` halo grains (after `g` woke).

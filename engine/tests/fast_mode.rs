@@ -12,7 +12,7 @@ use engine::pipeline::{Simulation, StepSettings};
 use engine::scenes::projectile::{ProjectileSpec, cut_projectile, launch};
 use engine::scenes::settle::{EarlyStopSettings, Settle, project_free_clusters};
 use engine::scenes::snapshot::to_snapshot;
-use engine::sleep::{ASLEEP, AWAKE, SleepSettings};
+use engine::sleep::{AWAKE, SleepSettings};
 
 use crate::common::simulation;
 use crate::scenes::target25;
@@ -191,5 +191,4 @@ fn a_settled_bed_stops_at_the_second_check_and_only_then() {
     assert!(strict.probes.iter().all(|p| p.crater.is_none()), "the analysis runs only once the bed is calm");
     assert!(EarlyStopSettings { check_every_s: 0.0, ..settings }.validate().is_err());
     assert!(SleepSettings { speed_m_s: f64::NAN, ..SleepSettings::default() }.validate().is_err());
-    let _ = ASLEEP;
 }

@@ -191,19 +191,11 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     settings.validate()?;
     let options: ContactOptions = serde_json::from_str(&args.contact_options)
         .map_err(|e| crate::UsageError(format!("--contact-options: {e}")))?;
-    let sleep: Option<SleepSettings> = match (&args.sleep_options, args.sleep) {
-        (Some(json), _) => Some(serde_json::from_str(json).map_err(|e| crate::UsageError(format!("--sleep-options: {e}")))?),
-        (None, true) => Some(SleepSettings::default()),
-        (None, false) => None,
-    };
+    let sleep: Option<SleepSettings> = optional_settings("--sleep-options", args.sleep_options.as_deref(), args.sleep)?;
     if let Some(s) = &sleep {
         s.validate()?;
     }
-    let early_stop: Option<EarlyStopSettings> = match (&args.early_stop_options, args.early_stop || args.fast) {
-        (Some(json), _) => Some(serde_json::from_str(json).map_err(|e| crate::UsageError(format!("--early-stop-options: {e}")))?),
-        (None, true) => Some(EarlyStopSettings::default()),
-        (None, false) => None,
-    };
+    let early_stop: Option<EarlyStopSettings> = optional_settings("--early-stop-options", args.early_stop_options.as_deref(), args.early_stop || args.fast)?;
     if let Some(s) = &early_stop {
         s.validate()?;
     }
@@ -372,6 +364,15 @@ fn analyze_run_dir(dir: &Path, impact_xy: [f64; 2], impact_energy_j: f64) -> any
     Ok(serde_json::to_value(&analysis)?)
 }
 
+/// Settings of an optional mode: parsed from its JSON option when given (which turns the mode
+/// on), the defaults when only its flag is set, none otherwise.
+fn optional_settings<T: Default + serde::de::DeserializeOwned>(option: &str, json: Option<&str>, flag: bool) -> anyhow::Result<Option<T>> {
+    match json {
+        Some(json) => Ok(Some(serde_json::from_str(json).map_err(|e| crate::UsageError(format!("{option}: {e}")))?)),
+        None => Ok(flag.then(T::default)),
+    }
+}
+
 fn analysis_options(impact_xy: [f64; 2], impact_energy_j: f64) -> engine::analysis::AnalysisOptions {
     engine::analysis::AnalysisOptions {
         impact_xy_m: Some(impact_xy),
@@ -488,11 +489,15 @@ impl RunHooks for FileHooks {
             return Ok(false);
         }
         s.report = s.monitor.check(sim, &s.initial, &s.options, s.impact_energy_j, s.total_steps)?;
-        if let (Some(p), Some(sl)) = (s.monitor.probes.last(), sim.sleep.as_ref()) {
-            let (awake, halo, asleep) = sl.counts();
-            eprintln!("impact: step {}: unsettled kinetic energy {:.2e} E_tot, bed drift {:.3} m/s, {} free grains ({} returning), crater {:?}, yield {:?}; grains awake {awake}, halo {halo}, asleep {asleep}", p.step, p.bed_kinetic_fraction, p.bed_drift_z_m_s, p.free_grains, p.returning_grains, p.crater, p.yield_grains);
-        } else if let Some(p) = s.monitor.probes.last() {
-            eprintln!("impact: step {}: unsettled kinetic energy {:.2e} E_tot, bed drift {:.3} m/s, {} free grains ({} returning), crater {:?}, yield {:?}", p.step, p.bed_kinetic_fraction, p.bed_drift_z_m_s, p.free_grains, p.returning_grains, p.crater, p.yield_grains);
+        if let Some(p) = s.monitor.probes.last() {
+            let sleeping = sim.sleep.as_ref().map_or(String::new(), |sl| {
+                let (awake, halo, asleep) = sl.counts();
+                format!("; grains awake {awake}, halo {halo}, asleep {asleep}")
+            });
+            eprintln!(
+                "impact: step {}: unsettled kinetic energy {:.2e} E_tot, bed drift {:.3} m/s, {} free grains ({} returning), crater {:?}, yield {:?}{sleeping}",
+                p.step, p.bed_kinetic_fraction, p.bed_drift_z_m_s, p.free_grains, p.returning_grains, p.crater, p.yield_grains
+            );
         }
         Ok(s.report.is_some())
     }
