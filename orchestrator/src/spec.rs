@@ -56,6 +56,8 @@ pub struct Spec {
     pub shifts_m: Vec<[f64; 2]>,
     /// The grid, in file order: for each v (outer), each N_p (inner).
     pub cells: Vec<Cell>,
+    /// The order in which the impacts are queued (`grid.order`).
+    pub order: Order,
     /// How `sweep run --backend slurm` submits the jobs (`[slurm]`; unused by the local backend).
     pub slurm: SlurmSpec,
 }
@@ -261,6 +263,19 @@ impl Default for FitSpec {
     }
 }
 
+/// The order in which `sweep run` claims the impacts (`grid.order`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Order {
+    /// Cells in file order (v outer, N_p inner), each cell's impacts together (the default).
+    Grid,
+    /// For a study that takes several sessions: every cell's first impact before any second one;
+    /// within a pass, the cells named by `[[cells]]` tables first (in table order), then the rest
+    /// of the grid from coarse to fine (the cells on every 4th, then every 2nd index of both axes,
+    /// then all), so that a study stopped early has results spread over the whole grid.
+    CoarseFirst,
+}
+
 /// One (N_p, v) cell of the grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Cell {
@@ -272,6 +287,10 @@ pub struct Cell {
     pub impacts: u32,
     /// Whether the cell's ejecta energies are pooled into an energy spectrum (Fig. 10).
     pub spectrum: bool,
+    /// Index of the first `[[cells]]` table that names the cell (queue priority in `coarse-first`).
+    pub table: Option<usize>,
+    /// Indices of the cell's v and N_p in `grid.v_m_s` and `grid.np`.
+    pub grid_index: [usize; 2],
 }
 
 /// One impact of the grid, before it gets its identity.
@@ -310,8 +329,21 @@ impl Spec {
         validate(raw, path, text).map_err(err)
     }
 
-    /// Every impact of the grid, in grid order (cells in file order, impacts by index).
+    /// Every impact of the grid, in queue order ([`Order`]).
     pub fn impacts(&self) -> Vec<Impact> {
+        let mut out = self.impacts_in_grid_order();
+        if self.order == Order::CoarseFirst {
+            // A stable sort: ties stay in grid order.
+            out.sort_by_key(|imp| {
+                let c = &self.cells[imp.cell];
+                (imp.index, c.table.unwrap_or(usize::MAX), std::cmp::Reverse(coarseness(c.grid_index)))
+            });
+        }
+        out
+    }
+
+    /// Every impact of the grid, in grid order (cells in file order, impacts by index).
+    fn impacts_in_grid_order(&self) -> Vec<Impact> {
         let mut out = Vec::new();
         for (ci, c) in self.cells.iter().enumerate() {
             for k in 0..c.impacts {
@@ -328,6 +360,13 @@ impl Spec {
         }
         out
     }
+}
+
+/// The coarsest lattice a grid index pair lies on: 2 for every 4th index of both axes, 1 for
+/// every 2nd, 0 otherwise (index 0 lies on all).
+fn coarseness([a, b]: [usize; 2]) -> u32 {
+    let level = |i: usize| if i == 0 { 2 } else { i.trailing_zeros().min(2) };
+    level(a).min(level(b))
 }
 
 /// One line from a TOML error: "line L, column C: message".
@@ -415,6 +454,7 @@ struct RawGrid {
     #[serde(default = "one_u32")]
     impacts: u32,
     shifts_m: Option<Vec<[f64; 2]>>,
+    order: Option<Order>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -568,9 +608,9 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
     };
     let base_impacts = check_impacts("grid.impacts", g.impacts)?;
     let mut cells = Vec::new();
-    for &v in &g.v_m_s {
-        for &np in &g.np {
-            cells.push(Cell { np, v_m_s: v, impacts: base_impacts, spectrum: false });
+    for (a, &v) in g.v_m_s.iter().enumerate() {
+        for (b, &np) in g.np.iter().enumerate() {
+            cells.push(Cell { np, v_m_s: v, impacts: base_impacts, spectrum: false, table: None, grid_index: [a, b] });
         }
     }
     for (k, c) in raw.cells.iter().enumerate() {
@@ -598,6 +638,7 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
                     cell.impacts = cell.impacts.max(n);
                 }
                 cell.spectrum |= c.spectrum;
+                cell.table.get_or_insert(k);
             }
         }
     }
@@ -628,6 +669,7 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
         fit,
         shifts_m,
         cells,
+        order: g.order.unwrap_or(Order::Grid),
         slurm,
     })
 }

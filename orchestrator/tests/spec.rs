@@ -2,7 +2,7 @@
 //! name the offending key and value.
 
 use orchestrator::InputError;
-use orchestrator::spec::Spec;
+use orchestrator::spec::{Impact, Order, Spec};
 use std::path::{Path, PathBuf};
 
 fn sweeps_dir() -> PathBuf {
@@ -45,6 +45,37 @@ fn paper_toml_is_the_papers_grid() {
     assert_eq!(k4[4].shift_m, [0.0, -3e-6]);
     assert_eq!(k4[4].seed, spec.run.seed + 4);
     assert_eq!(spec.fit.np_split, 100);
+    assert_eq!(spec.run.extra_args, ["--fast"]);
+}
+
+#[test]
+fn coarse_first_queues_every_cells_first_impact_first_spread_over_the_grid() {
+    let spec = Spec::load(&sweeps_dir().join("paper.toml")).expect("paper.toml parses");
+    assert_eq!(spec.order, Order::CoarseFirst);
+    let queued = spec.impacts();
+    let grid = Spec { order: Order::Grid, ..spec.clone() }.impacts();
+    // The same impacts, only reordered.
+    let key = |i: &Impact| (i.np, i.v_m_s.to_bits(), i.index);
+    let mut a: Vec<_> = queued.iter().map(key).collect();
+    let mut b: Vec<_> = grid.iter().map(key).collect();
+    assert_ne!(a, b);
+    a.sort();
+    b.sort();
+    assert_eq!(a, b);
+    // Every first impact (88 cells) before any second one; index order across passes.
+    assert!(queued[..88].iter().all(|i| i.index == 0));
+    assert!(queued.windows(2).all(|w| w[0].index <= w[1].index));
+    // The [[cells]] tables in file order: the exemplary case, the two other spectrum cells, then
+    // the 9 error cells less the 2 already named.
+    let cell = |i: &Impact| (i.np, i.v_m_s);
+    assert_eq!(queued[..3].iter().map(cell).collect::<Vec<_>>(), [(50, 150.0), (50, 25.0), (150, 25.0)]);
+    assert!(queued[3..10].iter().all(|i| [10, 50, 200].contains(&i.np) && [25.0, 100.0, 150.0].contains(&i.v_m_s)));
+    // Then the coarse lattice (every 4th index of v and N_p: v 5, 75 × N_p 1, 30, 200).
+    let coarse: Vec<_> = queued[10..16].iter().map(cell).collect();
+    assert_eq!(coarse, [(1, 5.0), (30, 5.0), (200, 5.0), (1, 75.0), (30, 75.0), (200, 75.0)]);
+    // Later passes: the cells with more impacts, the exemplary case's second impact first.
+    assert_eq!((queued[88].np, queued[88].v_m_s, queued[88].index), (50, 150.0, 1));
+    assert_eq!(grid.len(), 114);
 }
 
 #[test]
