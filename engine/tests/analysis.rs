@@ -325,7 +325,16 @@ fn structure_profiles_and_displacement_field() {
         p[2] += dz;
     }
     let dir = tempfile::tempdir().unwrap();
-    let an = analyze(&bed, &fin, &AnalysisOptions::default()).unwrap();
+    // In the bed frame the field is measured relative to the bed's bottom (the drift).
+    let bed_frame = analyze(&bed, &fin, &AnalysisOptions::default()).unwrap();
+    let drift = bed_frame.frames.as_ref().expect("frames").bed_drift_m;
+    assert!((drift[0] - 0.1e-6).abs() < 1e-15 && drift[2] < 0.0 && drift[2] > -0.05e-6 * 5e-6 / 20e-6);
+    for d in &bed_frame.structure.displacement_slice {
+        assert!(d.displacement_m[0].abs() < 1e-15);
+        assert!((d.displacement_m[2] + drift[2] + 0.05e-6 * d.initial_m[2] / 20e-6).abs() < 1e-15);
+    }
+    // The lab frame: the field itself.
+    let an = analyze(&bed, &fin, &AnalysisOptions { bed_frame: false, ..AnalysisOptions::default() }).unwrap();
     let s = &an.structure;
     let in_slice = bed.pos.iter().filter(|p| (p[1] - SIDE / 2.0).abs() <= 5e-6).count();
     assert_eq!(s.displacement_slice.len(), in_slice);
@@ -430,4 +439,61 @@ fn impact_analyze_cli_good_and_bad_input() {
         assert!(err.contains(what), "{args:?}: '{err}' should mention '{what}'");
         assert!(out.stdout.is_empty(), "{args:?}: nothing on stdout");
     }
+}
+
+/// Issue 9: a bed that drifts rigidly (the free bottom takes up the projectile's momentum)
+/// biases the fixed-slab crater volume by ≈ A·Δz and moves grains across the fixed yield cut; the
+/// bed-frame values recover the undrifted crater and yield.
+#[test]
+fn a_rigidly_drifting_bed_is_measured_in_its_own_frame() {
+    let bed = cut_bed(3);
+    let opts = AnalysisOptions::default();
+    let z_s = analyze(&bed, &bed, &opts).unwrap().surface.surface_z_m;
+    let (mut still, removed) = carve_ellipsoid(&bed, [SIDE / 2.0, SIDE / 2.0, Z_CUT], 6e-6, 6e-6);
+    // Five carved grains 1 µm above the yield cut, flying up.
+    for (m, &i) in removed.iter().take(5).enumerate() {
+        still.push(bed.id[i], TYPE_TARGET, [3e-6 + 4e-6 * m as f64, 7e-6, z_s + 4.5e-6], [0.0, 0.0, 2.0], [0.0; 3], R);
+    }
+    let base = analyze(&bed, &still, &opts).unwrap();
+    assert_eq!(base.ejecta.yield_count, 5);
+    let drift = [0.3e-6, -0.2e-6, -1.5e-6];
+    let mut drifted = still.clone();
+    for p in drifted.pos.iter_mut() {
+        for k in 0..3 {
+            p[k] += drift[k];
+        }
+        p[0] = p[0].rem_euclid(SIDE);
+        p[1] = p[1].rem_euclid(SIDE);
+    }
+    // The lab frame (physics.md §9 literally): V grows by the slab's cross-section times the
+    // drop; the five grains fell below the fixed cut.
+    let lab = analyze(&bed, &drifted, &AnalysisOptions { bed_frame: false, ..opts.clone() }).unwrap();
+    let area = SIDE * SIDE;
+    let excess = lab.crater.volume_m3 - base.crater.volume_m3;
+    assert!((excess / (area * 1.5e-6) - 1.0).abs() < 0.1, "lab-frame excess {excess:e} vs A·Δz {:e}", area * 1.5e-6);
+    assert_eq!(lab.ejecta.yield_count, 0);
+    // The bed frame (default): the undrifted values, and the lab values beside them.
+    let an = analyze(&bed, &drifted, &opts).unwrap();
+    let f = an.frames.clone().expect("grains below the slab define the drift");
+    assert_eq!(f.measured_in, "bed");
+    for k in 0..3 {
+        assert!((f.bed_drift_m[k] - drift[k]).abs() < 1e-12, "axis {k}: drift {:e} vs {:e}", f.bed_drift_m[k], drift[k]);
+    }
+    assert!(f.drift_reference_grains > 500, "{} reference grains", f.drift_reference_grains);
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(rel(an.crater.volume_m3, base.crater.volume_m3) < 1e-3, "V {:e} vs {:e}", an.crater.volume_m3, base.crater.volume_m3);
+    assert!(rel(an.crater.volume_voxel_m3, base.crater.volume_voxel_m3) < 1e-3);
+    assert!((an.crater.depth_m - base.crater.depth_m).abs() < 1e-9 && (an.crater.radius_m - base.crater.radius_m).abs() < 1e-9);
+    assert_eq!(an.ejecta.yield_count, 5);
+    assert_eq!(an.ejecta.ids, base.ejecta.ids);
+    assert!(rel(an.ejecta.mean_origin_depth_m.unwrap(), base.ejecta.mean_origin_depth_m.unwrap()) < 1e-12);
+    assert_eq!(f.other.frame, "lab");
+    assert_eq!((f.other.volume_m3, f.other.depth_m, f.other.yield_count), (lab.crater.volume_m3, lab.crater.depth_m, 0));
+    let back = lab.frames.expect("frames").other;
+    assert_eq!(back.frame, "bed");
+    assert_eq!((back.volume_m3, back.yield_count), (an.crater.volume_m3, 5));
+    // Without drift both frames agree.
+    let f0 = base.frames.expect("frames");
+    assert!(f0.bed_drift_m.iter().all(|d| d.abs() < 1e-15));
+    assert_eq!((f0.other.volume_m3, f0.other.depth_m, f0.other.yield_count), (base.crater.volume_m3, base.crater.depth_m, 5));
 }

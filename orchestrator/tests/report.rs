@@ -170,6 +170,16 @@ fn report_from_the_database_matches_it_and_is_deterministic() {
         assert!(md.contains(section), "{section}");
     }
     assert!(md.contains("| adhesion preset (§6, §11 #1) | `eq2`"), "model choices read from the jobs");
+    // The frame row: the fake engine drifts by −2 nm per m/s, so the mean drift is −2 nm × the
+    // mean speed of the 16 impacts (4 N_p × (25 + 100 + 150) m/s, plus 2 more at 150 and at 25).
+    let frame = md.lines().find(|l| l.starts_with("| frame of V, d, r, Y (§9) |")).expect("frame row");
+    assert!(frame.contains("| bed; bed drift"), "{frame}");
+    let mean_drift_um = leading_number(frame.split("mean ").nth(1).expect("mean drift"));
+    let expected_um = -2e-9 * (4.0 * 275.0 + 2.0 * 175.0) / 16.0 * 1e6;
+    assert!((mean_drift_um / expected_um - 1.0).abs() < 5e-3, "{mean_drift_um} vs {expected_um}: {frame}");
+    let other = leading_number(frame.split("differs by ").nth(1).expect("other frame"));
+    assert!((other - 10.0).abs() < 0.01, "{frame}");
+    assert!(md.contains("| run mode | reference: every step to the end time;"), "run mode from the jobs' arguments");
 
     // Regenerated from the same database: the same bytes, and no collision run again.
     let o = report(&study, &out, &[]);

@@ -12,6 +12,10 @@ perturbation) end with different craters. The row `perturbed` is such a run; its
 the floor below which no fast mode can be judged, and they are what "within x %" must be read
 against.
 
+Every run is measured again from its initial.dump and final.dump with this build's
+`impact analyze` (so runs made by older builds are measured the same way), in the frame of the
+drifting bed (default) or with --frame lab in the fixed frame of physics.md §9 literally.
+
 Runs are kept in --work and reused when their result.json exists (a reference impact at paper
 size takes about an hour of one core), so the table can be rebuilt without rerunning:
 
@@ -73,6 +77,19 @@ def ensure_run(args, np_, v, mode):
     return json.load(open(result)), False
 
 
+def reanalyze(args, np_, v, mode, res):
+    """The run's crater and ejecta measured by this build's `impact analyze` in --frame."""
+    out = run_dir(args.work, np_, v, mode)
+    axis = res["analysis"]["surface"]["impact_xy_m"]
+    cmd = [args.impact, "analyze", "--initial", os.path.join(out, "initial.dump"),
+           "--final", os.path.join(out, "final.dump"), "--json", "--impact-x", repr(axis[0]),
+           "--impact-y", repr(axis[1]), "--impact-energy", repr(res["impact_energy_j"])]
+    if args.frame == "lab":
+        cmd.append("--lab-frame")
+    a = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    return dict(res, crater=a["crater"], ejecta=a["ejecta"], frames=a.get("frames"))
+
+
 def rel(a, b):
     if a is None or b is None:
         return None
@@ -94,6 +111,8 @@ def main():
     p.add_argument("--cases", default="50:150,10:25", help="np:v pairs")
     p.add_argument("--modes", default="perturbed,fast,fast-dt100,sleep-fast")
     p.add_argument("--no-run", action="store_true", help="report only the runs that exist; run nothing")
+    p.add_argument("--frame", choices=["bed", "lab"], default="bed",
+                   help="measure in the frame of the drifting bed (default) or the fixed lab frame")
     args = p.parse_args()
     if not os.path.exists(args.target):
         sys.exit(f"fast_vs_reference: target {args.target} missing; build it with "
@@ -107,6 +126,7 @@ def main():
     version = subprocess.run([args.impact, "version"], capture_output=True, text=True).stdout.strip()
     print(f"# fast_vs_reference.py, {time.strftime('%Y-%m-%d %H:%MZ', time.gmtime())}, {version}")
     print(f"# target {os.path.relpath(args.target, ROOT)}; {args.threads} engine threads per run; runs in {os.path.relpath(args.work, ROOT)}")
+    print(f"# observables measured in the {args.frame} frame by this build's `impact analyze`")
     print("# wall = wall-time ratio mode/reference (shared 2-core machine: other runs were going on; see")
     print("#   the absolute wall times); work = ratio of integrated grain-steps (machine-independent)")
     for np_, v in cases:
@@ -114,12 +134,15 @@ def main():
         if ref is None:
             print(f"\n## N_p = {np_}, v = {v:g} m/s: reference not run yet")
             continue
+        ref = reanalyze(args, np_, v, "reference", ref)
         ref_wall = ref["run"]["wall_s"]
         ref_work = ref["run"]["steps"] * ref["target"]["grains"]
         print(f"\n## N_p = {np_}, v = {v:g} m/s: reference {ref['run']['steps']} steps, wall {ref_wall:.0f} s"
               f"{' (reused)' if reused else ''}")
         vals = "  ".join(f"{name}={fn(ref):.4g}" if fn(ref) is not None else f"{name}=-" for name, fn in OBSERVABLES)
         print(f"#   reference values: {vals}")
+        if ref.get("frames"):
+            print(f"#   bed drift {[round(x * 1e6, 3) for x in ref['frames']['bed_drift_m']]} um")
         header = "mode          " + " ".join(f"{name:>8}" for name, _ in OBSERVABLES) + "   stop_us   wall_s  wall  work"
         print(header)
         for mode in modes:
@@ -127,6 +150,7 @@ def main():
             if res is None:
                 print(f"{mode:13} not run yet")
                 continue
+            res = reanalyze(args, np_, v, mode, res)
             diffs = " ".join(f"{fmt(rel(fn(res), fn(ref))):>8}" for _, fn in OBSERVABLES)
             run = res["run"]
             stop_us = run["steps"] * run["dt_s"] * 1e6

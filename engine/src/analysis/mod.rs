@@ -83,6 +83,9 @@ pub struct AnalysisOptions {
     pub shell_width_m: f64,
     /// Thickness of the displacement slice around y = y₀ (m). Default 10 µm [P Fig. 4].
     pub slice_thickness_m: f64,
+    /// Measure in the frame of the drifting bed (default; see [`Frames`]); `false` measures in
+    /// the fixed frame of physics.md §9 literally.
+    pub bed_frame: bool,
 }
 
 impl Default for AnalysisOptions {
@@ -104,6 +107,7 @@ impl Default for AnalysisOptions {
             column_width_m: 10e-6,
             shell_width_m: 5e-6,
             slice_thickness_m: 10e-6,
+            bed_frame: true,
         }
     }
 }
@@ -192,6 +196,9 @@ pub struct Analysis {
     pub crater: Crater,
     /// Ejecta observables.
     pub ejecta: Ejecta,
+    /// The frame of the measurement and the values in the other frame (`None` when no grain
+    /// below the slab defines the bed's drift).
+    pub frames: Option<Frames>,
     /// Structure of the bed.
     pub structure: Structure,
     /// Wall time of each phase (s), for benchmarks; not serialised.
@@ -233,7 +240,7 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
     }
     let axis = opts.impact_xy_m.unwrap_or([lat.lo[0] + 0.5 * lat.len[0], lat.lo[1] + 0.5 * lat.len[1]]);
     let ptype = opts.projectile_type;
-    let (r_p, h, two_r) = (opts.probe_radius_m, opts.voxel_m, 2.0 * opts.grain_radius_m);
+    let (r_p, h) = (opts.probe_radius_m, opts.voxel_m);
 
     // Target of the initial snapshot (its projectile is still in flight).
     let target: Vec<usize> = (0..initial.len()).filter(|&i| initial.kind[i] != ptype).collect();
@@ -282,54 +289,16 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
     lap("surface", &mut timings);
     let alpha_i = alpha::solid_volume_in_slab(&target_pos, &lat, r_p, slab_lo, slab_hi);
 
-    // Ejecta (physics.md §9 "Yield"): every final grain at least `cut` above z_s.
-    let cut_z = z_s + opts.ejecta_cut_m;
-    let is_ejected = |i: usize| final_.pos[i][2] >= cut_z;
-    let mut ejected: Vec<usize> = (0..final_.len()).filter(|&i| is_ejected(i)).collect();
-    ejected.sort_by_key(|&i| final_.id[i]);
-    let kept: Vec<usize> = (0..final_.len()).filter(|&i| !is_ejected(i)).collect();
-    let kept_pos: Vec<[f64; 3]> = kept.iter().map(|&i| final_.pos[i]).collect();
-    let kept_ids: Vec<u64> = kept.iter().map(|&i| final_.id[i]).collect();
-
-    lap("alpha initial", &mut timings);
-    let alpha_f = alpha::solid_volume_in_slab(&kept_pos, &lat, r_p, slab_lo, slab_hi);
-    lap("alpha final", &mut timings);
-    let ext_f = Exterior::compute(spec, &kept_pos, r_p);
-    lap("exterior final", &mut timings);
-    let solid_f = ext_f.solid_per_layer();
-    let solid_vol_f = crater::slab_solid_volume(&ext_f, &solid_f, slab_lo, slab_hi);
-    let volume_voxel = solid_vol_i - solid_vol_f;
-    let volume = alpha_i - alpha_f;
-    let z_r = z_s - two_r;
-    let dx = crater::opening_width(&ext_f, axis, z_r, 0, two_r);
-    let dy = crater::opening_width(&ext_f, axis, z_r, 1, two_r);
-    let radius = 0.25 * (dx + dy);
-    let search = radius.max(two_r);
-    let deepest = crater::deepest_surface_grain(&ext_f, &lat, &kept_ids, &kept_pos, axis, search);
-    let depth = deepest.map(|(_, z)| z_s - z).unwrap_or(0.0);
-    drop(ext_f);
-    let crater = Crater {
-        volume_m3: volume,
-        depth_m: depth,
-        radius_m: radius,
-        aspect_ratio: (radius > 0.0).then(|| depth / radius),
-        ellipsoid_volume_m3: 2.0 * std::f64::consts::PI / 3.0 * radius * radius * depth,
-        diameter_x_m: dx,
-        diameter_y_m: dy,
-        radius_height_m: z_r,
-        depth_search_radius_m: search,
-        deepest_grain_id: deepest.map(|(id, _)| id),
-        volume_voxel_m3: volume_voxel,
-        solid_volume_initial_m3: alpha_i,
-        solid_volume_final_m3: alpha_f,
-        slab_z_m: [slab_lo, slab_hi],
-        probe_radius_m: r_p,
-        voxel_m: spec.h,
-        method: "alpha shape (Delaunay tetrahedra with circumradius < probe radius are solid, as OVITO ConstructSurfaceMesh): \
-                 V = V_solid(initial) - V_solid(final) in the slab, ejecta removed (physics.md §9 (a), native); volume_voxel_m3 is route (b)"
-            .into(),
+    let reference = Reference { lat, spec, axis, z_s, slab: [slab_lo, slab_hi], alpha_initial_m3: alpha_i, voxel_initial_m3: solid_vol_i };
+    // The frame (see [`Frames`]): the final snapshot shifted back by the bed's drift, or as it is.
+    let drift = bed_drift(initial, final_, &lat, &target, slab_lo);
+    let shifted = drift.map(|(d, _)| shift(final_, d));
+    let (primary, alternate) = match (&shifted, opts.bed_frame) {
+        (Some(s), true) => (s, Some((final_, "lab"))),
+        (Some(s), false) => (final_, Some((s, "bed"))),
+        (None, _) => (final_, None),
     };
-    lap("crater", &mut timings);
+    let measured = measure(&reference, primary, opts, &mut timings);
 
     // Matching by id.
     let index_i: HashMap<u64, usize> = initial.id.iter().enumerate().map(|(i, &id)| (id, i)).collect();
@@ -342,13 +311,210 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
         new_in_final: final_.id.iter().filter(|id| !index_i.contains_key(id)).count(),
     };
 
-    let ejecta = ejecta_block(initial, final_, opts, &lat, &ejected, &index_i, z_s, cut_z);
+    let ejecta = ejecta_block(initial, primary, opts, &lat, &measured.ejected, &index_i, z_s, measured.cut_z);
     lap("ejecta", &mut timings);
+    let (crater, kept) = (measured.crater, measured.kept);
 
-    let structure = structure_block(initial, final_, opts, &lat, &target, &kept, &index_i, axis, z_s, z_bottom);
+    let structure = structure_block(initial, primary, opts, &lat, &target, &kept, &index_i, axis, z_s, z_bottom);
     lap("structure", &mut timings);
 
-    Ok(Analysis { surface, grains, crater, ejecta, structure, timings_s: timings })
+    let frames = drift.map(|(displacement_m, reference_grains)| {
+        let other = alternate.map(|(snap, frame)| {
+            let m = measure(&reference, snap, opts, &mut timings);
+            let e = ejecta_block(initial, snap, opts, &lat, &m.ejected, &index_i, z_s, m.cut_z);
+            FrameValues::new(frame, &m.crater, &e)
+        });
+        Frames {
+            measured_in: if opts.bed_frame { "bed" } else { "lab" }.into(),
+            bed_drift_m: displacement_m,
+            drift_reference_grains: reference_grains,
+            other: other.expect("a drift gives both frames"),
+        }
+    });
+    lap("other frame", &mut timings);
+
+    Ok(Analysis { surface, grains, crater, ejecta, frames, structure, timings_s: timings })
+}
+
+/// What the final snapshot is measured against: the initial target's geometry.
+struct Reference {
+    lat: Lateral,
+    spec: GridSpec,
+    axis: [f64; 2],
+    z_s: f64,
+    /// The volume slab [z_bottom + margin, z_s + 5 µm] (m).
+    slab: [f64; 2],
+    alpha_initial_m3: f64,
+    voxel_initial_m3: f64,
+}
+
+/// The crater of a final snapshot and its split into ejected and kept grains.
+struct Measured {
+    crater: Crater,
+    cut_z: f64,
+    /// Ejected grains (indices into the final snapshot), sorted by id.
+    ejected: Vec<usize>,
+    kept: Vec<usize>,
+}
+
+/// Crater observables and the ejecta cut of `final_` against the initial geometry (physics.md
+/// §9 "Crater volume V", "Depth d", "Radius r", "Yield Y").
+fn measure(reference: &Reference, final_: &Snapshot, opts: &AnalysisOptions, timings: &mut Vec<(&'static str, f64)>) -> Measured {
+    let mut clock = Instant::now();
+    let mut lap = |name: &'static str| {
+        timings.push((name, clock.elapsed().as_secs_f64()));
+        clock = Instant::now();
+    };
+    let Reference { lat, spec, axis, z_s, slab: [slab_lo, slab_hi], .. } = *reference;
+    let (r_p, two_r) = (opts.probe_radius_m, 2.0 * opts.grain_radius_m);
+    // Ejecta (physics.md §9 "Yield"): every final grain at least `cut` above z_s.
+    let cut_z = z_s + opts.ejecta_cut_m;
+    let is_ejected = |i: usize| final_.pos[i][2] >= cut_z;
+    let mut ejected: Vec<usize> = (0..final_.len()).filter(|&i| is_ejected(i)).collect();
+    ejected.sort_by_key(|&i| final_.id[i]);
+    let kept: Vec<usize> = (0..final_.len()).filter(|&i| !is_ejected(i)).collect();
+    let kept_pos: Vec<[f64; 3]> = kept.iter().map(|&i| final_.pos[i]).collect();
+    let kept_ids: Vec<u64> = kept.iter().map(|&i| final_.id[i]).collect();
+
+    let alpha_f = alpha::solid_volume_in_slab(&kept_pos, &lat, r_p, slab_lo, slab_hi);
+    lap("alpha final");
+    let ext_f = Exterior::compute(spec, &kept_pos, r_p);
+    lap("exterior final");
+    let solid_f = ext_f.solid_per_layer();
+    let solid_vol_f = crater::slab_solid_volume(&ext_f, &solid_f, slab_lo, slab_hi);
+    let z_r = z_s - two_r;
+    let dx = crater::opening_width(&ext_f, axis, z_r, 0, two_r);
+    let dy = crater::opening_width(&ext_f, axis, z_r, 1, two_r);
+    let radius = 0.25 * (dx + dy);
+    let search = radius.max(two_r);
+    let deepest = crater::deepest_surface_grain(&ext_f, &lat, &kept_ids, &kept_pos, axis, search);
+    let depth = deepest.map(|(_, z)| z_s - z).unwrap_or(0.0);
+    let crater = Crater {
+        volume_m3: reference.alpha_initial_m3 - alpha_f,
+        depth_m: depth,
+        radius_m: radius,
+        aspect_ratio: (radius > 0.0).then(|| depth / radius),
+        ellipsoid_volume_m3: 2.0 * std::f64::consts::PI / 3.0 * radius * radius * depth,
+        diameter_x_m: dx,
+        diameter_y_m: dy,
+        radius_height_m: z_r,
+        depth_search_radius_m: search,
+        deepest_grain_id: deepest.map(|(id, _)| id),
+        volume_voxel_m3: reference.voxel_initial_m3 - solid_vol_f,
+        solid_volume_initial_m3: reference.alpha_initial_m3,
+        solid_volume_final_m3: alpha_f,
+        slab_z_m: [slab_lo, slab_hi],
+        probe_radius_m: r_p,
+        voxel_m: spec.h,
+        method: "alpha shape (Delaunay tetrahedra with circumradius < probe radius are solid, as OVITO ConstructSurfaceMesh): \
+                 V = V_solid(initial) - V_solid(final) in the slab, ejecta removed (physics.md §9 (a), native); volume_voxel_m3 is route (b)"
+            .into(),
+    };
+    lap("crater");
+    Measured { crater, cut_z, ejected, kept }
+}
+
+/// The frame of the measurement, and the main observables in the other one.
+///
+/// Why a bed frame: the target's bottom is free [P §2.1], so the bed takes up the projectile's
+/// momentum (less the ejecta's) and drifts: its bottom moves down 1.5 µm by 20 µs after
+/// N_p = 50 at 150 m/s, 0.04 µm after N_p = 10 at 25 m/s (measured). The slab of physics.md §9
+/// is fixed in space, so a rigid shift Δz of the bed changes the fixed-slab V by A·Δz with A the
+/// box cross-section (5000 µm²): +7,300 µm³ (+28 %) and +210 µm³ (+21 %) in those two impacts, a
+/// bias that is no power law of the impact energy, and d by Δz; it also moves bed grains against
+/// the fixed yield cut. The paper's whole-sample OVITO volume [P §3.2] is blind to a rigid shift.
+/// So by default (`AnalysisOptions::bed_frame`) the final snapshot is shifted back by the drift
+/// before anything is measured, a departure from physics.md §9's literal recipe (recorded in
+/// README, physics choices). The drift is the per-axis median displacement (minimum image in x
+/// and y) of the target grains that start below the volume slab: the bed's bottom, far from the
+/// crater, which moves rigidly. Velocities (ejecta energies) stay those of the lab frame: the
+/// bed's speed (≈ 0.1 m/s) is small against the ejecta's.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Frames {
+    /// The frame of `crater`, `ejecta` and `structure`: "bed" (default) or "lab".
+    pub measured_in: String,
+    /// Displacement of the bed's bottom between the snapshots (m).
+    pub bed_drift_m: [f64; 3],
+    /// Target grains below the slab that define the drift.
+    pub drift_reference_grains: usize,
+    /// The main observables in the other frame.
+    pub other: FrameValues,
+}
+
+/// The main observables in one frame (the definitions of [`Crater`] and [`Ejecta`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FrameValues {
+    /// "lab" or "bed".
+    pub frame: String,
+    /// Crater volume V (m³).
+    pub volume_m3: f64,
+    /// The voxel estimate of V (m³).
+    pub volume_voxel_m3: f64,
+    /// Crater depth d (m).
+    pub depth_m: f64,
+    /// Crater radius r (m).
+    pub radius_m: f64,
+    /// d / r.
+    pub aspect_ratio: Option<f64>,
+    /// Y.
+    #[serde(rename = "yield")]
+    pub yield_count: usize,
+    /// Mean depth of origin of the ejected target grains (m).
+    pub mean_origin_depth_m: Option<f64>,
+    /// Kinetic energy of the ejecta over E_tot.
+    pub energy_fraction: Option<f64>,
+    /// U of the ejecta energy spectrum (J).
+    pub spectrum_u_j: Option<f64>,
+}
+
+impl FrameValues {
+    fn new(frame: &str, c: &Crater, e: &Ejecta) -> Self {
+        FrameValues {
+            frame: frame.into(),
+            volume_m3: c.volume_m3,
+            volume_voxel_m3: c.volume_voxel_m3,
+            depth_m: c.depth_m,
+            radius_m: c.radius_m,
+            aspect_ratio: c.aspect_ratio,
+            yield_count: e.yield_count,
+            mean_origin_depth_m: e.mean_origin_depth_m,
+            energy_fraction: e.energy_fraction,
+            spectrum_u_j: e.spectrum_u_j,
+        }
+    }
+}
+
+/// The bed's displacement (see [`Frames`]) and the number of grains that define it; `None` when
+/// no target grain starts below `slab_lo` and reaches the final snapshot.
+fn bed_drift(initial: &Snapshot, final_: &Snapshot, lat: &Lateral, target: &[usize], slab_lo: f64) -> Option<([f64; 3], usize)> {
+    let index_f: HashMap<u64, usize> = final_.id.iter().enumerate().map(|(i, &id)| (id, i)).collect();
+    let moves: Vec<[f64; 3]> = target
+        .iter()
+        .filter(|&&i| initial.pos[i][2] < slab_lo)
+        .filter_map(|&i| index_f.get(&initial.id[i]).map(|&f| lat.separation(final_.pos[f], initial.pos[i])))
+        .collect();
+    if moves.is_empty() {
+        return None;
+    }
+    let median = |k: usize| {
+        let mut v: Vec<f64> = moves.iter().map(|d| d[k]).collect();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    };
+    Some(([median(0), median(1), median(2)], moves.len()))
+}
+
+/// `s` with every position moved by −`d` (x and y stay unwrapped: every lateral measurement is
+/// periodic).
+fn shift(s: &Snapshot, d: [f64; 3]) -> Snapshot {
+    let mut out = s.clone();
+    for p in out.pos.iter_mut() {
+        for k in 0..3 {
+            p[k] -= d[k];
+        }
+    }
+    out
 }
 
 #[allow(clippy::too_many_arguments)]

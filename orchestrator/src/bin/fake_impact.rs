@@ -273,6 +273,10 @@ fn run(args: &[String]) -> Result<(), Fail> {
                    "cluster_sizes": {"1": yield_n}, "energies_j": energies, "spectrum_u_j": u,
                    "mean_origin_depth_m": 1.1e-6 * (v / 25.0).powf(0.2) * noise("origin"),
                    "energy_fraction": energies.iter().sum::<f64>() / energy},
+        // The engine's frame record: a bed drift of −2 nm per m/s, the lab-frame V 10 % larger.
+        "analysis": {"frames": {"measured_in": "bed", "bed_drift_m": [0.0, 0.0, -2e-9 * v], "drift_reference_grains": 100,
+                                "other": {"frame": "lab", "volume_m3": 1.1 * volume, "depth_m": depth, "radius_m": radius,
+                                          "yield": yield_n}}},
         "run": {"steps": steps, "dt_s": dt, "simulated_s": steps as f64 * dt, "wall_s": started.elapsed().as_secs_f64(),
                 "particle_steps_per_s": 1e6, "engine_version": "fake-0.1.0"},
     });

@@ -584,6 +584,45 @@ fn distinct<'a>(it: impl Iterator<Item = String> + 'a) -> String {
 }
 
 /// Model choices (physics.md §6, §11) as recorded in the database.
+/// The frame the crater and ejecta were measured in, the bed's drift and what the fixed frame
+/// would have given (engine `analysis::Frames`).
+fn frame_row(o: &mut String, data: &Data) {
+    let frames: Vec<&Value> = data.done.iter().filter_map(|d| d.result.pointer("/analysis/frames")).collect();
+    let measured = distinct(data.done.iter().map(|d| {
+        d.result
+            .pointer("/analysis/frames/measured_in")
+            .and_then(Value::as_str)
+            .map_or("lab (no bed drift recorded: engine before the bed frame)".to_string(), str::to_string)
+    }));
+    let drift: Vec<f64> = frames.iter().filter_map(|f| f.pointer("/bed_drift_m/2")?.as_f64()).collect();
+    // Relative change of V and change of d from the measured frame to the other one.
+    let dv: Vec<f64> = data
+        .done
+        .iter()
+        .filter_map(|d| {
+            let v = d.result.pointer("/crater/volume_m3")?.as_f64()?;
+            let other = d.result.pointer("/analysis/frames/other/volume_m3")?.as_f64()?;
+            (v.abs() > 0.0).then(|| other / v - 1.0)
+        })
+        .collect();
+    let note = match (Estimate::of(&drift), Estimate::of(&dv)) {
+        (Some(z), Some(v)) => {
+            let lo = drift.iter().copied().fold(f64::INFINITY, f64::min);
+            format!(
+                "; bed drift Δz by the end time: mean {} µm, largest {} µm; the other frame's V differs by {} % on average",
+                sig(z.mean * 1e6, 3),
+                sig(lo * 1e6, 3),
+                sig(v.mean * 100.0, 3)
+            )
+        }
+        _ => String::new(),
+    };
+    let _ = writeln!(
+        o,
+        "| frame of V, d, r, Y (§9) | {measured}{note} | `analysis.frames` of the results | a slab fixed in space; the engine departs: the free bottom lets the bed drift, and A·Δz is no crater (README, physics choices) |"
+    );
+}
+
 fn model_choices(o: &mut String, input: &Input, data: &Data) {
     let _ = writeln!(o, "## Model choices (physics.md §6, §11), as the database records them\n");
     let _ = writeln!(o, "| choice | used in this study | source in the database | physics.md recommendation |");
@@ -671,6 +710,31 @@ fn model_choices(o: &mut String, input: &Input, data: &Data) {
         Some(format!("z_s + {} µm", sig((cut - zs) * 1e6, 3)))
     }));
     let _ = writeln!(o, "| ejection height (§9) | {cut} | `analysis.ejecta.cut_z_m` | z_s + 3.5 µm [P §4.1] |");
+    frame_row(o, data);
+    let modes = distinct(extra.iter().map(|a| {
+        if a.iter().any(|x| x == "--fast" || x == "--early-stop" || x == "--early-stop-options") {
+            "fast mode: early termination, free clusters carried ballistically and the bed with its drift to the end time (issue 7)".to_string()
+        } else {
+            "reference: every step to the end time".to_string()
+        }
+    }));
+    let stops: Vec<f64> = data
+        .done
+        .iter()
+        .filter_map(|d| {
+            let run = d.result.get("run")?;
+            Some(run.get("simulated_s")?.as_f64()? * 1e6)
+        })
+        .collect();
+    let stop_note = Estimate::of(&stops).map_or(String::new(), |e| {
+        let max = stops.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let min = stops.iter().copied().fold(f64::INFINITY, f64::min);
+        format!("; simulated time {}–{} µs (mean {})", sig(min, 3), sig(max, 3), sig(e.mean, 3))
+    });
+    let _ = writeln!(
+        o,
+        "| run mode | {modes}{stop_note} | `--fast` in the jobs' engine arguments; `run.simulated_s`, `run.early_stop` of the results | the paper's 20 µs; fast mode's error is measured in results/bench/fast-vs-reference-*.log |"
+    );
     let _ = writeln!(
         o,
         "| ejecta energy (§11 #14) | ½m\\|v\\|² per grain, translational | `ejecta.energies_j` of the results | per grain, translational |"

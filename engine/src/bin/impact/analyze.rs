@@ -56,6 +56,10 @@ pub struct AnalyzeArgs {
     /// spectrum; CSV) into this directory.
     #[arg(long)]
     structure_dir: Option<PathBuf>,
+    /// Measure in the fixed (lab) frame, as physics.md §9 literally says, instead of the frame of
+    /// the drifting bed (the default; the other frame's values are printed too).
+    #[arg(long)]
+    lab_frame: bool,
 }
 
 /// A positive, finite value, or a usage error naming the option and the value.
@@ -72,6 +76,7 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
     let mut opts = AnalysisOptions {
         probe_radius_m: positive("--probe-radius", args.probe_radius)?,
         voxel_m: positive("--voxel", args.voxel)?,
+        bed_frame: !args.lab_frame,
         ..AnalysisOptions::default()
     };
     if !(opts.probe_radius_m >= 2.0 * opts.voxel_m && opts.probe_radius_m <= 250.0 * opts.voxel_m) {
@@ -125,6 +130,7 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
             "grains": a.grains,
             "crater": a.crater,
             "ejecta": a.ejecta,
+            "frames": a.frames,
         });
         println!("{}", serde_json::to_string_pretty(&out).context("serialising the analysis")?);
     } else {
@@ -168,4 +174,21 @@ fn print_summary(a: &analysis::Analysis) {
         opt(e.origin_depth_stderr_m, 1e6, "µm", false),
         opt(e.energy_fraction, 1.0, "", true)
     );
+    if let Some(f) = &a.frames {
+        let (d, b) = (f.bed_drift_m, &f.other);
+        println!(
+            "frames   measured in the {} frame; bed drift ({:.3}, {:.3}, {:.3}) µm; {} frame: volume {:.2} µm³, depth {:.3} µm, radius {:.3} µm, aspect d/r {}, yield {}, mean origin depth {}",
+            f.measured_in,
+            d[0] * 1e6,
+            d[1] * 1e6,
+            d[2] * 1e6,
+            b.frame,
+            b.volume_m3 * 1e18,
+            b.depth_m * 1e6,
+            b.radius_m * 1e6,
+            opt(b.aspect_ratio, 1.0, "", false),
+            b.yield_count,
+            opt(b.mean_origin_depth_m, 1e6, "µm", false)
+        );
+    }
 }
