@@ -66,3 +66,23 @@ impl EngineError {
         EngineError::Io { context: context.into(), source }
     }
 }
+
+/// A command-line usage message (as clap renders it) on one line: its message with the lines that
+/// name the values (e.g. the missing required options, which clap lists below its first line),
+/// without the usage block and the help footer. Shared by `impact` and `sweep`, whose bad-input
+/// errors are one line each (DEVELOPERS.md).
+pub fn one_line_usage(rendered: &str) -> String {
+    let mut out = String::new();
+    for l in rendered
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:"))
+        .map(|l| l.strip_prefix("error: ").unwrap_or(l))
+    {
+        if !out.is_empty() {
+            out += if out.ends_with(':') { " " } else { "; " };
+        }
+        out += l;
+    }
+    if out.is_empty() { "invalid arguments".into() } else { out }
+}

@@ -79,20 +79,7 @@ fn exit_code(err: &anyhow::Error) -> u8 {
     if input { 2 } else { 1 }
 }
 
-/// A clap usage error on one line: its message and the hints, without the help footer.
+/// A clap usage error on one line ([`::engine::error::one_line_usage`]).
 fn clap_one_line(e: &clap::Error) -> String {
-    let text = e.render().to_string();
-    let mut out = String::new();
-    for l in text
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:"))
-        .map(|l| l.strip_prefix("error: ").unwrap_or(l))
-    {
-        if !out.is_empty() {
-            out += if out.ends_with(':') { " " } else { "; " };
-        }
-        out += l;
-    }
-    out
+    ::engine::error::one_line_usage(&e.render().to_string())
 }

@@ -9,7 +9,7 @@ use crate::commands::{emit, fit_and_store, open, plot_into, results_csv};
 use crate::{config, engine};
 use orchestrator::InputError;
 use orchestrator::report::two_grain::Engine;
-use orchestrator::report::{self, Input, TwoGrainMode, db};
+use orchestrator::report::{self, Input, TwoGrainMode};
 use orchestrator::rundir::write_atomic;
 use orchestrator::spec::Spec;
 use orchestrator::store::{Store, SweepInfo};
@@ -82,8 +82,8 @@ async fn generate(
     let rows = store.rows(sweep.id).await?;
     let (spec_path, spec_text) = store.sweep_spec(sweep.id).await?;
     let fit_spec = Spec::from_toml(Path::new(&spec_path), &spec_text).map(|s| s.fit).unwrap_or_default();
-    let targets = db::sweep_targets(store, sweep.id).await?;
-    let (last_ingested_ms, spec_sha256) = db::sweep_provenance(store, sweep.id).await?;
+    let targets = store.sweep_targets(sweep.id).await?;
+    let (last_ingested_ms, spec_sha256) = store.sweep_provenance(sweep.id).await?;
     // The study's time step: the most common one of its jobs.
     let mut dts: Vec<u64> = rows.iter().map(|r| r.dt_s.to_bits()).collect();
     dts.sort_unstable();

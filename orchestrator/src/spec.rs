@@ -24,6 +24,7 @@
 //! [grid]
 //! v_m_s = [10, 25, 50, 100]
 //! np = [5, 10, 20, 50]
+//! order = "grid"        # or "coarse-first" ([`Order`])
 //! [[cells]]
 //! np = [20]
 //! v_m_s = [50]

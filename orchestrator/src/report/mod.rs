@@ -13,7 +13,6 @@
 //!   database only.
 //! - [`stats`]: mean ± standard error, Student-t intervals, number formatting.
 
-pub mod db;
 pub mod paper;
 pub mod render;
 pub mod stats;
@@ -21,7 +20,7 @@ pub mod two_grain;
 
 use crate::spec::FitSpec;
 use crate::store::{FitRow, JobRow, SpectrumFitRow, Store, StoreError, SweepInfo};
-use db::{CollisionRow, StickingRow, TargetRow};
+use crate::store::{CollisionRow, StickingRow, TargetRow};
 use two_grain::{COR_SPEEDS_M_S, CollideError, Engine, PRESETS};
 
 /// Surface energy γ of silica (J/m²) [P §2.2].
@@ -111,7 +110,7 @@ async fn stored(
     dt_s: f64,
     note: String,
 ) -> Result<Option<TwoGrain>, StoreError> {
-    let (collisions, sticking) = db::two_grain(store, version, compat, dt_s).await?;
+    let (collisions, sticking) = store.two_grain(version, compat, dt_s).await?;
     Ok(complete(&collisions, &sticking).then(|| TwoGrain::Measured {
         engine_version: version.into(),
         compat_version: compat,
@@ -158,14 +157,14 @@ pub async fn two_grain_results(
             }
         }
         let (collisions, sticking) = two_grain::measure(e, dt_s).await?;
-        db::store_two_grain(store, &collisions, &sticking).await?;
+        store.store_two_grain(&collisions, &sticking).await?;
         if let Some(t) =
             stored(store, &e.engine_version, e.compat_version, dt_s, other(&e.engine_version, e.compat_version)).await?
         {
             return Ok(t);
         }
     }
-    for (v, c) in db::two_grain_engines(store, dt_s).await? {
+    for (v, c) in store.two_grain_engines(dt_s).await? {
         if let Some(t) = stored(store, &v, c, dt_s, other(&v, c)).await? {
             return Ok(t);
         }

@@ -3,7 +3,7 @@
 //! presets, run with the engine's `impact collide --v V --adhesion P --dt DT --json`
 //! (interfaces.md) and stored in the database (`two_grain_collisions`, `two_grain_sticking`).
 
-use super::db::{CollisionRow, StickingRow};
+use crate::store::{CollisionRow, StickingRow};
 use serde_json::Value;
 use std::path::PathBuf;
 use std::time::Duration;

@@ -8,9 +8,11 @@
 
 mod jobs;
 mod report;
+mod two_grain;
 
 pub use jobs::{ClaimedJob, NewJob, Outcome, Owner, RunningJob, SweepInfo};
 pub use report::{AttemptRow, FitRow, JobRow, SpectrumFitRow, StatusCounts};
+pub use two_grain::{CollisionRow, StickingRow, TargetRow};
 
 use crate::error::InputError;
 use sqlx::Connection;

@@ -84,24 +84,9 @@ fn main() -> ExitCode {
     }
 }
 
-/// A clap usage error on one line: its message with the lines that name the values (e.g. the
-/// missing required options, which clap lists below its first line), without the usage block
-/// and help footer.
+/// A clap usage error on one line ([`engine::error::one_line_usage`]).
 fn clap_one_line(e: &clap::Error) -> String {
-    let text = e.render().to_string();
-    let mut out = String::new();
-    for l in text
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && !l.starts_with("For more information") && !l.starts_with("Usage:"))
-        .map(|l| l.strip_prefix("error: ").unwrap_or(l))
-    {
-        if !out.is_empty() {
-            out += if out.ends_with(':') { " " } else { "; " };
-        }
-        out += l;
-    }
-    if out.is_empty() { "invalid arguments".into() } else { out }
+    engine::error::one_line_usage(&e.render().to_string())
 }
 
 // The limits live in the library (`engine::limits`), where the orchestrator checks whole studies
