@@ -62,7 +62,8 @@ pub fn resolve_db(arg: Option<&Path>) -> Result<PathBuf, InputError> {
 /// The store is closed again if no sweep can be picked.
 pub async fn open(args: &DbArgs) -> anyhow::Result<(Store, SweepInfo)> {
     let path = resolve_db(args.db.as_deref())?;
-    let store = Store::open(&path).await?;
+    // A sweep that is not there is refused before any connection writes side files.
+    let store = Store::open_sweep(&path, args.sweep.as_deref()).await?;
     let sweep = closing_on_error(&store, async {
         Ok(match &args.sweep {
             Some(name) => store.sweep_by_name(name).await?.ok_or_else(|| {

@@ -43,6 +43,9 @@ pub enum StoreError {
 pub struct Store {
     pool: SqlitePool,
     path: PathBuf,
+    /// Whether the `-wal` file existed before this store connected (another process has the
+    /// database open, or it was not closed cleanly).
+    wal_before: bool,
 }
 
 fn options(path: &Path, create: bool) -> SqliteConnectOptions {
@@ -63,8 +66,8 @@ enum Found {
     Missing,
     /// Nothing in it: a 0-byte file, or a SQLite database without any schema.
     Empty,
-    /// A sweep database.
-    Ours,
+    /// A sweep database, with the names of its sweeps.
+    Ours(Vec<String>),
 }
 
 /// The first bytes of every SQLite 3 database file (the header's magic string).
@@ -101,12 +104,24 @@ async fn inspect(path: &Path) -> Result<Found, StoreError> {
         .await
         .map_err(|e| bad(format!("cannot open as SQLite: {e}")))?;
     let names: Result<Vec<String>, _> = sqlx::query_scalar("SELECT name FROM sqlite_master").fetch_all(&mut conn).await;
+    let names = match names {
+        Ok(n) => n,
+        Err(e) => {
+            let _ = conn.close().await;
+            return Err(bad(format!("not a readable SQLite database ({e}); left untouched")));
+        }
+    };
+    let ours = names.iter().any(|t| t == "_sqlx_migrations") && names.iter().any(|t| t == "sweeps");
+    let sweeps: Result<Vec<String>, _> = if ours {
+        sqlx::query_scalar("SELECT name FROM sweeps").fetch_all(&mut conn).await
+    } else {
+        Ok(Vec::new())
+    };
     let _ = conn.close().await;
-    let names = names.map_err(|e| bad(format!("not a readable SQLite database ({e}); left untouched")))?;
     if names.is_empty() {
         Ok(Found::Empty)
-    } else if names.iter().any(|t| t == "_sqlx_migrations") && names.iter().any(|t| t == "sweeps") {
-        Ok(Found::Ours)
+    } else if ours {
+        Ok(Found::Ours(sweeps.map_err(|e| bad(format!("cannot read its sweeps ({e}); left untouched")))?))
     } else {
         Err(bad("not a sweep database (a SQLite database of something else); left untouched".into()))
     }
@@ -132,8 +147,25 @@ impl Store {
     /// Opens an existing sweep database; bad input, with the file left untouched, if it is
     /// missing or not a sweep database (an empty file is not one).
     pub async fn open(path: &Path) -> Result<Store, StoreError> {
+        Store::open_sweep(path, None).await
+    }
+
+    /// [`Store::open`], refusing first — without writing anything, so without SQLite's side
+    /// files — a database that does not hold the sweep `name` (or, with `None`, any sweep).
+    pub async fn open_sweep(path: &Path, name: Option<&str>) -> Result<Store, StoreError> {
         match inspect(path).await? {
-            Found::Ours => Store::connect(path, false).await,
+            Found::Ours(sweeps) => {
+                match name {
+                    Some(n) if !sweeps.iter().any(|s| s == n) => {
+                        return Err(InputError::Database(format!("--sweep {n}: no such sweep in {}", path.display())).into());
+                    }
+                    None if sweeps.is_empty() => {
+                        return Err(InputError::Database(format!("{}: holds no sweep yet", path.display())).into());
+                    }
+                    _ => {}
+                }
+                Store::connect(path, false).await
+            }
             Found::Missing => Err(InputError::Database(format!("no sweep database at {}", path.display())).into()),
             Found::Empty => Err(InputError::Database(format!("{}: empty, not a sweep database; left untouched", path.display())).into()),
         }
@@ -141,12 +173,13 @@ impl Store {
 
     /// The pool in WAL mode, migrated: only for a path that [`inspect`] let through.
     async fn connect(path: &Path, create: bool) -> Result<Store, StoreError> {
+        let wal_before = side_file(path, "-wal").exists();
         let pool = SqlitePoolOptions::new()
             .max_connections(4)
             .connect_with(options(path, create))
             .await
             .map_err(|e| InputError::Database(format!("{}: cannot open as SQLite: {e}", path.display())))?;
-        let store = Store { pool, path: path.to_path_buf() };
+        let store = Store { pool, path: path.to_path_buf(), wal_before };
         if let Err(e) = sqlx::migrate!("./migrations").run(&store.pool).await {
             store.close().await;
             return Err(e.into());
@@ -171,13 +204,31 @@ impl Store {
     /// way back to the pool (a spawned task) lands in the idle queue after the last drain, and is
     /// closed only when the pool is dropped, by its worker thread, perhaps after the process has
     /// exited, which leaves the side files behind. So close again until none is left (at most 5 s).
+    ///
+    /// Even then the last connection's own close (which checkpoints the WAL and deletes the side
+    /// files) may still be under way on its worker thread when the process exits: measured, the
+    /// side files stayed after 15–20 % of the `--sweep nosuch` commands on a loaded machine (those
+    /// are now refused before connecting, [`Store::open_sweep`]). So when there were no side
+    /// files before this store connected, wait (at most 0.5 s) until they are gone again; when
+    /// there were, another process has the database open and they stay. Not every case is
+    /// caught: after 1–3 of 40 successful `sweep status` runs on a loaded machine the side files
+    /// stayed (a connection sqlx never closed); SQLite recovers them on the next open.
     pub async fn close(&self) {
         for _ in 0..500 {
             self.pool.close().await;
             if self.pool.size() == 0 {
-                return;
+                break;
             }
             tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        if !self.wal_before {
+            let wal = side_file(&self.path, "-wal");
+            for _ in 0..50 {
+                if !wal.exists() {
+                    return;
+                }
+                tokio::time::sleep(Duration::from_millis(10)).await;
+            }
         }
     }
 }
