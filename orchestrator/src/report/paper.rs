@@ -104,6 +104,12 @@ impl Done<'_> {
     pub fn simulated_s(&self) -> f64 {
         self.num("/run/simulated_s").unwrap_or(self.row.steps as f64 * self.row.dt_s)
     }
+    /// The time the final state stands for (s): the end time a fast-mode run projected its
+    /// settled state to (`run.early_stop.projected_to_s`: free clusters carried ballistically, the
+    /// bed with its drift), else the simulated time.
+    pub fn end_state_s(&self) -> f64 {
+        self.num("/run/early_stop/projected_to_s").unwrap_or_else(|| self.simulated_s())
+    }
     /// Ω = box volume / grains of the run's target (m³), else (4/3)πR³/0.36.
     pub fn omega_m3(&self) -> f64 {
         let grains = self.row.target_grains.filter(|g| *g > 0.0);
@@ -456,10 +462,10 @@ impl Data<'_> {
         if runs.is_empty() {
             return Err(self.not_run(&[EXEMPLARY]));
         }
-        let at: Vec<&Done> = runs.iter().copied().filter(|d| (d.simulated_s() - t_s).abs() <= 0.02 * t_s).collect();
+        let at: Vec<&Done> = runs.iter().copied().filter(|d| (d.end_state_s() - t_s).abs() <= 0.02 * t_s).collect();
         if at.is_empty() {
             let mut ends: Vec<String> =
-                runs.iter().map(|d| format!("{} µs", short(d.simulated_s() * 1e6, 3))).collect();
+                runs.iter().map(|d| format!("{} µs", short(d.end_state_s() * 1e6, 3))).collect();
             ends.dedup();
             return Err(format!(
                 "not measured yet: needs the state at {} µs (the runs end at {}; time-resolved snapshots are not in the database)",
@@ -656,7 +662,7 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
                 0.0,
                 "≈ 20 µm [P §3.1]",
                 Unit::Micron,
-                |x| ((x.simulated_s() - 2e-6).abs() <= 0.04e-6).then_some(x.row.depth_m).flatten(),
+                |x| ((x.end_state_s() - 2e-6).abs() <= 0.04e-6).then_some(x.row.depth_m).flatten(),
             )),
         }
     }
