@@ -99,7 +99,15 @@ def rel(a, b):
 
 
 def fmt(x):
-    return "      -" if x is None else f"{100 * x:+6.1f}%"
+    return "      -" if x is None else f"{100 * x:+6.2f}%"
+
+
+def diff(name, a, b):
+    """Relative difference, except for the depth of origin: an absolute one in µm (its mean is
+    near zero for slow impacts, where a relative difference says nothing)."""
+    if name == "z_origin":
+        return "      -" if a is None or b is None else f"{(a - b) * 1e6:+6.3f}um"
+    return fmt(rel(a, b))
 
 
 def main():
@@ -125,10 +133,12 @@ def main():
             sys.exit(f"fast_vs_reference: unknown mode {m} (known: {', '.join(MODES)})")
     version = subprocess.run([args.impact, "version"], capture_output=True, text=True).stdout.strip()
     print(f"# fast_vs_reference.py, {time.strftime('%Y-%m-%d %H:%MZ', time.gmtime())}, {version}")
-    print(f"# target {os.path.relpath(args.target, ROOT)}; {args.threads} engine threads per run; runs in {os.path.relpath(args.work, ROOT)}")
+    print(f"# target {os.path.relpath(args.target, ROOT)}; {args.threads} engine threads for the runs this invocation starts; runs in {os.path.relpath(args.work, ROOT)}")
     print(f"# observables measured in the {args.frame} frame by this build's `impact analyze`")
+    print("# differences relative to the reference, except z_origin (mean depth of origin): absolute, in um")
     print("# wall = wall-time ratio mode/reference (shared 2-core machine: other runs were going on; see")
-    print("#   the absolute wall times); work = ratio of integrated grain-steps (machine-independent)")
+    print("#   the absolute wall times; a resumed run reports the wall time of its last part only);")
+    print("#   work = ratio of integrated grain-steps (machine-independent)")
     for np_, v in cases:
         ref, reused = ensure_run(args, np_, v, "reference")
         if ref is None:
@@ -151,7 +161,7 @@ def main():
                 print(f"{mode:13} not run yet")
                 continue
             res = reanalyze(args, np_, v, mode, res)
-            diffs = " ".join(f"{fmt(rel(fn(res), fn(ref))):>8}" for _, fn in OBSERVABLES)
+            diffs = " ".join(f"{diff(name, fn(res), fn(ref)):>8}" for name, fn in OBSERVABLES)
             run = res["run"]
             stop_us = run["steps"] * run["dt_s"] * 1e6
             work = run.get("work", {}).get("integrated_grain_steps") or run["steps"] * res["target"]["grains"]
