@@ -487,13 +487,19 @@ fn a_rigidly_drifting_bed_is_measured_in_its_own_frame() {
     assert_eq!(an.ejecta.yield_count, 5);
     assert_eq!(an.ejecta.ids, base.ejecta.ids);
     assert!(rel(an.ejecta.mean_origin_depth_m.unwrap(), base.ejecta.mean_origin_depth_m.unwrap()) < 1e-12);
-    assert_eq!(f.other.frame, "lab");
-    assert_eq!((f.other.volume_m3, f.other.depth_m, f.other.yield_count), (lab.crater.volume_m3, lab.crater.depth_m, 0));
-    let back = lab.frames.expect("frames").other;
+    let other = f.other.as_ref().expect("the other frame");
+    assert_eq!(other.frame, "lab");
+    assert_eq!((other.volume_m3, other.depth_m, other.yield_count), (lab.crater.volume_m3, lab.crater.depth_m, 0));
+    let back = lab.frames.expect("frames").other.expect("the other frame");
     assert_eq!(back.frame, "bed");
     assert_eq!((back.volume_m3, back.yield_count), (an.crater.volume_m3, 5));
     // Without drift both frames agree.
     let f0 = base.frames.expect("frames");
     assert!(f0.bed_drift_m.iter().all(|d| d.abs() < 1e-15));
-    assert_eq!((f0.other.volume_m3, f0.other.depth_m, f0.other.yield_count), (base.crater.volume_m3, base.crater.depth_m, 5));
+    let other0 = f0.other.expect("the other frame");
+    assert_eq!((other0.volume_m3, other0.depth_m, other0.yield_count), (base.crater.volume_m3, base.crater.depth_m, 5));
+    // Without the other frame only the drift is recorded.
+    let only = analyze(&bed, &drifted, &AnalysisOptions { other_frame: false, ..opts.clone() }).unwrap();
+    assert!(only.frames.expect("frames").other.is_none());
+    assert_eq!(only.crater.volume_m3, an.crater.volume_m3);
 }

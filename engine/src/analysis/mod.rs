@@ -86,6 +86,10 @@ pub struct AnalysisOptions {
     /// Measure in the frame of the drifting bed (default; see [`Frames`]); `false` measures in
     /// the fixed frame of physics.md §9 literally.
     pub bed_frame: bool,
+    /// Also measure V, d, r, Y in the other frame (default; [`Frames::other`]). Off where only the
+    /// main values are read (the early-stop checks), which saves a second alpha shape and
+    /// exterior.
+    pub other_frame: bool,
 }
 
 impl Default for AnalysisOptions {
@@ -108,6 +112,7 @@ impl Default for AnalysisOptions {
             shell_width_m: 5e-6,
             slice_thickness_m: 10e-6,
             bed_frame: true,
+            other_frame: true,
         }
     }
 }
@@ -293,10 +298,9 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
     // The frame (see [`Frames`]): the final snapshot shifted back by the bed's drift, or as it is.
     let drift = bed_drift(initial, final_, &lat, &target, slab_lo);
     let shifted = drift.map(|(d, _)| shift(final_, d));
-    let (primary, alternate) = match (&shifted, opts.bed_frame) {
-        (Some(s), true) => (s, Some((final_, "lab"))),
-        (Some(s), false) => (final_, Some((s, "bed"))),
-        (None, _) => (final_, None),
+    let primary = match &shifted {
+        Some(s) if opts.bed_frame => s,
+        _ => final_,
     };
     let measured = measure(&reference, primary, opts, &mut timings);
 
@@ -319,7 +323,11 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
     lap("structure", &mut timings);
 
     let frames = drift.map(|(displacement_m, reference_grains)| {
-        let other = alternate.map(|(snap, frame)| {
+        let other = opts.other_frame.then(|| {
+            let (snap, frame) = match &shifted {
+                Some(s) if !opts.bed_frame => (s, "bed"),
+                _ => (final_, "lab"),
+            };
             let m = measure(&reference, snap, opts, &mut timings);
             let e = ejecta_block(initial, snap, opts, &lat, &m.ejected, &index_i, z_s, m.cut_z);
             FrameValues::new(frame, &m.crater, &e)
@@ -328,7 +336,7 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
             measured_in: if opts.bed_frame { "bed" } else { "lab" }.into(),
             bed_drift_m: displacement_m,
             drift_reference_grains: reference_grains,
-            other: other.expect("a drift gives both frames"),
+            other,
         }
     });
     lap("other frame", &mut timings);
@@ -437,8 +445,8 @@ pub struct Frames {
     pub bed_drift_m: [f64; 3],
     /// Target grains below the slab that define the drift.
     pub drift_reference_grains: usize,
-    /// The main observables in the other frame.
-    pub other: FrameValues,
+    /// The main observables in the other frame (`None` with `AnalysisOptions::other_frame` off).
+    pub other: Option<FrameValues>,
 }
 
 /// The main observables in one frame (the definitions of [`Crater`] and [`Ejecta`]).

@@ -218,7 +218,8 @@ impl Settle {
         };
         if fraction < self.settings.bed_kinetic_fraction {
             let snapshot = to_snapshot(&p.grains, &sim.domain, sim.material.grain_radius_m, total_steps);
-            let a = analyze(initial, &snapshot, opts)?;
+            // Only the main values are compared: no second frame.
+            let a = analyze(initial, &snapshot, &AnalysisOptions { other_frame: false, ..opts.clone() })?;
             probe.crater = Some([a.crater.volume_m3, a.crater.depth_m, a.crater.radius_m]);
             probe.yield_grains = Some(a.ejecta.yield_count);
         }

@@ -174,8 +174,8 @@ fn print_summary(a: &analysis::Analysis) {
         opt(e.origin_depth_stderr_m, 1e6, "µm", false),
         opt(e.energy_fraction, 1.0, "", true)
     );
-    if let Some(f) = &a.frames {
-        let (d, b) = (f.bed_drift_m, &f.other);
+    if let Some((f, b)) = a.frames.as_ref().and_then(|f| f.other.as_ref().map(|b| (f, b))) {
+        let d = f.bed_drift_m;
         println!(
             "frames   measured in the {} frame; bed drift ({:.3}, {:.3}, {:.3}) µm; {} frame: volume {:.2} µm³, depth {:.3} µm, radius {:.3} µm, aspect d/r {}, yield {}, mean origin depth {}",
             f.measured_in,
