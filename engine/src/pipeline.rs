@@ -342,35 +342,41 @@ impl Simulation {
             .into_par_iter()
             .map(|(lo, h, l, f, t)| {
                 let base = row_start[lo] as usize;
+                let block_pairs = &pairs[base..base + h.len()];
                 let mut sum = StepEnergy::default();
-                for (local, (fi, ti)) in f.iter_mut().zip(t.iter_mut()).enumerate() {
-                    let i = lo + local;
-                    let (mut fs, mut ts) = (Vec3::zeros(), Vec3::zeros());
-                    let resting_i = state.is_some_and(|s| s[i] == sleep::ASLEEP);
-                    for k in row_start[i] as usize..row_start[i + 1] as usize {
-                        let pair = &pairs[k];
-                        let j = pair.j as usize;
-                        if resting_i && state.is_some_and(|s| s[j] == sleep::ASLEEP) {
+                // One flat loop over the block's pairs (rows are 0–6 pairs long: a loop per row
+                // mispredicts its exit about once per grain). The i side is summed into the
+                // block's own force slots in row order, exactly as a per-row sum would be.
+                f.fill(Vec3::zeros());
+                t.fill(Vec3::zeros());
+                let contact_sq = law.contact_distance_sq_m2();
+                for (slot, pair) in block_pairs.iter().enumerate() {
+                    let (i, j) = (pair.i as usize, pair.j as usize);
+                    if let Some(s) = state {
+                        if s[i] == sleep::ASLEEP && s[j] == sleep::ASLEEP {
                             continue;
                         }
-                        let r = PairList::separation(pos, pair, domain);
-                        let slot = k - base;
-                        let mut e = PairEnergy::default();
-                        match law.evaluate::<TRACK>(r, vel[i] - vel[j], omega[i], omega[j], dt_s, &mut h[slot], &mut e) {
-                            Some(load) => {
-                                fs += load.force_i;
-                                ts += load.torque_i;
-                                l[slot] = JLoad { force_n: -load.force_i, torque_n_m: load.torque_j };
-                            }
-                            None => l[slot] = JLoad::default(),
-                        }
-                        if TRACK {
-                            sum.add_pair(&e);
-                        }
-                        sum.evaluated_pairs += 1;
                     }
-                    *fi = fs;
-                    *ti = ts;
+                    sum.evaluated_pairs += 1;
+                    let r = PairList::separation(pos, pair, domain);
+                    // Most listed pairs do not touch and had no contact: nothing to evaluate
+                    // (the same test `evaluate` starts with, made before the velocities load).
+                    if r.norm_squared() >= contact_sq && h[slot].contact_radius_m == 0.0 {
+                        l[slot] = JLoad::default();
+                        continue;
+                    }
+                    let mut e = PairEnergy::default();
+                    match law.evaluate::<TRACK>(r, vel[i] - vel[j], omega[i], omega[j], dt_s, &mut h[slot], &mut e) {
+                        Some(load) => {
+                            f[i - lo] += load.force_i;
+                            t[i - lo] += load.torque_i;
+                            l[slot] = JLoad { force_n: -load.force_i, torque_n_m: load.torque_j };
+                        }
+                        None => l[slot] = JLoad::default(),
+                    }
+                    if TRACK {
+                        sum.add_pair(&e);
+                    }
                 }
                 sum
             })
@@ -398,36 +404,53 @@ impl Simulation {
             None => (0.0, 0.0),
         };
         let g = &mut self.grains;
-        let sum = |k: usize, f: &mut Vec3, t: &mut Vec3, v: &Vec3, w: &Vec3| {
-            let (mut fs, mut ts) = (*f, *t);
-            for &p in &j_pairs[j_start[k] as usize..j_start[k + 1] as usize] {
-                let l: &JLoad = &load_j[p as usize];
-                fs += l.force_n;
-                ts += l.torque_n_m;
-            }
+        // External loads and drag, after the contact loads.
+        let extra = |k: usize, f: &mut Vec3, t: &mut Vec3, v: &Vec3, w: &Vec3| {
             if !ext_f.is_empty() {
-                fs += ext_f[k];
+                *f += ext_f[k];
             }
             if !ext_t.is_empty() {
-                ts += ext_t[k];
+                *t += ext_t[k];
             }
             if drag_f != 0.0 {
-                fs -= *v * drag_f;
-                ts -= *w * drag_t;
+                *f -= *v * drag_f;
+                *t -= *w * drag_t;
             }
-            *f = fs;
-            *t = ts;
         };
-        let grains = g.force.par_iter_mut().zip(g.torque.par_iter_mut()).zip(g.vel.par_iter_mut().zip(g.omega.par_iter_mut()));
+        let sum = |k: usize, f: &mut Vec3, t: &mut Vec3, v: &Vec3, w: &Vec3| {
+            for &p in &j_pairs[j_start[k] as usize..j_start[k + 1] as usize] {
+                let l: &JLoad = &load_j[p as usize];
+                *f += l.force_n;
+                *t += l.torque_n_m;
+            }
+            extra(k, f, t, v, w);
+        };
         let Some(sl) = self.sleep.as_mut() else {
-            grains.enumerate().with_min_len(MIN_PARALLEL_LEN).for_each(|(k, ((f, t), (v, w)))| {
-                sum(k, f, t, v, w);
-                if kick {
-                    integrate::kick(v, w, f, t, hm, hi);
+            // Every grain awake: per block of grains, one flat pass over the block's j-incidence
+            // entries (sorted by grain, so each grain's loads are added in the same order as a
+            // per-grain loop would, without its mispredicted exit), then the external loads,
+            // drag and kick per grain.
+            let pairs = &self.pairs.pairs;
+            let blocks = g.force.par_chunks_mut(ROW_BLOCK).zip(g.torque.par_chunks_mut(ROW_BLOCK));
+            let blocks = blocks.zip(g.vel.par_chunks_mut(ROW_BLOCK).zip(g.omega.par_chunks_mut(ROW_BLOCK)));
+            blocks.enumerate().for_each(|(b, ((f, t), (v, w)))| {
+                let lo = b * ROW_BLOCK;
+                let entries = &j_pairs[j_start[lo] as usize..j_start[lo + f.len()] as usize];
+                for &p in entries {
+                    let (k, l) = (pairs[p as usize].j as usize - lo, &load_j[p as usize]);
+                    f[k] += l.force_n;
+                    t[k] += l.torque_n_m;
+                }
+                for (local, ((f, t), (v, w))) in f.iter_mut().zip(t.iter_mut()).zip(v.iter_mut().zip(w.iter_mut())).enumerate() {
+                    extra(lo + local, f, t, v, w);
+                    if kick {
+                        integrate::kick(v, w, f, t, hm, hi);
+                    }
                 }
             });
             return;
         };
+        let grains = g.force.par_iter_mut().zip(g.torque.par_iter_mut()).zip(g.vel.par_iter_mut().zip(g.omega.par_iter_mut()));
         let (wake_f_sq, wake_t_sq) = (sl.wake_force_n * sl.wake_force_n, sl.wake_torque_n_m * sl.wake_torque_n_m);
         let woke = grains
             .zip(sl.state.par_iter_mut())

@@ -5,7 +5,11 @@
 //! the median of `--repeat` runs each, and the 2-thread speed-up measured in the same run.
 //!
 //!     cargo run --release -p engine --bin bench-step -- [--side 70.7e-6] [--steps 1000] [--repeat 3]
-//!         [--skin 7.6e-8] [--candidate-skin 2.28e-7] [--ledger]
+//!         [--skin 7.6e-8] [--candidate-skin 2.28e-7] [--ledger] [--threads 1,2]
+//!
+//! `--threads` picks the pool sizes to measure (default 1 and 2). Every run also prints a
+//! digest of its final state (positions, velocities, spins): equal digests mean bit-identical
+//! trajectories, so a kernel change can be checked against the previous binary.
 
 use std::time::Instant;
 
@@ -55,6 +59,18 @@ struct Sample {
     builds: u64,
     times: PhaseTimes,
     wall_s: f64,
+    digest: u64,
+}
+
+/// FNV-1a over the bits of every position, velocity and spin component.
+fn digest(g: &Grains) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for v in g.pos.iter().chain(&g.vel).chain(&g.omega) {
+        for c in [v.x, v.y, v.z] {
+            h = (h ^ c.to_bits()).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
 }
 
 fn run(template: &Simulation, threads: usize, steps: u64) -> Sample {
@@ -74,7 +90,7 @@ fn run(template: &Simulation, threads: usize, steps: u64) -> Sample {
         let t0 = Instant::now();
         sim.run(steps);
         let wall_s = t0.elapsed().as_secs_f64();
-        Sample { rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds }
+        Sample { rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds, digest: digest(&sim.grains) }
     })
 }
 
@@ -91,14 +107,21 @@ fn main() {
     println!("# simulation state: {:.1} MB on the heap, {per_grain:.0} bytes per grain ({} listed pairs, {} candidates)", template.heap_bytes() as f64 / 1e6, template.pairs.len(), template.pairs.candidates.len());
     println!("# scene built in {:.1} s; {} threads available", t0.elapsed().as_secs_f64(), std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     println!("threads  median_particle_steps_per_s  wall_s  builds  neighbor%  pair%  gather%  integrate%  (all runs)");
+    let thread_counts: Vec<usize> = std::env::args()
+        .collect::<Vec<_>>()
+        .windows(2)
+        .find(|w| w[0] == "--threads")
+        .map(|w| w[1].split(',').map(|t| t.parse().expect("--threads: a list like 1,2")).collect())
+        .unwrap_or(vec![1, 2]);
     let mut medians = Vec::new();
-    for threads in [1usize, 2] {
+    for &threads in &thread_counts {
         let mut samples: Vec<Sample> = (0..repeat).map(|_| run(&template, threads, steps)).collect();
         samples.sort_by(|a, b| a.rate.total_cmp(&b.rate));
         let all: Vec<String> = samples.iter().map(|s| format!("{:.3e}", s.rate)).collect();
         let m = &samples[samples.len() / 2];
         let total = m.times.total().as_secs_f64();
         let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / total;
+        let digests: Vec<String> = samples.iter().map(|s| format!("{:016x}", s.digest)).collect();
         println!(
             "{threads:7}  {:27.4e}  {:6.2}  {:6}  {:9.1}  {:5.1}  {:7.1}  {:10.1}  [{}]",
             m.rate,
@@ -110,8 +133,11 @@ fn main() {
             pct(m.times.integrate),
             all.join(", ")
         );
+        println!("#   digest of each run's final state: {}", digests.join(" "));
         medians.push(m.rate);
     }
-    println!("# speed-up 2 threads / 1 thread: {:.2}", medians[1] / medians[0]);
+    if let [one, two, ..] = medians[..] {
+        println!("# speed-up {} threads / {} thread: {:.2}", thread_counts[1], thread_counts[0], two / one);
+    }
     println!("# LAMMPS pair_style granular reference (issue 2): 4.6e6 particle-steps/s on one core; ratio 1-thread / LAMMPS: {:.2}", medians[0] / 4.6e6);
 }

@@ -186,6 +186,13 @@ impl ContactLaw {
         })
     }
 
+    /// (2R)², the squared centre distance below which two grains touch (m²).
+    #[inline]
+    pub fn contact_distance_sq_m2(&self) -> f64 {
+        let contact = 2.0 * self.grain_radius_m;
+        contact * contact
+    }
+
     /// The per-pair kernel. `r_ij = x_i − x_j` (minimum image), `v_ij = v_i − v_j`, half-step
     /// velocities and spins. Updates the contact's `history` and returns its loads, or `None` (and
     /// erases the history) when the grains do not overlap (physics.md §5).
@@ -261,14 +268,15 @@ impl ContactLaw {
             let k_slide = |a: f64| self.sliding.stiffness_per_radius_pa * a;
             let k_twist = |a: f64| self.twisting.stiffness_per_volume_pa * a * a * a;
             let k_roll = self.rolling.stiffness_n * self.rolling.inv_reduced_radius_m;
-            let s = spring_step_energy(k_slide(a_prev), k_slide(a), slide_old, slide_old + k.slip_m_s * dt_s, history.slide_m);
-            let r = spring_step_energy(k_roll, k_roll, roll_old, roll_old + k.rolling_m_s * dt_s, history.roll_m);
+            let s = spring_step_energy(k_slide(a_prev), k_slide(a), slide_old, slide_old + k.slip_m_s * dt_s, history.slide_m, slide.yielded);
+            let r = spring_step_energy(k_roll, k_roll, roll_old, roll_old + k.rolling_m_s * dt_s, history.roll_m, roll.yielded);
             let t = spring_step_energy(
                 k_twist(a_prev),
                 k_twist(a),
                 Vec3::new(twist_old, 0.0, 0.0),
                 Vec3::new(twist_old + k.twist_rate_rad_s * dt_s, 0.0, 0.0),
                 Vec3::new(history.twist_rad, 0.0, 0.0),
+                twist.yielded,
             );
             energy.stiffness_work_j = s.0 + t.0;
             energy.yield_dissipation_j = [s.1, r.1, t.1];
@@ -298,9 +306,14 @@ impl ContactLaw {
 /// (yielding; → ½k(1 − λ²)|s_t|² for small steps). The continuous forms ½Δk|s|² and
 /// ½k(|s_t|² − |s₁|²) differ from these by O(Δt²) per step — a first-order error in the budget.
 /// `k` here is the energy stiffness (for rolling k_r/R_red); scalars ride in the x component.
+/// `yielded` says whether the cap acted (s₁ ≠ s_t); without it λ = 1 exactly and D = 0, so the
+/// square root and division are skipped (same result, bit for bit).
 #[inline]
-pub fn spring_step_energy(k_old: f64, k_new: f64, s_old: Vec3, s_trial: Vec3, s_new: Vec3) -> (f64, f64) {
+pub fn spring_step_energy(k_old: f64, k_new: f64, s_old: Vec3, s_trial: Vec3, s_new: Vec3, yielded: bool) -> (f64, f64) {
     let work = 0.5 * (k_new - k_old) * s_old.dot(&s_trial);
+    if !yielded {
+        return (work, 0.0);
+    }
     let trial_sq = s_trial.norm_squared();
     let lambda = if trial_sq > 0.0 { (s_new.norm_squared() / trial_sq).sqrt() } else { 1.0 };
     let dissipation = if lambda < 1.0 { 0.5 * k_new * (1.0 - lambda) * s_trial.dot(&(s_old + s_trial * lambda)) } else { 0.0 };

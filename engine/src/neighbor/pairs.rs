@@ -304,21 +304,28 @@ impl PairList {
     }
 }
 
+/// Pairs per parallel unit of [`carry_over`].
+const CARRY_CHUNK: usize = 8192;
+
 /// History of each new pair: the old pair's if it was listed, zero otherwise (both sorted).
+/// In parallel over chunks of the new list; each chunk finds its start in the old list by
+/// binary search, so the result does not depend on the split.
 fn carry_over(old_pairs: &[Pair], old_history: &[ContactHistory], new_pairs: &[Pair], out: &mut Vec<ContactHistory>) {
     out.clear();
-    let mut k = 0;
-    for p in new_pairs {
-        let key = (p.i, p.j);
-        while k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) < key {
-            k += 1;
+    out.resize(new_pairs.len(), ContactHistory::ZERO);
+    out.par_chunks_mut(CARRY_CHUNK).zip(new_pairs.par_chunks(CARRY_CHUNK)).for_each(|(out, new_pairs)| {
+        let Some(first) = new_pairs.first() else { return };
+        let mut k = old_pairs.partition_point(|p| (p.i, p.j) < (first.i, first.j));
+        for (h, p) in out.iter_mut().zip(new_pairs) {
+            let key = (p.i, p.j);
+            while k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) < key {
+                k += 1;
+            }
+            if k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) == key {
+                *h = old_history[k];
+            }
         }
-        if k < old_pairs.len() && (old_pairs[k].i, old_pairs[k].j) == key {
-            out.push(old_history[k]);
-        } else {
-            out.push(ContactHistory::ZERO);
-        }
-    }
+    });
 }
 
 #[cfg(test)]
@@ -361,6 +368,33 @@ mod tests {
                 assert_eq!(list.pairs[k as usize].j, g as u32);
             }
         }
+    }
+
+    /// The chunked carry-over equals a plain lookup, across many chunk boundaries.
+    #[test]
+    fn carry_over_matches_a_lookup_across_chunks() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let all: Vec<Pair> = (0..30_000u32).flat_map(|i| (1..4u32).map(move |d| Pair { i, j: i + d, shift: [0, 0] })).collect();
+        let old: Vec<Pair> = all.iter().copied().filter(|_| rng.random::<f64>() < 0.6).collect();
+        let new: Vec<Pair> = all.iter().copied().filter(|_| rng.random::<f64>() < 0.6).collect();
+        let old_history: Vec<ContactHistory> =
+            old.iter().map(|p| ContactHistory { twist_rad: (p.i * 4 + p.j) as f64, ..ContactHistory::ZERO }).collect();
+        assert!(new.len() > 4 * CARRY_CHUNK);
+        let mut out = Vec::new();
+        carry_over(&old, &old_history, &new, &mut out);
+        let lookup: std::collections::HashMap<(u32, u32), f64> = old.iter().map(|p| ((p.i, p.j), (p.i * 4 + p.j) as f64)).collect();
+        assert_eq!(out.len(), new.len());
+        let mut carried = 0;
+        for (p, h) in new.iter().zip(&out) {
+            match lookup.get(&(p.i, p.j)) {
+                Some(&t) => {
+                    assert_eq!(h.twist_rad, t);
+                    carried += 1;
+                }
+                None => assert_eq!(*h, ContactHistory::ZERO),
+            }
+        }
+        assert!(carried > new.len() / 2);
     }
 
     #[test]
