@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
 
-use crate::contact::{ContactLaw, ContactOptions, PairEnergy, Vec3};
+use crate::contact::{ContactBatch, ContactHistory, ContactLaw, ContactOptions, LANES, PairEnergy, Vec3};
 use crate::domain::Domain;
 use crate::error::ParamError;
 use crate::grains::Grains;
@@ -350,6 +350,11 @@ impl Simulation {
                 f.fill(Vec3::zeros());
                 t.fill(Vec3::zeros());
                 let contact_sq = law.contact_distance_sq_m2();
+                // Steady contacts (touching now and at the last evaluation) go through the SIMD
+                // batch kernel, bit-identical to `evaluate` (contact::batch); the batch is flushed
+                // before any other pair adds a load, so every grain's sum keeps its row order.
+                let batched = law.tangential;
+                let mut batch = Batched::default();
                 for (slot, pair) in block_pairs.iter().enumerate() {
                     let (i, j) = (pair.i as usize, pair.j as usize);
                     if let Some(s) = state {
@@ -359,12 +364,21 @@ impl Simulation {
                     }
                     sum.evaluated_pairs += 1;
                     let r = PairList::separation(pos, pair, domain);
+                    let touching = r.norm_squared() < contact_sq;
                     // Most listed pairs do not touch and had no contact: nothing to evaluate
                     // (the same test `evaluate` starts with, made before the velocities load).
-                    if r.norm_squared() >= contact_sq && h[slot].contact_radius_m == 0.0 {
+                    if !touching && h[slot].contact_radius_m == 0.0 {
                         l[slot] = JLoad::default();
                         continue;
                     }
+                    if batched && touching && h[slot].contact_radius_m != 0.0 {
+                        batch.push(slot, i - lo, r, vel[i] - vel[j], omega[i], omega[j], &h[slot]);
+                        if batch.full() {
+                            batch.flush::<TRACK>(law, dt_s, f, t, l, h, &mut sum);
+                        }
+                        continue;
+                    }
+                    batch.flush::<TRACK>(law, dt_s, f, t, l, h, &mut sum);
                     let mut e = PairEnergy::default();
                     match law.evaluate::<TRACK>(r, vel[i] - vel[j], omega[i], omega[j], dt_s, &mut h[slot], &mut e) {
                         Some(load) => {
@@ -378,6 +392,7 @@ impl Simulation {
                         sum.add_pair(&e);
                     }
                 }
+                batch.flush::<TRACK>(law, dt_s, f, t, l, h, &mut sum);
                 sum
             })
             .collect();
@@ -594,6 +609,83 @@ impl EnergyLedger {
         self.break_loss_j += o.break_loss_j;
         self.stiffness_work_j += o.stiffness_work_j;
         self.sleep_removed_j += o.sleep_removed_j;
+    }
+}
+
+/// A [`ContactBatch`] being filled with the steady contacts of one block, with the pair slot
+/// and the block-local grain i of each lane.
+#[derive(Default)]
+struct Batched {
+    lanes: ContactBatch,
+    slot: [usize; LANES],
+    local_i: [usize; LANES],
+}
+
+impl Batched {
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn push(&mut self, slot: usize, local_i: usize, r: Vec3, v: Vec3, omega_i: Vec3, omega_j: Vec3, h: &ContactHistory) {
+        let k = self.lanes.len;
+        let b = &mut self.lanes;
+        for c in 0..3 {
+            b.r[c][k] = r[c];
+            b.v[c][k] = v[c];
+            b.omega_i[c][k] = omega_i[c];
+            b.omega_j[c][k] = omega_j[c];
+            b.slide[c][k] = h.slide_m[c];
+            b.roll[c][k] = h.roll_m[c];
+        }
+        b.twist[k] = h.twist_rad;
+        b.radius[k] = h.contact_radius_m;
+        b.damping[k] = h.damping_force_n;
+        self.slot[k] = slot;
+        self.local_i[k] = local_i;
+        b.len += 1;
+    }
+
+    #[inline]
+    fn full(&self) -> bool {
+        self.lanes.len == LANES
+    }
+
+    /// Evaluates the filled lanes and adds their loads (and energy terms) in lane (= row) order.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    fn flush<const TRACK: bool>(
+        &mut self,
+        law: &ContactLaw,
+        dt_s: f64,
+        f: &mut [Vec3],
+        t: &mut [Vec3],
+        l: &mut [JLoad],
+        h: &mut [ContactHistory],
+        sum: &mut StepEnergy,
+    ) {
+        let n = self.lanes.len;
+        if n == 0 {
+            return;
+        }
+        law.evaluate_batch::<TRACK>(&mut self.lanes, dt_s);
+        let b = &self.lanes;
+        let get = |a: &[[f64; LANES]; 3], k: usize| Vec3::new(a[0][k], a[1][k], a[2][k]);
+        for k in 0..n {
+            let (slot, i) = (self.slot[k], self.local_i[k]);
+            let force_i = get(&b.force_i, k);
+            f[i] += force_i;
+            t[i] += get(&b.torque_i, k);
+            l[slot] = JLoad { force_n: -force_i, torque_n_m: get(&b.torque_j, k) };
+            h[slot] = ContactHistory {
+                slide_m: get(&b.slide, k),
+                roll_m: get(&b.roll, k),
+                twist_rad: b.twist[k],
+                contact_radius_m: b.radius[k],
+                damping_force_n: b.damping[k],
+            };
+            if TRACK {
+                sum.add_pair(&b.energy.lane(k));
+            }
+        }
+        self.lanes.len = 0;
     }
 }
 

@@ -62,10 +62,13 @@ struct Sample {
     digest: u64,
 }
 
-/// FNV-1a over the bits of every position, velocity and spin component.
-fn digest(g: &Grains) -> u64 {
+/// FNV-1a over the bits of every position, velocity and spin component, and of the energy
+/// ledger's dissipated total when it is kept.
+fn digest(sim: &Simulation) -> u64 {
+    let g = &sim.grains;
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for v in g.pos.iter().chain(&g.vel).chain(&g.omega) {
+    let ledger = sim.ledger.as_ref().map(|l| Vec3::new(l.lost_j(), l.damping_j, l.stiffness_work_j));
+    for v in g.pos.iter().chain(&g.vel).chain(&g.omega).chain(ledger.as_ref()) {
         for c in [v.x, v.y, v.z] {
             h = (h ^ c.to_bits()).wrapping_mul(0x0000_0100_0000_01b3);
         }
@@ -90,7 +93,7 @@ fn run(template: &Simulation, threads: usize, steps: u64) -> Sample {
         let t0 = Instant::now();
         sim.run(steps);
         let wall_s = t0.elapsed().as_secs_f64();
-        Sample { rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds, digest: digest(&sim.grains) }
+        Sample { rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds, digest: digest(&sim) }
     })
 }
 

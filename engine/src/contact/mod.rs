@@ -18,6 +18,7 @@
 //! δ ≤ 0.
 
 pub mod adhesion;
+pub mod batch;
 pub mod damping;
 pub mod geometry;
 pub mod history;
@@ -27,6 +28,7 @@ pub mod rolling;
 pub mod sliding;
 pub mod twisting;
 
+pub use batch::{ContactBatch, LANES};
 pub use geometry::PairKinematics;
 pub use history::ContactHistory;
 pub use law::{ContactLaw, ContactOptions, LeverArm, PairEnergy, PairLoad};
