@@ -62,23 +62,6 @@ pub struct JLoad {
     pub torque_n_m: Vec3,
 }
 
-/// Half of the 26 neighbour offsets: those lexicographically after (0, 0, 0) in (dz, dy, dx).
-const HALF_STENCIL: [(i64, i64, i64); 13] = [
-    (1, 0, 0),
-    (-1, 1, 0),
-    (0, 1, 0),
-    (1, 1, 0),
-    (-1, -1, 1),
-    (0, -1, 1),
-    (1, -1, 1),
-    (-1, 0, 1),
-    (0, 0, 1),
-    (1, 0, 1),
-    (-1, 1, 1),
-    (0, 1, 1),
-    (1, 1, 1),
-];
-
 /// Periodic cell index and the image crossed: −1 below 0, +1 at n, 0 inside.
 #[inline]
 fn wrap_cell(c: i64, n: usize) -> (usize, i8) {
@@ -148,10 +131,39 @@ impl PairList {
         // Positions in cell order, so that the candidate loops read memory sequentially.
         let cell_pos: Vec<Vec3> = cells.grains.iter().map(|&g| pos[g as usize]).collect();
         let cell_pos = &cell_pos[..];
+        let start = &cells.start;
+        // The grains of cells x0..=x1 of row (y, z): consecutive cells are consecutive in the
+        // cell order, so a run of a row is one slice.
+        let run = |x0: usize, x1: usize, y: usize, z: usize| {
+            let row = (z * ny + y) * nx;
+            start[row + x0] as usize..start[row + x1 + 1] as usize
+        };
         let found: Vec<Vec<Pair>> = (0..nz)
             .into_par_iter()
             .map(|cz| {
                 let mut out = Vec::new();
+                // The half stencil (the 13 of the 26 neighbour cells after the own one in
+                // (z, y, x) order) as runs along x: (x+1) in the own row,
+                // (x−1..x+1) in the row y+1, and in the rows y−1..y+1 of the layer z+1. A run
+                // that crosses the periodic x boundary is split in two, each with its shift.
+                let scan = |home: std::ops::Range<usize>, x_lo: i64, x_hi: i64, y: i64, z: usize, out: &mut Vec<Pair>| {
+                    let (y, sy) = wrap_cell(y, ny);
+                    let mut x = x_lo;
+                    while x <= x_hi {
+                        let (xw, sx) = wrap_cell(x, nx);
+                        // The longest stretch of this run inside one periodic image.
+                        let last = if sx == 0 { x_hi.min(nx as i64 - 1) } else { x };
+                        let (_, sx_last) = wrap_cell(last, nx);
+                        debug_assert_eq!(sx, sx_last);
+                        let xw_last = xw + (last - x) as usize;
+                        for a_slot in home.clone() {
+                            for b_slot in run(xw, xw_last, y, z) {
+                                push_if_close(out, cell_pos, &cells.grains, a_slot, b_slot, [-sx, -sy], lx, ly, cutoff_sq);
+                            }
+                        }
+                        x = last + 1;
+                    }
+                };
                 for cy in 0..ny {
                     for cx in 0..nx {
                         let home = (cz * ny + cy) * nx + cx;
@@ -165,19 +177,12 @@ impl PairList {
                                 push_if_close(&mut out, cell_pos, &cells.grains, a, b, [0, 0], lx, ly, cutoff_sq);
                             }
                         }
-                        for &(dx, dy, dz) in &HALF_STENCIL {
-                            let z = cz as i64 + dz;
-                            if z < 0 || z >= nz as i64 {
-                                continue;
-                            }
-                            let (x, sx) = wrap_cell(cx as i64 + dx, nx);
-                            let (y, sy) = wrap_cell(cy as i64 + dy, ny);
-                            let other = (z as usize * ny + y) * nx + x;
-                            let (os, oe) = (cells.start[other] as usize, cells.start[other + 1] as usize);
-                            for a in hs..he {
-                                for b in os..oe {
-                                    push_if_close(&mut out, cell_pos, &cells.grains, a, b, [-sx, -sy], lx, ly, cutoff_sq);
-                                }
+                        let (x, y) = (cx as i64, cy as i64);
+                        scan(hs..he, x + 1, x + 1, y, cz, &mut out);
+                        scan(hs..he, x - 1, x + 1, y + 1, cz, &mut out);
+                        if cz + 1 < nz {
+                            for dy in -1..=1 {
+                                scan(hs..he, x - 1, x + 1, y + dy, cz + 1, &mut out);
                             }
                         }
                     }
