@@ -149,6 +149,11 @@ fn report_from_the_database_matches_it_and_is_deterministic() {
     assert_eq!((leading_number(&row[4]) * 1000.0).round() as i64, eps[0].1, "#25a {row:?}");
     assert!(row[5] == "agrees" || row[5] == "disagrees", "{row:?}");
 
+    // The depth of origin below the highest grain (#35d) is the one below z_s (#35b) plus the
+    // target's top-grain height above z_s (0.9 µm in the fake engine's surface record).
+    let (below_zs, below_top) = (leading_number(&table_row(md, "35b")[4]), leading_number(&table_row(md, "35d")[4]));
+    assert!((below_top - below_zs - 0.9).abs() < 0.02, "#35d {below_top} µm vs #35b {below_zs} µm + 0.9 µm");
+
     // Cells that have not run say so, and every row of physics.md §10 is there.
     for id in ["31", "20b", "29"] {
         let row = table_row(md, id);

@@ -274,7 +274,9 @@ fn run(args: &[String]) -> Result<(), Fail> {
                    "mean_origin_depth_m": 1.1e-6 * (v / 25.0).powf(0.2) * noise("origin"),
                    "energy_fraction": energies.iter().sum::<f64>() / energy},
         // The engine's frame record: a bed drift of −2 nm per m/s, the lab-frame V 10 % larger.
-        "analysis": {"frames": {"measured_in": "bed", "bed_drift_m": [0.0, 0.0, -2e-9 * v], "drift_reference_grains": 100,
+        // The initial target's surface record: the highest grain centre 0.9 µm above z_s.
+        "analysis": {"surface": {"surface_z_m": 0.0, "surface_z_grain_top_m": -0.2e-6, "top_grain_z_m": 0.9e-6},
+                     "frames": {"measured_in": "bed", "bed_drift_m": [0.0, 0.0, -2e-9 * v], "drift_reference_grains": 100,
                                 "other": {"frame": "lab", "volume_m3": 1.1 * volume, "depth_m": depth, "radius_m": radius,
                                           "yield": yield_n}}},
         "run": {"steps": steps, "dt_s": dt, "simulated_s": steps as f64 * dt, "wall_s": started.elapsed().as_secs_f64(),

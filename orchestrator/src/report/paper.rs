@@ -1300,6 +1300,28 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
         Unit::Micron,
         |x| x.row.mean_origin_depth_m,
     ));
+    // 35c/d. The same, below the highest grain centre of the target: the other reading of the
+    // paper's "original surface" (physics.md §11 #11). The ejecta of slow impacts come mostly
+    // from grains that stand out of the mean surface (negative depths below z_s), so the two
+    // readings differ by the target's top-grain height above z_s (≈ 0.9 µm, about one radius).
+    let below_top = |x: &Done| {
+        Some(x.row.mean_origin_depth_m? + x.num("/analysis/surface/top_grain_z_m")? - x.num("/analysis/surface/surface_z_m")?)
+    };
+    for (id, cells, paper, band, text) in [
+        ("35c", vec![(50u32, 25.0)], 1.10e-6, 0.07e-6, "1.10 ± 0.07 µm [P §4.2, Fig. 10b]"),
+        ("35d", ex.to_vec(), 1.53e-6, 0.05e-6, "1.53 ± 0.05 µm [P §4.2, Fig. 10b]"),
+    ] {
+        out.push(d.per_cell(
+            id,
+            "mean depth of origin, measured below the highest grain of the target instead of z_s",
+            &cells,
+            paper,
+            band,
+            text,
+            Unit::Micron,
+            below_top,
+        ));
+    }
     // 36. Energy fraction.
     out.push(d.per_cell(
         "36",
