@@ -445,14 +445,14 @@ impl Simulation {
             // entries (sorted by grain, so each grain's loads are added in the same order as a
             // per-grain loop would, without its mispredicted exit), then the external loads,
             // drag and kick per grain.
-            let pairs = &self.pairs.pairs;
+            let j_of = &self.pairs.j_of;
             let blocks = g.force.par_chunks_mut(ROW_BLOCK).zip(g.torque.par_chunks_mut(ROW_BLOCK));
             let blocks = blocks.zip(g.vel.par_chunks_mut(ROW_BLOCK).zip(g.omega.par_chunks_mut(ROW_BLOCK)));
             blocks.enumerate().for_each(|(b, ((f, t), (v, w)))| {
                 let lo = b * ROW_BLOCK;
-                let entries = &j_pairs[j_start[lo] as usize..j_start[lo + f.len()] as usize];
-                for &p in entries {
-                    let (k, l) = (pairs[p as usize].j as usize - lo, &load_j[p as usize]);
+                let entries = j_start[lo] as usize..j_start[lo + f.len()] as usize;
+                for (&p, &j) in j_pairs[entries.clone()].iter().zip(&j_of[entries]) {
+                    let (k, l) = (j as usize - lo, &load_j[p as usize]);
                     f[k] += l.force_n;
                     t[k] += l.torque_n_m;
                 }

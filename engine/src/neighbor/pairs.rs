@@ -35,6 +35,9 @@ pub struct PairList {
     pub j_start: Vec<u32>,
     /// See [`Self::j_start`].
     pub j_pairs: Vec<u32>,
+    /// The grain j of each j-incidence entry (`pairs[j_pairs[e]].j`, stored so that the gather
+    /// reads it in sequence).
+    pub j_of: Vec<u32>,
     /// Positions at the last build of the active list (for the skin criterion).
     pub reference_pos: Vec<Vec3>,
     /// Number of active-list builds so far.
@@ -255,9 +258,13 @@ impl PairList {
         }
         self.j_pairs.clear();
         self.j_pairs.resize(self.pairs.len(), 0);
+        self.j_of.clear();
+        self.j_of.resize(self.pairs.len(), 0);
         let mut fill = self.j_start[..n].to_vec();
         for (k, p) in self.pairs.iter().enumerate() {
-            self.j_pairs[fill[p.j as usize] as usize] = k as u32;
+            let e = fill[p.j as usize] as usize;
+            self.j_pairs[e] = k as u32;
+            self.j_of[e] = p.j;
             fill[p.j as usize] += 1;
         }
     }
@@ -273,7 +280,7 @@ impl PairList {
         self.pairs.capacity() * size_of::<Pair>()
             + self.history.capacity() * size_of::<ContactHistory>()
             + self.load_j.capacity() * size_of::<JLoad>()
-            + (self.row_start.capacity() + self.j_start.capacity() + self.j_pairs.capacity()) * size_of::<u32>()
+            + (self.row_start.capacity() + self.j_start.capacity() + self.j_pairs.capacity() + self.j_of.capacity()) * size_of::<u32>()
             + (self.reference_pos.capacity() + self.candidate_pos.capacity()) * size_of::<Vec3>()
             + self.candidates.capacity() * size_of::<Pair>()
             + self.spare_pairs.capacity() * size_of::<Pair>()
@@ -369,8 +376,9 @@ mod tests {
             for k in list.row_start[g]..list.row_start[g + 1] {
                 assert_eq!(list.pairs[k as usize].i, g as u32);
             }
-            for &k in &list.j_pairs[list.j_start[g] as usize..list.j_start[g + 1] as usize] {
-                assert_eq!(list.pairs[k as usize].j, g as u32);
+            for e in list.j_start[g] as usize..list.j_start[g + 1] as usize {
+                assert_eq!(list.pairs[list.j_pairs[e] as usize].j, g as u32);
+                assert_eq!(list.j_of[e], g as u32);
             }
         }
     }
