@@ -14,7 +14,7 @@ Coulomb-like, so trajectories differ in detail; the work per step is comparable.
 Usage (from the repository root, after `cargo build --release`):
     python3 -m venv /tmp/lmp && /tmp/lmp/bin/pip install "lammps==2025.7.22.4.0" mpich
     LD_LIBRARY_PATH=/tmp/lmp/lib /tmp/lmp/bin/python results/bench/lammps_side_by_side.py \
-        [--side 70.7e-6] [--steps 500] [--repeat 3]
+        [--side 70.7e-6] [--steps 500] [--repeat 3] [--target results/cache/paper-target-seed1.dump]
 """
 import argparse
 import json
@@ -110,11 +110,13 @@ def main():
     ap.add_argument("--steps", type=int, default=500)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--impact", default="target/release/impact")
+    ap.add_argument("--target", help="reuse this target dump (e.g. results/cache/paper-target-seed1.dump) instead of building one")
     args = ap.parse_args()
     work = tempfile.mkdtemp(prefix="side-by-side-")
-    target = os.path.join(work, "target.dump")
-    subprocess.run([args.impact, "target", "--side", repr(args.side), "--seed", "1", "--out", target],
-                   check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    target = args.target or os.path.join(work, "target.dump")
+    if not args.target:
+        subprocess.run([args.impact, "target", "--side", repr(args.side), "--seed", "1", "--out", target],
+                       check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     ours, theirs = [], []
     for k in range(args.repeat):
         out = os.path.join(work, "run%d" % k)
