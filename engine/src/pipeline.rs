@@ -626,21 +626,10 @@ impl Batched {
     #[inline]
     fn push(&mut self, slot: usize, local_i: usize, r: Vec3, v: Vec3, omega_i: Vec3, omega_j: Vec3, h: &ContactHistory) {
         let k = self.lanes.len;
-        let b = &mut self.lanes;
-        for c in 0..3 {
-            b.r[c][k] = r[c];
-            b.v[c][k] = v[c];
-            b.omega_i[c][k] = omega_i[c];
-            b.omega_j[c][k] = omega_j[c];
-            b.slide[c][k] = h.slide_m[c];
-            b.roll[c][k] = h.roll_m[c];
-        }
-        b.twist[k] = h.twist_rad;
-        b.radius[k] = h.contact_radius_m;
-        b.damping[k] = h.damping_force_n;
+        self.lanes.set_lane(k, r, v, omega_i, omega_j, h);
         self.slot[k] = slot;
         self.local_i[k] = local_i;
-        b.len += 1;
+        self.lanes.len += 1;
     }
 
     #[inline]
@@ -666,23 +655,15 @@ impl Batched {
             return;
         }
         law.evaluate_batch::<TRACK>(&mut self.lanes, dt_s);
-        let b = &self.lanes;
-        let get = |a: &[[f64; LANES]; 3], k: usize| Vec3::new(a[0][k], a[1][k], a[2][k]);
         for k in 0..n {
             let (slot, i) = (self.slot[k], self.local_i[k]);
-            let force_i = get(&b.force_i, k);
+            let (force_i, torque_i, torque_j) = self.lanes.loads(k);
             f[i] += force_i;
-            t[i] += get(&b.torque_i, k);
-            l[slot] = JLoad { force_n: -force_i, torque_n_m: get(&b.torque_j, k) };
-            h[slot] = ContactHistory {
-                slide_m: get(&b.slide, k),
-                roll_m: get(&b.roll, k),
-                twist_rad: b.twist[k],
-                contact_radius_m: b.radius[k],
-                damping_force_n: b.damping[k],
-            };
+            t[i] += torque_i;
+            l[slot] = JLoad { force_n: -force_i, torque_n_m: torque_j };
+            h[slot] = self.lanes.history(k);
             if TRACK {
-                sum.add_pair(&b.energy.lane(k));
+                sum.add_pair(&self.lanes.energy.lane(k));
             }
         }
         self.lanes.len = 0;

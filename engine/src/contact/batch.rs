@@ -4,11 +4,13 @@
 //! A *steady* contact touches now and touched at the last evaluation (history a > 0): no
 //! adhesive crossing correction, no history erasure — the common case by far. Every other pair
 //! (forming, breaking, not touching) goes through the scalar [`ContactLaw::evaluate`]. With the
-//! energy ledger the lanes also return the per-contact energy terms of `evaluate::<true>`. The lane body performs the same IEEE operations in the
-//! same order as `evaluate` (the same nalgebra calls; every `if` there is a select here), so a
-//! batch gives bit for bit the result of the scalar kernel, on any instruction set: SSE2, AVX2
-//! and AVX-512 differ only in how many lanes one instruction carries (Rust never fuses a
-//! multiply and an add on its own). Tested against `evaluate` in `tests`.
+//! energy ledger the lanes also return the per-contact energy terms of `evaluate::<true>`.
+//!
+//! The lane body performs the same IEEE operations in the same order as `evaluate` (the same
+//! nalgebra calls; every `if` there is a select here), so a batch gives bit for bit the result
+//! of the scalar kernel, on any instruction set: SSE2, AVX2 and AVX-512 differ only in how many
+//! lanes one instruction carries (Rust never fuses a multiply and an add on its own). Tested
+//! against `evaluate` in `tests`.
 
 use super::Vec3;
 use super::history::ContactHistory;
@@ -20,7 +22,8 @@ pub const LANES: usize = 8;
 /// Inputs, spring state and outputs of [`LANES`] contacts, one array per component.
 #[derive(Clone, Debug, Default)]
 pub struct ContactBatch {
-    /// Number of filled lanes (the rest repeat lane 0 and are ignored).
+    /// Number of filled lanes; the others hold whatever an earlier batch left and are computed
+    /// and ignored.
     pub len: usize,
     /// r_ij = x_i − x_j (m).
     pub r: [[f64; LANES]; 3],
@@ -77,6 +80,40 @@ impl LaneEnergy {
             stiffness_work_j: self.stiffness_work_j[l],
             break_loss_j: 0.0,
         }
+    }
+}
+
+impl ContactBatch {
+    /// Fills lane `l` with one contact: its separation, relative velocity, spins and history.
+    #[inline]
+    pub fn set_lane(&mut self, l: usize, r_ij: Vec3, v_ij: Vec3, omega_i: Vec3, omega_j: Vec3, h: &ContactHistory) {
+        put(&mut self.r, l, r_ij);
+        put(&mut self.v, l, v_ij);
+        put(&mut self.omega_i, l, omega_i);
+        put(&mut self.omega_j, l, omega_j);
+        put(&mut self.slide, l, h.slide_m);
+        put(&mut self.roll, l, h.roll_m);
+        self.twist[l] = h.twist_rad;
+        self.radius[l] = h.contact_radius_m;
+        self.damping[l] = h.damping_force_n;
+    }
+
+    /// The history of lane `l` (after an evaluation: the updated one).
+    #[inline]
+    pub fn history(&self, l: usize) -> ContactHistory {
+        ContactHistory {
+            slide_m: get(&self.slide, l),
+            roll_m: get(&self.roll, l),
+            twist_rad: self.twist[l],
+            contact_radius_m: self.radius[l],
+            damping_force_n: self.damping[l],
+        }
+    }
+
+    /// The loads of lane `l`: force on i, torque on i, torque on j.
+    #[inline]
+    pub fn loads(&self, l: usize) -> (Vec3, Vec3, Vec3) {
+        (get(&self.force_i, l), get(&self.torque_i, l), get(&self.torque_j, l))
     }
 }
 
@@ -264,8 +301,6 @@ impl ContactLaw {
 mod tests {
     use super::*;
     use crate::contact::{ContactHistory, ContactOptions, PairEnergy};
-    #[allow(unused_imports)]
-    use super::LaneEnergy;
     use crate::material::Material;
     use rand::{Rng, SeedableRng};
 
@@ -298,15 +333,7 @@ mod tests {
                         contact_radius_m: 1e-8,
                         damping_force_n: (rng.random::<f64>() - 0.5) * 1e-7,
                     };
-                    put(&mut b.r, l, r_ij);
-                    put(&mut b.v, l, v);
-                    put(&mut b.omega_i, l, wi);
-                    put(&mut b.omega_j, l, wj);
-                    put(&mut b.slide, l, h.slide_m);
-                    put(&mut b.roll, l, h.roll_m);
-                    b.twist[l] = h.twist_rad;
-                    b.radius[l] = h.contact_radius_m;
-                    b.damping[l] = h.damping_force_n;
+                    b.set_lane(l, r_ij, v, wi, wj, &h);
                     let mut hs = h;
                     let mut e = PairEnergy::default();
                     let load = law.evaluate::<true>(r_ij, v, wi, wj, 5e-11, &mut hs, &mut e).unwrap();

@@ -156,8 +156,6 @@ impl PairList {
                         let (xw, sx) = wrap_cell(x, nx);
                         // The longest stretch of this run inside one periodic image.
                         let last = if sx == 0 { x_hi.min(nx as i64 - 1) } else { x };
-                        let (_, sx_last) = wrap_cell(last, nx);
-                        debug_assert_eq!(sx, sx_last);
                         let xw_last = xw + (last - x) as usize;
                         for a_slot in home.clone() {
                             for b_slot in run(xw, xw_last, y, z) {
