@@ -17,9 +17,11 @@ use crate::contact::Vec3;
 /// Grains per parallel work unit; small systems run as a single unit (no scheduling overhead).
 pub const MIN_PARALLEL_LEN: usize = 2048;
 
-/// Step 1 and 2 fused: half kick then drift. Returns the largest squared displacement from
-/// `reference` (the positions at the last neighbour-list build). With `state` (the sleep state
-/// of [`crate::sleep`]), only awake grains move.
+/// Step 1 and 2 fused: half kick then drift. Returns the largest d_k² − h_k² over the grains,
+/// d_k the displacement from `reference` (the positions at the last neighbour-list build) and
+/// h_k the grain's half-skin: the list is due for a rebuild when it is positive
+/// ([`crate::neighbor::skins`]). With `state` (the sleep state of [`crate::sleep`]), only awake
+/// grains move.
 #[allow(clippy::too_many_arguments)]
 pub fn kick_drift(
     pos: &mut [Vec3],
@@ -28,40 +30,43 @@ pub fn kick_drift(
     force: &[Vec3],
     torque: &[Vec3],
     reference: &[Vec3],
+    half_skin_m: &[f64],
     state: Option<&[u8]>,
     half_dt_over_mass: f64,
     half_dt_over_inertia: f64,
     dt_s: f64,
 ) -> f64 {
+    // A shorter list would silently skip grains in the zip below (and their rebuild checks).
+    assert!(reference.len() == pos.len() && half_skin_m.len() == pos.len(), "neighbour list not built for these grains");
     let grains = pos
         .par_iter_mut()
         .zip(vel.par_iter_mut())
         .zip(omega.par_iter_mut())
-        .zip(force.par_iter().zip(torque.par_iter()).zip(reference.par_iter()));
+        .zip(force.par_iter().zip(torque.par_iter()).zip(reference.par_iter().zip(half_skin_m.par_iter())));
     if let Some(state) = state {
         return grains
             .zip(state.par_iter())
             .with_min_len(MIN_PARALLEL_LEN)
-            .map(|((((x, v), w), ((f, t), x0)), &s)| {
+            .map(|((((x, v), w), ((f, t), (x0, h))), &s)| {
                 if s != crate::sleep::AWAKE {
-                    return 0.0;
+                    return f64::NEG_INFINITY;
                 }
                 *v += f * half_dt_over_mass;
                 *w += t * half_dt_over_inertia;
                 *x += *v * dt_s;
-                (*x - x0).norm_squared()
+                (*x - x0).norm_squared() - h * h
             })
-            .reduce(|| 0.0, f64::max);
+            .reduce(|| f64::NEG_INFINITY, f64::max);
     }
     grains
         .with_min_len(MIN_PARALLEL_LEN)
-        .map(|(((x, v), w), ((f, t), x0))| {
+        .map(|(((x, v), w), ((f, t), (x0, h)))| {
             *v += f * half_dt_over_mass;
             *w += t * half_dt_over_inertia;
             *x += *v * dt_s;
-            (*x - x0).norm_squared()
+            (*x - x0).norm_squared() - h * h
         })
-        .reduce(|| 0.0, f64::max)
+        .reduce(|| f64::NEG_INFINITY, f64::max)
 }
 
 /// Step 4: the second half kick.

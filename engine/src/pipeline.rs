@@ -21,7 +21,7 @@ use crate::error::ParamError;
 use crate::grains::Grains;
 use crate::integrate::{self, MIN_PARALLEL_LEN};
 use crate::material::Material;
-use crate::neighbor::{JLoad, PairList};
+use crate::neighbor::{JLoad, PairList, SkinPolicy};
 use crate::sleep::{self, Sleep};
 
 /// Grains per block of the row pass: fixed, so the work split never depends on the thread count
@@ -45,11 +45,24 @@ pub struct StepSettings {
     /// particle-steps/s on one thread (noisy machine; the cell search becomes rare, the filter
     /// pass grows with the candidates).
     pub candidate_skin_m: f64,
+    /// Velocity-adaptive skins ([`crate::neighbor::skins`]): a grain's half-skin covers this many
+    /// steps of flight at its present speed (never less than `skin_m`/2), so a fast projectile
+    /// or ejectum no longer forces the whole list to be rebuilt every few steps; 0 (with
+    /// `candidate_reach_steps` 0) is the classic uniform skin. The trajectory is the same bits
+    /// for any value. Default 50: on the bench scene (bench-step, first 1000 steps of N_p = 50 at
+    /// 150 m/s, one thread) reach 0/25/50/100 steps (candidate 0/100/100/100) took 173/55/39/35
+    /// list builds and 44/15/13/13 cell searches, 1.06/1.30/1.29/1.35 × 10⁷ particle-steps/s
+    /// (medians of 3; the three adaptive values agree within the noise).
+    pub skin_reach_steps: f64,
+    /// The further steps of flight a grain's candidate half-skin covers (never less than
+    /// `candidate_skin_m`/2, at most R). Default 100 (200 gave the same cell searches: the
+    /// remaining ones come from grains the impact has just accelerated).
+    pub candidate_reach_steps: f64,
 }
 
 impl Default for StepSettings {
     fn default() -> Self {
-        Self { dt_s: 5e-11, skin_m: 0.1 * 0.76e-6, candidate_skin_m: 0.5 * 0.76e-6 }
+        Self { dt_s: 5e-11, skin_m: 0.1 * 0.76e-6, candidate_skin_m: 0.5 * 0.76e-6, skin_reach_steps: 50.0, candidate_reach_steps: 100.0 }
     }
 }
 
@@ -63,6 +76,11 @@ impl StepSettings {
                 "candidate_skin_m",
                 format!("must be at least the skin {} m, got {}", self.skin_m, self.candidate_skin_m),
             ));
+        }
+        for (name, steps) in [("skin_reach_steps", self.skin_reach_steps), ("candidate_reach_steps", self.candidate_reach_steps)] {
+            if !(steps.is_finite() && (0.0..=1e6).contains(&steps)) {
+                return Err(ParamError::new(name, format!("must be a number of steps in [0, 1e6], got {steps}")));
+            }
         }
         Ok(())
     }
@@ -135,7 +153,8 @@ pub struct Simulation {
     pub sleep: Option<Sleep>,
     half_dt_over_mass: f64,
     half_dt_over_inertia: f64,
-    max_disp_sq: f64,
+    /// max over grains of d² − h² after the last drift (> 0: the list is due for a rebuild).
+    skin_excess_m2: f64,
 }
 
 impl Simulation {
@@ -184,34 +203,42 @@ impl Simulation {
             sleep: None,
             half_dt_over_mass: 0.5 * settings.dt_s / mass,
             half_dt_over_inertia: 0.5 * settings.dt_s / inertia,
-            max_disp_sq: 0.0,
+            skin_excess_m2: f64::NEG_INFINITY,
         }
     }
 
-    /// The pair-list cutoff 2R + skin (m).
-    pub fn cutoff_m(&self) -> f64 {
-        2.0 * self.material.grain_radius_m + self.settings.skin_m
+    /// How the neighbour list chooses each grain's skins ([`crate::neighbor::skins`]).
+    pub fn skin_policy(&self) -> SkinPolicy {
+        let (r, dt) = (self.material.grain_radius_m, self.settings.dt_s);
+        SkinPolicy {
+            contact_distance_m: 2.0 * r,
+            min_half_skin_m: 0.5 * self.settings.skin_m,
+            min_candidate_half_skin_m: 0.5 * self.settings.candidate_skin_m,
+            max_candidate_half_skin_m: r.max(0.5 * self.settings.candidate_skin_m),
+            reach_time_s: self.settings.skin_reach_steps * dt,
+            candidate_reach_time_s: self.settings.candidate_reach_steps * dt,
+        }
     }
 
     /// Advances one time step Δt.
     pub fn step(&mut self) {
         let t0 = Instant::now();
         let g = &mut self.grains;
-        self.max_disp_sq = integrate::kick_drift(
+        self.skin_excess_m2 = integrate::kick_drift(
             &mut g.pos,
             &mut g.vel,
             &mut g.omega,
             &g.force,
             &g.torque,
             &self.pairs.reference_pos,
+            &self.pairs.half_skin_m,
             self.sleep.as_ref().map(|s| &s.state[..]),
             self.half_dt_over_mass,
             self.half_dt_over_inertia,
             self.settings.dt_s,
         );
         self.times.integrate += t0.elapsed();
-        let half_skin = 0.5 * self.settings.skin_m;
-        if self.max_disp_sq > half_skin * half_skin {
+        if self.skin_excess_m2 > 0.0 {
             self.rebuild_neighbors();
         }
         self.compute_forces(self.settings.dt_s);
@@ -249,37 +276,25 @@ impl Simulation {
     }
 
     /// Rebuilds the active pair list (history carried over): by re-filtering the candidates
-    /// while no grain has moved (candidate skin − skin)/2 since the last cell search, otherwise by
-    /// wrapping the positions into the box and searching the cells again. Positions are wrapped
-    /// only at cell searches, because the candidates' periodic shifts refer to the positions of
-    /// that search.
+    /// while they still cover every grain ([`PairList::candidates_hold`]), otherwise by wrapping
+    /// the positions into the box and searching the cells again. Positions are wrapped only at
+    /// cell searches, because the candidates' periodic shifts refer to the positions of that
+    /// search.
     pub fn rebuild_neighbors(&mut self) {
         let t0 = Instant::now();
-        let margin = 0.5 * (self.settings.candidate_skin_m - self.settings.skin_m);
-        let candidates_valid = self.pairs.searches > 0
-            && margin > 0.0
-            && self
-                .grains
-                .pos
-                .par_iter()
-                .zip(self.pairs.candidate_pos.par_iter())
-                .with_min_len(MIN_PARALLEL_LEN)
-                .map(|(x, x0)| (x - x0).norm_squared())
-                .reduce(|| 0.0, f64::max)
-                < margin * margin;
-        if candidates_valid {
-            self.pairs.refilter(&self.grains.pos, &self.domain, self.cutoff_m());
+        let policy = self.skin_policy();
+        if self.pairs.candidates_hold(&self.grains.pos, &policy) {
+            self.pairs.refilter(&self.grains.pos, &self.grains.vel, &self.domain, &policy);
         } else {
             let domain = self.domain;
             self.grains.pos.par_iter_mut().with_min_len(MIN_PARALLEL_LEN).for_each(|p| domain.wrap(p));
-            let candidate_cutoff = 2.0 * self.material.grain_radius_m + self.settings.candidate_skin_m;
-            self.pairs.rebuild(&self.grains.pos, &self.domain, candidate_cutoff, self.cutoff_m());
+            self.pairs.rebuild(&self.grains.pos, &self.grains.vel, &self.domain, &policy);
         }
         if let Some(sl) = self.sleep.as_mut() {
             // New pairs may link an awake grain with a resting one.
             sl.rebuild_halo(&self.pairs);
         }
-        self.max_disp_sq = 0.0;
+        self.skin_excess_m2 = f64::NEG_INFINITY;
         self.times.neighbor += t0.elapsed();
     }
 

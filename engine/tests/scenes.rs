@@ -114,6 +114,86 @@ fn small_impact_is_finite_and_conserves_momentum() {
     assert!(v_proj.z > -25.0, "projectile still at {v_proj:?}");
 }
 
+/// Velocity-adaptive skins (engine::neighbor::skins) change which pairs are listed, never a
+/// load: N_p = 10 at 150 m/s into the 25 µm target for 2000 steps ends in the same bits with
+/// them as with the classic uniform skin, with fewer than half the list builds and cell searches.
+#[test]
+fn adaptive_skins_keep_the_trajectory_and_halve_the_rebuilds() {
+    let m = Material::silica();
+    let t = target25();
+    let mut grains = t.grains.clone();
+    let shape = cut_projectile(&m, 10, 0.36, 5).unwrap();
+    launch(&mut grains, &t.domain, &m, &shape, &ProjectileSpec { grains: 10, speed_m_s: 150.0, shift_m: [0.0, 0.0], seed: 5 }).unwrap();
+    let run = |settings: StepSettings| {
+        let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
+        sim.track_energy();
+        sim.run(2000);
+        sim
+    };
+    let adaptive = run(StepSettings::default());
+    let classic = run(StepSettings { skin_reach_steps: 0.0, candidate_reach_steps: 0.0, ..StepSettings::default() });
+    let bits = |s: &Simulation| -> Vec<u64> {
+        let g = &s.grains;
+        g.pos.iter().chain(&g.vel).chain(&g.omega).chain(&g.force).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
+    };
+    assert!(bits(&adaptive) == bits(&classic), "the trajectories differ");
+    assert_eq!(adaptive.ledger.unwrap().lost_j().to_bits(), classic.ledger.unwrap().lost_j().to_bits());
+    let (a, c) = (&adaptive.pairs, &classic.pairs);
+    assert!(2 * a.builds < c.builds && 2 * a.searches < c.searches, "builds {} vs {}, searches {} vs {}", a.builds, c.builds, a.searches, c.searches);
+}
+
+/// A run resumes bit for bit from a checkpoint of this format (5, with the per-grain skins) and
+/// from one of the previous format 4 (what the engines before the adaptive skins wrote: the
+/// same payload without its tail of skins), mid-impact, with fast grains in the list.
+#[test]
+fn checkpoints_of_format_5_and_4_resume_bit_for_bit() {
+    use engine::io::checkpoint::{read_checkpoint, write_checkpoint};
+    let m = Material::silica();
+    let t = target25();
+    let mut grains = t.grains.clone();
+    let shape = cut_projectile(&m, 10, 0.36, 6).unwrap();
+    launch(&mut grains, &t.domain, &m, &shape, &ProjectileSpec { grains: 10, speed_m_s: 150.0, shift_m: [0.0, 0.0], seed: 6 }).unwrap();
+    let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains, StepSettings::default()).unwrap();
+    sim.track_energy();
+    sim.run(300);
+    assert!(sim.pairs.half_skin_m.iter().any(|&h| h > 0.5 * sim.settings.skin_m), "fast grains carry larger skins");
+    let dir = std::env::temp_dir().join(format!("impact-ckpt-formats-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let v5 = dir.join("v5.ckpt");
+    write_checkpoint(&v5, &sim, &ContactOptions::default(), "key").unwrap();
+    // Format 4: drop the skins (two reach settings and two f64 per grain), re-stamp, re-sum.
+    let bytes = std::fs::read(&v5).unwrap();
+    let mut payload = bytes[24..].to_vec();
+    payload.truncate(payload.len() - 16 - 16 * sim.grains.len());
+    let mut old = b"IMPACTCK".to_vec();
+    old.extend_from_slice(&4u32.to_le_bytes());
+    old.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    old.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+    old.extend_from_slice(&payload);
+    let v4 = dir.join("v4.ckpt");
+    std::fs::write(&v4, &old).unwrap();
+    let skins = (sim.pairs.half_skin_m.clone(), sim.pairs.candidate_half_skin_m.clone());
+    sim.run(700);
+    let bits = |s: &Simulation| -> Vec<u64> {
+        let g = &s.grains;
+        g.pos.iter().chain(&g.vel).chain(&g.omega).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
+    };
+    for path in [&v5, &v4] {
+        let (mut resumed, _) = read_checkpoint(path, "key").unwrap();
+        resumed.run(700);
+        assert!(bits(&resumed) == bits(&sim), "{} does not resume bit for bit", path.display());
+        assert_eq!(resumed.ledger.unwrap().lost_j().to_bits(), sim.ledger.unwrap().lost_j().to_bits());
+    }
+    // The skins round-trip exactly; format 4 reads as the uniform skins of its engines.
+    let (from_v5, _) = read_checkpoint(&v5, "key").unwrap();
+    let (from_v4, _) = read_checkpoint(&v4, "key").unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!((&from_v5.pairs.half_skin_m, &from_v5.pairs.candidate_half_skin_m) == (&skins.0, &skins.1));
+    let s = sim.settings;
+    assert!(from_v4.pairs.half_skin_m.iter().all(|&h| h == 0.5 * s.skin_m));
+    assert!(from_v4.pairs.candidate_half_skin_m.iter().all(|&h| h == 0.5 * s.candidate_skin_m));
+}
+
 fn impact_bin() -> &'static str {
     env!("CARGO_BIN_EXE_impact")
 }

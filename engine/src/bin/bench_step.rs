@@ -5,8 +5,10 @@
 //! the median of `--repeat` runs each, and the 2-thread speed-up measured in the same run.
 //!
 //!     cargo run --release -p engine --bin bench-step -- [--side 70.7e-6] [--steps 1000] [--repeat 3]
-//!         [--skin 7.6e-8] [--candidate-skin 2.28e-7] [--ledger] [--threads 1,2]
+//!         [--skin 7.6e-8] [--candidate-skin 3.8e-7] [--settings JSON] [--ledger] [--threads 1,2]
 //!
+//! `--settings` overrides fields of the step settings (`engine::pipeline::StepSettings`), e.g.
+//! `--settings '{"skin_reach_steps": 0, "candidate_reach_steps": 0}'` for the classic uniform skins.
 //! `--threads` picks the pool sizes to measure (default 1 and 2). Every run also prints a
 //! digest of its final state (positions, velocities, spins): equal digests mean bit-identical
 //! trajectories, so a kernel change can be checked against the previous binary.
@@ -26,7 +28,21 @@ fn arg(name: &str, default: f64) -> f64 {
     args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).map(|v| v.parse().expect("number")).unwrap_or(default)
 }
 
-fn scene(side_m: f64, skin_m: f64, candidate_skin_m: f64) -> Simulation {
+/// The step settings: the defaults with `--skin`, `--candidate-skin` and the fields of
+/// `--settings JSON`.
+fn settings(skin_m: f64, candidate_skin_m: f64) -> StepSettings {
+    let mut json = serde_json::to_value(StepSettings { skin_m, candidate_skin_m, ..StepSettings::default() }).unwrap();
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(extra) = args.windows(2).find(|w| w[0] == "--settings").map(|w| &w[1]) {
+        let extra: serde_json::Value = serde_json::from_str(extra).expect("--settings: a JSON object");
+        for (k, v) in extra.as_object().expect("--settings: a JSON object") {
+            json[k] = v.clone();
+        }
+    }
+    serde_json::from_value(json).expect("--settings: fields of StepSettings")
+}
+
+fn scene(side_m: f64, settings: StepSettings) -> Simulation {
     let material = Material::silica();
     let domain = engine::domain::Domain::square(side_m).unwrap();
     let r = material.grain_radius_m;
@@ -51,12 +67,13 @@ fn scene(side_m: f64, skin_m: f64, candidate_skin_m: f64) -> Simulation {
     let shape = cut_projectile(&material, 50, 0.36, 2).unwrap();
     let spec = ProjectileSpec { grains: 50, speed_m_s: 150.0, shift_m: [0.0, 0.0], seed: 2 };
     launch(&mut grains, &domain, &material, &shape, &spec).unwrap();
-    Simulation::new(material, ContactOptions::default(), domain, grains, StepSettings { skin_m, candidate_skin_m, ..StepSettings::default() }).unwrap()
+    Simulation::new(material, ContactOptions::default(), domain, grains, settings).unwrap()
 }
 
 struct Sample {
     rate: f64,
     builds: u64,
+    searches: u64,
     times: PhaseTimes,
     wall_s: f64,
     digest: u64,
@@ -93,7 +110,7 @@ fn run(template: &Simulation, threads: usize, steps: u64) -> Sample {
         let t0 = Instant::now();
         sim.run(steps);
         let wall_s = t0.elapsed().as_secs_f64();
-        Sample { rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds, digest: digest(&sim) }
+        Sample { rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds, searches: sim.pairs.searches, digest: digest(&sim) }
     })
 }
 
@@ -104,9 +121,10 @@ fn main() {
     let t0 = Instant::now();
     let skin = arg("--skin", StepSettings::default().skin_m);
     let candidate = arg("--candidate-skin", StepSettings::default().candidate_skin_m.max(skin));
-    let template = scene(side, skin, candidate);
+    let settings = settings(skin, candidate);
+    let template = scene(side, settings);
     let per_grain = template.heap_bytes() as f64 / template.grains.len() as f64;
-    println!("# bench-step: {} grains (side {:.1} µm, φ 0.36, N_p 50 at 150 m/s), {steps} steps of 50 ps, full model, skin {:.3e} m, candidate skin {:.3e} m", template.grains.len(), side * 1e6, skin, candidate);
+    println!("# bench-step: {} grains (side {:.1} µm, φ 0.36, N_p 50 at 150 m/s), {steps} steps of 50 ps, full model, settings {}", template.grains.len(), side * 1e6, serde_json::to_string(&settings).unwrap());
     println!("# simulation state: {:.1} MB on the heap, {per_grain:.0} bytes per grain ({} listed pairs, {} candidates)", template.heap_bytes() as f64 / 1e6, template.pairs.len(), template.pairs.candidates.len());
     println!("# scene built in {:.1} s; {} threads available", t0.elapsed().as_secs_f64(), std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     println!("threads  median_particle_steps_per_s  wall_s  builds  neighbor%  pair%  gather%  integrate%  (all runs)");
@@ -136,7 +154,7 @@ fn main() {
             pct(m.times.integrate),
             all.join(", ")
         );
-        println!("#   digest of each run's final state: {}", digests.join(" "));
+        println!("#   digest of each run's final state: {}; of the median's {} list builds, {} were cell searches", digests.join(" "), m.builds, m.searches);
         medians.push(m.rate);
     }
     if let [one, two, ..] = medians[..] {

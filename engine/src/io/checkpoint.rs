@@ -17,14 +17,15 @@ use crate::domain::Domain;
 use crate::error::EngineError;
 use crate::grains::Grains;
 use crate::material::{AdhesionPreset, Material};
-use crate::neighbor::Pair;
+use crate::neighbor::{Pair, SavedList};
 use crate::pipeline::{EnergyLedger, Simulation, StepSettings};
 
 const MAGIC: &[u8; 8] = b"IMPACTCK";
 /// Bump when the payload layout changes.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 /// The oldest format still read: 3 lacks the sleep state and the ledger's sleep term (read as
-/// no sleep and zero).
+/// no sleep and zero); 3 and 4 lack the per-grain skins (read as the uniform skins that those
+/// engines used, with the default reach from then on: the trajectory is the same bits).
 const OLDEST_READABLE: u32 = 3;
 
 /// Writes a checkpoint of `sim` to `path` atomically.
@@ -91,6 +92,13 @@ pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions,
             }
         }
     }
+    // Format 5: the velocity-adaptive skins.
+    w.f64(sim.settings.skin_reach_steps);
+    w.f64(sim.settings.candidate_reach_steps);
+    for (&h, &big_h) in sim.pairs.half_skin_m.iter().zip(&sim.pairs.candidate_half_skin_m) {
+        w.f64(h);
+        w.f64(big_h);
+    }
     let payload = w.0;
     let mut file = Vec::with_capacity(payload.len() + 24);
     file.extend_from_slice(MAGIC);
@@ -134,7 +142,7 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         let material = decode_material(r)?;
         let options: ContactOptions = serde_json::from_slice(r.bytes()?).ok()?;
         let domain = Domain { period_x_m: r.f64()?, period_y_m: r.f64()? };
-        let settings = StepSettings { dt_s: r.f64()?, skin_m: r.f64()?, candidate_skin_m: r.f64()? };
+        let mut settings = StepSettings { dt_s: r.f64()?, skin_m: r.f64()?, candidate_skin_m: r.f64()?, ..StepSettings::default() };
         let step = r.u64()?;
         let builds = r.u64()?;
         let searches = r.u64()?;
@@ -211,12 +219,24 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
                 Some(sl)
             }
         };
+        let (mut half_skin_m, mut candidate_half_skin_m) = (vec![0.5 * settings.skin_m; n], vec![0.5 * settings.candidate_skin_m; n]);
+        if version >= 5 {
+            (settings.skin_reach_steps, settings.candidate_reach_steps) = (r.f64()?, r.f64()?);
+            if r.remaining() != 16 * n {
+                return None;
+            }
+            for k in 0..n {
+                (half_skin_m[k], candidate_half_skin_m[k]) = (r.f64()?, r.f64()?);
+            }
+        }
+        settings.validate().ok()?;
         let law = crate::contact::ContactLaw::new(&material, &options).ok()?;
         let mut sim = Simulation::assemble(material, law, domain, g, settings);
         sim.step = step;
         sim.ledger = ledger;
         sim.sleep = sleep;
-        sim.pairs.restore(candidates, candidate_pos, searches, pairs, history, reference, builds);
+        let saved = SavedList { candidates, candidate_pos, candidate_half_skin_m, searches, pairs, history, reference_pos: reference, half_skin_m, builds };
+        sim.pairs.restore(saved);
         Some((sim, options, key))
     };
     let (sim, options, key) = decode(&mut r).ok_or_else(|| bad("malformed payload".into()))?;

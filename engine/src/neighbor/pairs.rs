@@ -3,6 +3,7 @@
 use rayon::prelude::*;
 
 use super::cells::CellGrid;
+use super::skins::SkinPolicy;
 use crate::contact::{ContactHistory, Vec3};
 use crate::domain::Domain;
 
@@ -18,7 +19,8 @@ pub struct Pair {
 }
 
 
-/// All pairs within the cutoff, sorted by (i, j), with their contact state.
+/// All pairs within their cutoff 2R + h_i + h_j (per-grain half-skins, [`super::skins`]),
+/// sorted by (i, j), with their contact state.
 #[derive(Clone, Debug, Default)]
 pub struct PairList {
     /// The pairs, sorted by (i, j).
@@ -50,6 +52,10 @@ pub struct PairList {
     pub candidate_pos: Vec<Vec3>,
     /// Number of cell searches so far.
     pub searches: u64,
+    /// Active half-skin h_i of each grain, chosen at the last build ([`super::skins`]).
+    pub half_skin_m: Vec<f64>,
+    /// Candidate half-skin H_i of each grain, chosen at the last cell search.
+    pub candidate_half_skin_m: Vec<f64>,
     cells: CellGrid,
     // Buffers of the previous build, reused so that rebuilds do not page in fresh memory.
     spare_pairs: Vec<Pair>,
@@ -77,18 +83,19 @@ fn wrap_cell(c: i64, n: usize) -> (usize, i8) {
     }
 }
 
-/// Records the grains at cell-order slots a and b if |x_a − x_b + shift·L| < cutoff, as
-/// (min, max) of their grain indices with the matching shift.
+/// The grains at cell-order slots a and b as a pair (i < j) if |x_a − x_b + shift·L| < cutoff.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn push_if_close(out: &mut Vec<Pair>, cell_pos: &[Vec3], grain_of: &[u32], a: usize, b: usize, shift: [i8; 2], lx: f64, ly: f64, cutoff_sq: f64) {
+fn pair_if_close(cell_pos: &[Vec3], grain_of: &[u32], a: usize, b: usize, shift: [i8; 2], lx: f64, ly: f64, cutoff_sq: f64) -> Option<Pair> {
     let (pa, pb) = (&cell_pos[a], &cell_pos[b]);
     let dx = pa.x - pb.x + shift[0] as f64 * lx;
     let dy = pa.y - pb.y + shift[1] as f64 * ly;
     let dz = pa.z - pb.z;
     if dx * dx + dy * dy + dz * dz < cutoff_sq {
         let (a, b) = (grain_of[a], grain_of[b]);
-        out.push(if a < b { Pair { i: a, j: b, shift } } else { Pair { i: b, j: a, shift: [-shift[0], -shift[1]] } });
+        Some(if a < b { Pair { i: a, j: b, shift } } else { Pair { i: b, j: a, shift: [-shift[0], -shift[1]] } })
+    } else {
+        None
     }
 }
 
@@ -112,36 +119,73 @@ impl PairList {
         r
     }
 
-    /// Cell search: rebuilds the candidate list for `pos` (x, y already wrapped into the box)
-    /// with cutoff `candidate_cutoff_m`, then filters the active list from it with `cutoff_m`
-    /// ([`Self::refilter`]). Grain indices must not have changed since the last build. The box must
-    /// be at least three candidate cutoffs wide.
+    /// Pairs closer than `cutoff_m`, from one cell search (a static neighbour query).
+    pub fn within(pos: &[Vec3], domain: &Domain, cutoff_m: f64) -> PairList {
+        let mut list = PairList::default();
+        list.rebuild(pos, &[], domain, &SkinPolicy::fixed(cutoff_m));
+        list
+    }
+
+    /// Cell search: rebuilds the candidate list for `pos` (x, y already wrapped into the box),
+    /// with each grain's candidate half-skin H_i chosen from its velocity in `vel` by `policy`
+    /// (`vel` is not read when the policy is not adaptive), then filters the active list from
+    /// it ([`Self::refilter`]). Grain indices must not have changed since the last build. The box
+    /// must be at least three smallest candidate cutoffs (2R + 2 min H) wide.
     ///
-    /// Search: cells of side ≥ cutoff, a half stencil (the cell itself and 13 of its 26
+    /// Search: cells of side ≥ 2R + 2 min H, a half stencil (the cell itself and 13 of its 26
     /// neighbours), so each pair is examined once; periodic images come from the cell wrap, with
-    /// no rounding per candidate. The pairs are then put in (i, j) order by a counting sort on i
+    /// no rounding per candidate. Pairs with a *fast* grain (H above the smallest) are left to a
+    /// second, serial search around each fast grain with the pair's own cutoff 2R + H_i + H_j
+    /// (H is capped so that it stays within ⌊(cells − 1)/2⌋ cells: no cell is visited twice and
+    /// the image is the nearest). The pairs are then put in (i, j) order by a counting sort on i
     /// and a sort of each (short) row on j, which makes the order independent of how the search
     /// was split over threads.
-    pub fn rebuild(&mut self, pos: &[Vec3], domain: &Domain, candidate_cutoff_m: f64, cutoff_m: f64) {
-        let cutoff_active = cutoff_m;
-        let cutoff_m = candidate_cutoff_m;
-        self.cells.build(pos, domain, cutoff_m);
+    pub fn rebuild(&mut self, pos: &[Vec3], vel: &[Vec3], domain: &Domain, policy: &SkinPolicy) {
+        let two_r = policy.contact_distance_m;
+        let base_cutoff = two_r + 2.0 * policy.min_candidate_half_skin_m;
+        self.cells.build(pos, domain, base_cutoff);
         let cells = &self.cells;
         let [nx, ny, nz] = cells.dims;
-        let cutoff_sq = cutoff_m * cutoff_m;
         let n = pos.len();
         let (lx, ly) = (domain.period_x_m, domain.period_y_m);
+
+        // Candidate half-skins, capped so that a fast pair's cutoff spans at most k_max cells.
+        let side_min = cells.side_m.iter().copied().fold(f64::INFINITY, f64::min);
+        let k_max = (nx.min(ny).saturating_sub(1) / 2).max(1);
+        let cap = policy.max_candidate_half_skin_m.min(0.5 * (k_max as f64 * side_min - two_r));
+        let min_h = policy.min_candidate_half_skin_m;
+        self.candidate_half_skin_m.clear();
+        if policy.adaptive() {
+            self.candidate_half_skin_m.par_extend(vel.par_iter().with_min_len(4096).map(|v| policy.candidate_half_skin_m(v, cap)));
+        } else {
+            self.candidate_half_skin_m.resize(n, min_h);
+        }
+        let big_h = &self.candidate_half_skin_m[..];
+        // Fast grains, by cell-order slot.
+        let fast: Vec<bool> = cells.grains.iter().map(|&g| big_h[g as usize] > min_h).collect();
+        let fast = &fast[..];
+
+        let cutoff_sq = base_cutoff * base_cutoff;
         // Positions in cell order, so that the candidate loops read memory sequentially.
         let cell_pos: Vec<Vec3> = cells.grains.iter().map(|&g| pos[g as usize]).collect();
         let cell_pos = &cell_pos[..];
+        let grain_of = &cells.grains[..];
         let start = &cells.start;
+        // A pair of two slow grains, if close.
+        let push_slow = |out: &mut Vec<Pair>, a: usize, b: usize, shift: [i8; 2]| {
+            if let Some(p) = pair_if_close(cell_pos, grain_of, a, b, shift, lx, ly, cutoff_sq) {
+                if !(fast[a] || fast[b]) {
+                    out.push(p);
+                }
+            }
+        };
         // The grains of cells x0..=x1 of row (y, z): consecutive cells are consecutive in the
         // cell order, so a run of a row is one slice.
         let run = |x0: usize, x1: usize, y: usize, z: usize| {
             let row = (z * ny + y) * nx;
             start[row + x0] as usize..start[row + x1 + 1] as usize
         };
-        let found: Vec<Vec<Pair>> = (0..nz)
+        let mut found: Vec<Vec<Pair>> = (0..nz)
             .into_par_iter()
             .map(|cz| {
                 let mut out = Vec::new();
@@ -159,7 +203,7 @@ impl PairList {
                         let xw_last = xw + (last - x) as usize;
                         for a_slot in home.clone() {
                             for b_slot in run(xw, xw_last, y, z) {
-                                push_if_close(out, cell_pos, &cells.grains, a_slot, b_slot, [-sx, -sy], lx, ly, cutoff_sq);
+                                push_slow(out, a_slot, b_slot, [-sx, -sy]);
                             }
                         }
                         x = last + 1;
@@ -175,7 +219,7 @@ impl PairList {
                         // Same cell: every unordered pair once.
                         for a in hs..he {
                             for b in a + 1..he {
-                                push_if_close(&mut out, cell_pos, &cells.grains, a, b, [0, 0], lx, ly, cutoff_sq);
+                                push_slow(&mut out, a, b, [0, 0]);
                             }
                         }
                         let (x, y) = (cx as i64, cy as i64);
@@ -191,6 +235,39 @@ impl PairList {
                 out
             })
             .collect();
+
+        // Around each fast grain a, every grain b within 2R + H_a + H_b (a pair of two fast
+        // grains from the lower index).
+        let h_max = big_h.iter().copied().fold(min_h, f64::max);
+        let mut fast_pairs = Vec::new();
+        for a in (0..fast.len()).filter(|&a| fast[a]) {
+            let ga = grain_of[a];
+            let h_a = big_h[ga as usize];
+            let reach = two_r + h_a + h_max;
+            let k = |side: f64| (reach / side).ceil() as i64;
+            let (kx, ky, kz) = (k(cells.side_m[0]), k(cells.side_m[1]), k(cells.side_m[2]));
+            let [cx, cy, cz] = cells.coords(&cell_pos[a]);
+            let (z_lo, z_hi) = ((cz as i64 - kz).max(0) as usize, (cz as i64 + kz).min(nz as i64 - 1) as usize);
+            for z in z_lo..=z_hi {
+                for dy in -ky..=ky {
+                    let (y, sy) = wrap_cell(cy as i64 + dy, ny);
+                    for dx in -kx..=kx {
+                        let (x, sx) = wrap_cell(cx as i64 + dx, nx);
+                        for b in run(x, x, y, z) {
+                            let gb = grain_of[b];
+                            if b == a || (fast[b] && gb < ga) {
+                                continue;
+                            }
+                            let c = two_r + h_a + big_h[gb as usize];
+                            if let Some(p) = pair_if_close(cell_pos, grain_of, a, b, [-sx, -sy], lx, ly, c * c) {
+                                fast_pairs.push(p);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        found.push(fast_pairs);
 
         // Counting sort on i, then each row on j.
         let mut sorted = std::mem::take(&mut self.candidates);
@@ -217,18 +294,43 @@ impl PairList {
         self.candidate_pos.clear();
         self.candidate_pos.extend_from_slice(pos);
         self.searches += 1;
-        self.refilter(pos, domain, cutoff_active);
+        self.refilter(pos, vel, domain, policy);
     }
 
-    /// Rebuilds the active list from the candidates: the pairs now closer than `cutoff_m`,
-    /// keeping (i, j) order, with every contact history carried over. Valid while no grain has
-    /// moved more than (candidate skin − skin)/2 since the last cell search: then every pair that
-    /// can come within the cutoff is a candidate. Costs one pass over the candidates.
-    pub fn refilter(&mut self, pos: &[Vec3], domain: &Domain, cutoff_m: f64) {
-        let cutoff_sq = cutoff_m * cutoff_m;
+    /// True while a re-filter can still list every pair it must: no grain has come within the
+    /// smallest active half-skin of its candidate half-skin (d'_i < H_i − min h).
+    pub fn candidates_hold(&self, pos: &[Vec3], policy: &SkinPolicy) -> bool {
+        self.searches > 0
+            && self.candidate_half_skin_m.len() == pos.len()
+            && pos.par_iter().zip(&self.candidate_pos).zip(&self.candidate_half_skin_m).with_min_len(4096).all(|((x, x0), &h)| {
+                let margin = h - policy.min_half_skin_m;
+                margin > 0.0 && (x - x0).norm_squared() < margin * margin
+            })
+    }
+
+    /// Rebuilds the active list from the candidates: each grain's half-skin h_i is what its
+    /// velocity asks for, within what its candidate half-skin still covers (h_i ≤ H_i − d'_i);
+    /// the pairs now closer than 2R + h_i + h_j are listed, in (i, j) order, with every contact
+    /// history carried over. Valid while [`Self::candidates_hold`]. Costs one pass over the
+    /// candidates.
+    pub fn refilter(&mut self, pos: &[Vec3], vel: &[Vec3], domain: &Domain, policy: &SkinPolicy) {
+        let adaptive = policy.adaptive();
+        let two_r = policy.contact_distance_m;
+        let mut h = std::mem::take(&mut self.half_skin_m);
+        h.clear();
+        h.par_extend(pos.par_iter().zip(&self.candidate_pos).zip(&self.candidate_half_skin_m).enumerate().with_min_len(4096).map(
+            |(k, ((x, x0), &big_h))| {
+                let wanted = if adaptive { policy.wanted_half_skin_m(&vel[k]) } else { policy.min_half_skin_m };
+                wanted.min(big_h - (x - x0).norm())
+            },
+        ));
         let mut active = std::mem::take(&mut self.spare_pairs);
         active.clear();
-        active.extend(self.candidates.iter().filter(|p| Self::separation(pos, p, domain).norm_squared() < cutoff_sq));
+        active.extend(self.candidates.iter().filter(|p| {
+            let c = two_r + h[p.i as usize] + h[p.j as usize];
+            Self::separation(pos, p, domain).norm_squared() < c * c
+        }));
+        self.half_skin_m = h;
         let mut history = std::mem::take(&mut self.spare_history);
         carry_over(&self.pairs, &self.history, &active, &mut history);
         self.spare_pairs = std::mem::replace(&mut self.pairs, active);
@@ -280,38 +382,45 @@ impl PairList {
             + self.load_j.capacity() * size_of::<JLoad>()
             + (self.row_start.capacity() + self.j_start.capacity() + self.j_pairs.capacity() + self.j_of.capacity()) * size_of::<u32>()
             + (self.reference_pos.capacity() + self.candidate_pos.capacity()) * size_of::<Vec3>()
+            + (self.half_skin_m.capacity() + self.candidate_half_skin_m.capacity()) * size_of::<f64>()
             + self.candidates.capacity() * size_of::<Pair>()
             + self.spare_pairs.capacity() * size_of::<Pair>()
             + self.spare_history.capacity() * size_of::<ContactHistory>()
             + (self.cells.start.capacity() + self.cells.grains.capacity() + self.cells.cell_of.capacity()) * size_of::<u32>()
     }
 
-    /// Restores a list from a checkpoint: candidates, active pairs with their histories; the
-    /// incidence is recomputed. Loads are left zero: they are rewritten by the next step before
-    /// they are read.
-    #[allow(clippy::too_many_arguments)]
-    pub fn restore(
-        &mut self,
-        candidates: Vec<Pair>,
-        candidate_pos: Vec<Vec3>,
-        searches: u64,
-        pairs: Vec<Pair>,
-        history: Vec<ContactHistory>,
-        reference_pos: Vec<Vec3>,
-        builds: u64,
-    ) {
-        let n = reference_pos.len();
-        self.candidates = candidates;
-        self.candidate_pos = candidate_pos;
-        self.searches = searches;
-        self.pairs = pairs;
-        self.history = history;
+    /// Restores a list from a checkpoint; the incidence is recomputed. Loads are left zero: they
+    /// are rewritten by the next step before they are read.
+    pub fn restore(&mut self, saved: SavedList) {
+        let n = saved.reference_pos.len();
+        self.candidates = saved.candidates;
+        self.candidate_pos = saved.candidate_pos;
+        self.candidate_half_skin_m = saved.candidate_half_skin_m;
+        self.searches = saved.searches;
+        self.pairs = saved.pairs;
+        self.history = saved.history;
         self.load_j.clear();
         self.load_j.resize(self.pairs.len(), JLoad::default());
         self.build_incidence(n);
-        self.reference_pos = reference_pos;
-        self.builds = builds;
+        self.reference_pos = saved.reference_pos;
+        self.half_skin_m = saved.half_skin_m;
+        self.builds = saved.builds;
     }
+}
+
+/// What a checkpoint keeps of a [`PairList`] (the fields of the same names).
+#[derive(Clone, Debug, Default)]
+#[allow(missing_docs)]
+pub struct SavedList {
+    pub candidates: Vec<Pair>,
+    pub candidate_pos: Vec<Vec3>,
+    pub candidate_half_skin_m: Vec<f64>,
+    pub searches: u64,
+    pub pairs: Vec<Pair>,
+    pub history: Vec<ContactHistory>,
+    pub reference_pos: Vec<Vec3>,
+    pub half_skin_m: Vec<f64>,
+    pub builds: u64,
 }
 
 /// Pairs per parallel unit of [`carry_over`].
@@ -352,8 +461,7 @@ mod tests {
             .map(|_| Vec3::new(rng.random::<f64>() * 10e-6, rng.random::<f64>() * 10e-6, rng.random::<f64>() * 30e-6))
             .collect();
         let cutoff = 1.7e-6;
-        let mut list = PairList::default();
-        list.rebuild(&pos, &domain, cutoff, cutoff);
+        let list = PairList::within(&pos, &domain, cutoff);
         let mut brute = Vec::new();
         for i in 0..pos.len() {
             for j in i + 1..pos.len() {
@@ -379,6 +487,79 @@ mod tests {
                 assert_eq!(list.j_of[e], g as u32);
             }
         }
+    }
+
+    /// With velocity-adaptive skins the candidates are exactly the pairs within 2R + H_i + H_j
+    /// and the active pairs those within 2R + h_i + h_j (brute force, minimum image), for a mix
+    /// of grains at rest, fast grains (some near the periodic edges, some far above the bed where
+    /// the cell grid clamps its layers) and a re-filter after every grain has moved.
+    #[test]
+    fn adaptive_skins_list_exactly_the_pairs_within_their_cutoffs() {
+        let domain = Domain::square(12e-6).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let n = 900;
+        let mut pos: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(rng.random::<f64>() * 12e-6, rng.random::<f64>() * 12e-6, rng.random::<f64>() * 12e-6))
+            .collect();
+        for p in pos.iter_mut().take(40) {
+            p.z += 60e-6 * rng.random::<f64>();
+        }
+        let vel: Vec<Vec3> = (0..n)
+            .map(|k| {
+                let speed = if k % 9 == 0 { 200.0 * rng.random::<f64>() } else { 0.01 };
+                Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize() * speed
+            })
+            .collect();
+        let policy = SkinPolicy {
+            contact_distance_m: 1.52e-6,
+            min_half_skin_m: 0.038e-6,
+            min_candidate_half_skin_m: 0.19e-6,
+            max_candidate_half_skin_m: 0.76e-6,
+            reach_time_s: 50.0 * 5e-11,
+            candidate_reach_time_s: 100.0 * 5e-11,
+        };
+        let brute = |pos: &[Vec3], cutoff: &dyn Fn(usize, usize) -> f64| {
+            let mut out = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    if domain.separation(&pos[i], &pos[j]).norm() < cutoff(i, j) {
+                        out.push((i as u32, j as u32));
+                    }
+                }
+            }
+            out
+        };
+        let mut list = PairList::default();
+        list.rebuild(&pos, &vel, &domain, &policy);
+        let big_h = list.candidate_half_skin_m.clone();
+        assert!(big_h.iter().filter(|&&h| h > 0.19e-6).count() > 50, "some grains must be fast");
+        assert!(big_h.iter().all(|&h| (0.19e-6..=0.76e-6).contains(&h)));
+        let got: Vec<(u32, u32)> = list.candidates.iter().map(|p| (p.i, p.j)).collect();
+        assert_eq!(got, brute(&pos, &|i, j| 1.52e-6 + big_h[i] + big_h[j]), "candidates");
+        for p in &list.candidates {
+            let r = PairList::separation(&pos, p, &domain);
+            assert!((r - domain.separation(&pos[p.i as usize], &pos[p.j as usize])).norm() < 1e-18, "nearest image");
+        }
+        // Move every grain by less than its candidate half-skin minus the smallest half-skin.
+        let moved: Vec<Vec3> = pos
+            .iter()
+            .zip(&big_h)
+            .map(|(p, &h)| p + Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize() * 0.99 * (h - 0.038e-6))
+            .collect();
+        assert!(list.candidates_hold(&moved, &policy));
+        list.refilter(&moved, &vel, &domain, &policy);
+        let h = list.half_skin_m.clone();
+        for k in 0..n {
+            let d = (moved[k] - pos[k]).norm();
+            assert!(h[k] >= 0.038e-6 * (1.0 - 1e-12) && h[k] + d <= big_h[k] * (1.0 + 1e-12), "grain {k}: h {} d {d} H {}", h[k], big_h[k]);
+        }
+        let got: Vec<(u32, u32)> = list.pairs.iter().map(|p| (p.i, p.j)).collect();
+        assert_eq!(got, brute(&moved, &|i, j| 1.52e-6 + h[i] + h[j]), "active pairs");
+        // One more small step of a fast grain past its reserve: the candidates no longer hold.
+        let mut beyond = moved.clone();
+        let k = (0..n).find(|&k| big_h[k] > 0.3e-6).unwrap();
+        beyond[k] = pos[k] + Vec3::new(big_h[k], 0.0, 0.0);
+        assert!(!list.candidates_hold(&beyond, &policy));
     }
 
     /// The chunked carry-over equals a plain lookup, across many chunk boundaries.
@@ -413,11 +594,11 @@ mod tests {
         let domain = Domain::square(10e-6).unwrap();
         let pos = vec![Vec3::new(1e-6, 1e-6, 1e-6), Vec3::new(2.4e-6, 1e-6, 1e-6), Vec3::new(9.9e-6, 1e-6, 1e-6)];
         let mut list = PairList::default();
-        list.rebuild(&pos, &domain, 1.7e-6, 1.7e-6);
+        list.rebuild(&pos, &[], &domain, &SkinPolicy::fixed(1.7e-6));
         assert_eq!(list.len(), 2); // (0,1) direct and (0,2) through the periodic boundary.
         list.history[1].twist_rad = 0.25;
         let moved = vec![pos[0], pos[1] + Vec3::new(0.0, 5e-6, 0.0), pos[2]];
-        list.rebuild(&moved, &domain, 1.7e-6, 1.7e-6);
+        list.rebuild(&moved, &[], &domain, &SkinPolicy::fixed(1.7e-6));
         assert_eq!(list.pairs.iter().map(|p| (p.i, p.j)).collect::<Vec<_>>(), vec![(0, 2)]);
         assert_eq!(list.history[0].twist_rad, 0.25);
     }

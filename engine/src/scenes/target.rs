@@ -223,9 +223,7 @@ pub fn build_target(material: &Material, spec: &TargetSpec, progress: &mut dyn F
 
 /// Number of contacts (d ≤ 2R, [P §3.1]) of each grain.
 pub fn coordination_numbers(pos: &[Vec3], domain: &Domain, grain_radius_m: f64) -> Vec<usize> {
-    let mut list = crate::neighbor::PairList::default();
-    let cutoff = 2.0 * grain_radius_m * (1.0 + 1e-12);
-    list.rebuild(pos, domain, cutoff, cutoff);
+    let list = PairList::within(pos, domain, 2.0 * grain_radius_m * (1.0 + 1e-12));
     let mut c = vec![0usize; pos.len()];
     for p in &list.pairs {
         if PairList::separation(pos, p, domain).norm() <= 2.0 * grain_radius_m {
@@ -241,9 +239,7 @@ use crate::neighbor::PairList;
 /// Connected component (lowest grain index of the component) of each grain in the contact graph
 /// (d ≤ 2R).
 pub fn connected_components(pos: &[Vec3], domain: &Domain, grain_radius_m: f64) -> Vec<usize> {
-    let mut list = PairList::default();
-    let cutoff = 2.0 * grain_radius_m * (1.0 + 1e-12);
-    list.rebuild(pos, domain, cutoff, cutoff);
+    let list = PairList::within(pos, domain, 2.0 * grain_radius_m * (1.0 + 1e-12));
     let mut parent: Vec<usize> = (0..pos.len()).collect();
     fn root(parent: &mut [usize], mut k: usize) -> usize {
         while parent[k] != k {

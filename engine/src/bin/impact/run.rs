@@ -187,7 +187,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         )
         .into());
     }
-    let settings = StepSettings { dt_s: args.dt, skin_m, candidate_skin_m };
+    let settings = StepSettings { dt_s: args.dt, skin_m, candidate_skin_m, ..StepSettings::default() };
     settings.validate()?;
     let options: ContactOptions = serde_json::from_str(&args.contact_options)
         .map_err(|e| crate::UsageError(format!("--contact-options: {e}")))?;
