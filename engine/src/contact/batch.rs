@@ -11,16 +11,6 @@
 //! of the scalar kernel, on any instruction set: SSE2, AVX2 and AVX-512 differ only in how many
 //! lanes one instruction carries (Rust never fuses a multiply and an add on its own). Tested
 //! against `evaluate` in `tests`.
-//!
-//! The divisions and square roots are what a batch costs (AVX-512 divides and roots 8 lanes at
-//! a time, but slowly: the kernel is bound by that unit). Most of them serve rare cases: the
-//! exact re-projection of a spring that has tilted out of the tangent plane (c² ≥ 1e-6), and
-//! the caps and yield dissipation of a spring at its limit. So each batch is first evaluated by
-//! the *common-case* variant, which skips those and reports whether a filled lane needed them;
-//! only then (2.7 % of the batches on the bench scene: 97.3 % of 12.8 million needed none) is
-//! the batch restored and evaluated again by the full variant. Either way every lane ends with
-//! the bits of `evaluate`: the common-case variant computes what `evaluate` computes whenever
-//! it reports nothing rare.
 
 use super::Vec3;
 use super::history::ContactHistory;
@@ -157,19 +147,6 @@ fn project(spring: Vec3, n: &Vec3) -> Vec3 {
     select(along == 0.0, spring, select(c_sq >= 1.0, Vec3::zeros(), projected))
 }
 
-/// [`project`] for the common case: correct when it reports `false` (no exact re-projection
-/// needed: c² < 1e-6, or the spring is zero, or it is normal to the plane).
-#[inline(always)]
-fn project_common(spring: Vec3, n: &Vec3) -> (Vec3, bool) {
-    let along = spring.dot(n);
-    let old_sq = spring.norm_squared();
-    let c_sq = along * along / old_sq;
-    let taylor = 1.0 + c_sq * (0.5 + 0.375 * c_sq);
-    let projected = (spring - n * along) * taylor;
-    let rare = (1e-6..1.0).contains(&c_sq) && along != 0.0;
-    (select(along == 0.0, spring, select(c_sq >= 1.0, Vec3::zeros(), projected)), rare)
-}
-
 /// [`super::sliding::cap_vector`] without branches: (capped spring, yielded). Its dissipation
 /// term is not used by `evaluate` (the ledger takes [`step_energy`]'s), so it is not computed.
 #[inline(always)]
@@ -181,24 +158,10 @@ fn cap(spring: Vec3, k: f64, limit: f64) -> (Vec3, bool) {
     (select(yielded, capped, spring), yielded)
 }
 
-/// [`cap`] for the common case: only whether the spring yields (then the batch needs the full
-/// variant), with the same operations as `cap`'s test.
-#[inline(always)]
-fn yields(spring: Vec3, k: f64, limit: f64) -> bool {
-    let s_max = limit / k;
-    spring.norm_squared() > s_max * s_max
-}
-
-/// The stiffness-change work term of [`step_energy`].
-#[inline(always)]
-fn stiffness_work(k_old: f64, k_new: f64, s_old: Vec3, s_trial: Vec3) -> f64 {
-    0.5 * (k_new - k_old) * s_old.dot(&s_trial)
-}
-
 /// [`super::law::spring_step_energy`] without branches.
 #[inline(always)]
 fn step_energy(k_old: f64, k_new: f64, s_old: Vec3, s_trial: Vec3, s_new: Vec3, yielded: bool) -> (f64, f64) {
-    let work = stiffness_work(k_old, k_new, s_old, s_trial);
+    let work = 0.5 * (k_new - k_old) * s_old.dot(&s_trial);
     let trial_sq = s_trial.norm_squared();
     let ratio = (s_new.norm_squared() / trial_sq).sqrt();
     let lambda = if trial_sq > 0.0 { ratio } else { 1.0 };
@@ -211,13 +174,13 @@ fn step_energy(k_old: f64, k_new: f64, s_old: Vec3, s_trial: Vec3, s_new: Vec3, 
 /// processor has is chosen at run time (all give the same bits: see the module comment).
 #[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
 fn lanes_dispatched(law: &ContactLaw, b: &mut ContactBatch, dt_s: f64) {
-    law.batch_two_pass::<false>(b, dt_s)
+    law.batch_lanes::<false>(b, dt_s)
 }
 
 /// As [`lanes_dispatched`], with the energy terms of the ledger.
 #[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
 fn lanes_dispatched_energy(law: &ContactLaw, b: &mut ContactBatch, dt_s: f64) {
-    law.batch_two_pass::<true>(b, dt_s)
+    law.batch_lanes::<true>(b, dt_s)
 }
 
 impl ContactLaw {
@@ -228,30 +191,14 @@ impl ContactLaw {
         if TRACK_ENERGY { lanes_dispatched_energy(self, b, dt_s) } else { lanes_dispatched(self, b, dt_s) }
     }
 
-    /// The common-case variant first; the full one, from the saved spring state, only when a
-    /// filled lane needed a rare part (module comment).
-    #[inline(always)]
-    pub(crate) fn batch_two_pass<const TRACK_ENERGY: bool>(&self, b: &mut ContactBatch, dt_s: f64) {
-        let saved = (b.slide, b.roll, b.twist, b.radius, b.damping);
-        if self.batch_lanes::<TRACK_ENERGY, true>(b, dt_s) {
-            (b.slide, b.roll, b.twist, b.radius, b.damping) = saved;
-            self.batch_lanes::<TRACK_ENERGY, false>(b, dt_s);
-        }
-    }
-
     /// The lane loop; every line mirrors `PairKinematics::new` and `evaluate` (physics.md §2–§3,
-    /// [P Eqs. 1–5]; see those for the physics of each step). With `COMMON`, the exact
-    /// re-projection, the caps and the yield dissipation are skipped, and the return value says
-    /// whether a filled lane needed one of them (then this evaluation is void); the full
-    /// variant returns `false`.
+    /// [P Eqs. 1–5]; see those for the physics of each step).
     #[inline(always)]
-    pub(crate) fn batch_lanes<const TRACK_ENERGY: bool, const COMMON: bool>(&self, b: &mut ContactBatch, dt_s: f64) -> bool {
+    pub(crate) fn batch_lanes<const TRACK_ENERGY: bool>(&self, b: &mut ContactBatch, dt_s: f64) {
         let contact_distance = 2.0 * self.grain_radius_m;
         let half_distance = self.sliding_lever_arm == LeverArm::HalfDistance;
         let yielding = self.sliding.yielding;
-        let mut rare = false;
         for l in 0..LANES {
-            let filled = l < b.len;
             let r_ij = get(&b.r, l);
             let v_ij = get(&b.v, l);
             let (omega_i, omega_j) = (get(&b.omega_i, l), get(&b.omega_j, l));
@@ -284,37 +231,22 @@ impl ContactLaw {
             b.damping[l] = damping_force;
             b.radius[l] = a;
             // Tangential springs: rotate into the tangent plane, integrate, cap [P Eqs. 3–5].
-            let (slide_old, roll_old) = if COMMON {
-                let (slide_old, rare_slide) = project_common(get(&b.slide, l), &n);
-                let (roll_old, rare_roll) = project_common(get(&b.roll, l), &n);
-                rare |= filled & (rare_slide | rare_roll);
-                (slide_old, roll_old)
-            } else {
-                (project(get(&b.slide, l), &n), project(get(&b.roll, l), &n))
-            };
+            let slide_old = project(get(&b.slide, l), &n);
+            let roll_old = project(get(&b.roll, l), &n);
             let twist_old = b.twist[l];
             let mut slide = slide_old;
             slide += slip_m_s * dt_s;
             let k_slide = self.sliding.stiffness_per_radius_pa * a;
             let mut slide_yielded = false;
             if yielding {
-                let limit = self.sliding.yield_per_area_pa * a * a;
-                if COMMON {
-                    slide_yielded = yields(slide, k_slide, limit);
-                } else {
-                    (slide, slide_yielded) = cap(slide, k_slide, limit);
-                }
+                (slide, slide_yielded) = cap(slide, k_slide, self.sliding.yield_per_area_pa * a * a);
             }
             let slide_load = -slide * k_slide;
             let mut roll = roll_old;
             roll += rolling_m_s * dt_s;
             let mut roll_yielded = false;
             if self.rolling.yielding {
-                if COMMON {
-                    roll_yielded = yields(roll, self.rolling.stiffness_n, self.rolling.yield_torque_n_m);
-                } else {
-                    (roll, roll_yielded) = cap(roll, self.rolling.stiffness_n, self.rolling.yield_torque_n_m);
-                }
+                (roll, roll_yielded) = cap(roll, self.rolling.stiffness_n, self.rolling.yield_torque_n_m);
             }
             let roll_load = -roll * self.rolling.stiffness_n;
             let mut twist = twist_old + twist_rate_rad_s * dt_s;
@@ -323,32 +255,26 @@ impl ContactLaw {
             let limit = self.twisting.yield_per_volume_pa * a3;
             let mut twist_yielded = false;
             if self.twisting.yielding {
+                let capped = (limit / k_twist).copysign(twist);
                 twist_yielded = k_twist * twist.abs() > limit;
-                if !COMMON {
-                    let capped = (limit / k_twist).copysign(twist);
-                    twist = if twist_yielded { capped } else { twist };
-                }
+                twist = if twist_yielded { capped } else { twist };
             }
-            rare |= COMMON & filled & (slide_yielded | roll_yielded | twist_yielded);
             let twist_load = -k_twist * twist;
             if TRACK_ENERGY {
                 let k_slide_of = |a: f64| self.sliding.stiffness_per_radius_pa * a;
                 let k_twist_of = |a: f64| self.twisting.stiffness_per_volume_pa * a * a * a;
                 let k_roll = self.rolling.stiffness_n * self.rolling.inv_reduced_radius_m;
-                let twist_old_v = Vec3::new(twist_old, 0.0, 0.0);
-                let twist_trial = Vec3::new(twist_old + twist_rate_rad_s * dt_s, 0.0, 0.0);
-                // Without a yield (the common case) every dissipation is zero.
-                let ((s_work, s_lost), (_, r_lost), (t_work, t_lost)) = if COMMON {
-                    let s_work = stiffness_work(k_slide_of(a_prev), k_slide_of(a), slide_old, slide_old + slip_m_s * dt_s);
-                    let t_work = stiffness_work(k_twist_of(a_prev), k_twist_of(a), twist_old_v, twist_trial);
-                    ((s_work, 0.0), (0.0, 0.0), (t_work, 0.0))
-                } else {
-                    (
-                        step_energy(k_slide_of(a_prev), k_slide_of(a), slide_old, slide_old + slip_m_s * dt_s, slide, slide_yielded),
-                        step_energy(k_roll, k_roll, roll_old, roll_old + rolling_m_s * dt_s, roll, roll_yielded),
-                        step_energy(k_twist_of(a_prev), k_twist_of(a), twist_old_v, twist_trial, Vec3::new(twist, 0.0, 0.0), twist_yielded),
-                    )
-                };
+                let (s_work, s_lost) =
+                    step_energy(k_slide_of(a_prev), k_slide_of(a), slide_old, slide_old + slip_m_s * dt_s, slide, slide_yielded);
+                let (_, r_lost) = step_energy(k_roll, k_roll, roll_old, roll_old + rolling_m_s * dt_s, roll, roll_yielded);
+                let (t_work, t_lost) = step_energy(
+                    k_twist_of(a_prev),
+                    k_twist_of(a),
+                    Vec3::new(twist_old, 0.0, 0.0),
+                    Vec3::new(twist_old + twist_rate_rad_s * dt_s, 0.0, 0.0),
+                    Vec3::new(twist, 0.0, 0.0),
+                    twist_yielded,
+                );
                 b.energy.stiffness_work_j[l] = s_work + t_work;
                 b.energy.yield_dissipation_j[0][l] = s_lost;
                 b.energy.yield_dissipation_j[1][l] = r_lost;
@@ -368,7 +294,6 @@ impl ContactLaw {
             put(&mut b.torque_i, l, sliding_torque + rolling_torque + twisting_torque);
             put(&mut b.torque_j, l, sliding_torque - rolling_torque - twisting_torque);
         }
-        rare
     }
 }
 
@@ -380,15 +305,9 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     /// Every lane equals the scalar kernel bit for bit, over random steady contacts that
-    /// include yielding springs, zero springs and springs with a normal component (batches that
-    /// need the full variant), and in every other round slow, elastic springs in the tangent
-    /// plane (batches the common-case variant finishes alone) with, in one lane, none or one of
-    /// the rare cases: a tilted spring, a sliding, rolling or twisting yield.
+    /// include yielding springs, zero springs and springs with a normal component.
     #[test]
     fn a_batch_is_the_scalar_kernel_bit_for_bit() {
-        // Quiet rounds by rare case (none, tilt, slide, roll, twist): [finished by the common
-        // variant, sent to the full one].
-        let mut paths = [[0usize; 2]; 5];
         let m = Material::silica();
         let r = m.grain_radius_m;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
@@ -407,38 +326,13 @@ mod tests {
                     let v = unit(&mut rng) * 10f64.powi(rng.random_range(-3..3));
                     let (wi, wj) = (unit(&mut rng) * 1e6, unit(&mut rng) * 1e6);
                     let spring_scale = [0.0, 1e-10, 1e-8][(l + round) % 3];
-                    let mut h = ContactHistory {
+                    let h = ContactHistory {
                         slide_m: unit(&mut rng) * spring_scale,
                         roll_m: if l % 4 == 0 { Vec3::zeros() } else { unit(&mut rng) * spring_scale },
                         twist_rad: (rng.random::<f64>() - 0.5) * 0.05,
                         contact_radius_m: 1e-8,
                         damping_force_n: (rng.random::<f64>() - 0.5) * 1e-7,
                     };
-                    let quiet = round % 2 == 1;
-                    let case = (round / 2) % 5;
-                    if quiet {
-                        // Elastic, in the tangent plane up to a tilt of c ≈ 1e-4 or none ...
-                        let tangent = |rng: &mut rand_chacha::ChaCha8Rng, tilt: f64, size: f64| {
-                            let u = unit(rng);
-                            ((u - dir * u.dot(&dir)).normalize() + dir * tilt) * size
-                        };
-                        h.slide_m = tangent(&mut rng, if l % 2 == 0 { 1e-4 } else { 0.0 }, 1e-16);
-                        h.roll_m = if l % 4 == 0 { Vec3::zeros() } else { tangent(&mut rng, 1e-5, 1e-16) };
-                        h.twist_rad = (rng.random::<f64>() - 0.5) * 1e-12;
-                        // ... except for one lane's rare case.
-                        if l == (round / 2) % LANES {
-                            match case {
-                                1 => h.slide_m = tangent(&mut rng, 0.3, 1e-16),
-                                2 => h.slide_m = tangent(&mut rng, 0.0, 1e-6),
-                                3 => h.roll_m = tangent(&mut rng, 0.0, 1e-6),
-                                4 => h.twist_rad = 0.5,
-                                _ => {}
-                            }
-                        }
-                    }
-                    // ... and slow, so that no other spring reaches its limit within the step.
-                    let slow = if quiet { 1e-4 } else { 1.0 };
-                    let (v, wi, wj) = (v * slow, wi * slow, wj * slow);
                     b.set_lane(l, r_ij, v, wi, wj, &h);
                     let mut hs = h;
                     let mut e = PairEnergy::default();
@@ -446,12 +340,9 @@ mod tests {
                     scalar.push((load, hs, e));
                 }
                 b.len = LANES;
-                if round % 2 == 1 {
-                    paths[(round / 2) % 5][law.batch_lanes::<true, true>(&mut b.clone(), 5e-11) as usize] += 1;
-                }
                 let (mut plain, mut quiet) = (b.clone(), b.clone());
                 law.evaluate_batch::<true>(&mut b, 5e-11);
-                law.batch_two_pass::<true>(&mut plain, 5e-11);
+                law.batch_lanes::<true>(&mut plain, 5e-11);
                 law.evaluate_batch::<false>(&mut quiet, 5e-11);
                 for (l, (load, hs, e)) in scalar.iter().enumerate() {
                     let bits = |v: Vec3| [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
@@ -480,12 +371,6 @@ mod tests {
                     assert_eq!(bits(get(&quiet.torque_j, l)), bits(get(&b.torque_j, l)));
                 }
             }
-        }
-        // Quiet batches without a rare case stay in the common variant; each rare case alone
-        // sends its batch to the full one.
-        assert_eq!(paths[0], [40, 0], "quiet batches: {paths:?}");
-        for case in 1..5 {
-            assert_eq!(paths[case], [0, 40], "rare case {case}: {paths:?}");
         }
     }
 }
