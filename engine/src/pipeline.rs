@@ -48,21 +48,23 @@ pub struct StepSettings {
     /// Velocity-adaptive skins ([`crate::neighbor::skins`]): a grain's half-skin covers this many
     /// steps of flight at its present speed (never less than `skin_m`/2), so a fast projectile
     /// or ejectum no longer forces the whole list to be rebuilt every few steps; 0 (with
-    /// `candidate_reach_steps` 0) is the classic uniform skin. The trajectory is the same bits
-    /// for any value. Default 50: on the bench scene (bench-step, first 1000 steps of N_p = 50 at
-    /// 150 m/s, one thread) reach 0/25/50/100 steps (candidate 0/100/100/100) took 173/55/39/35
-    /// list builds and 44/15/13/13 cell searches, 1.06/1.30/1.29/1.35 × 10⁷ particle-steps/s
-    /// (medians of 3; the three adaptive values agree within the noise).
+    /// `candidate_reach_steps` 0, the default) is the classic uniform skin. On the bench scene
+    /// (bench-step, first 1000 steps of N_p = 50 at 150 m/s, one thread) reach 0/25/50/100 steps
+    /// (candidate 0/100/100/100) took 173/55/39/35 list builds and 44/15/13/13 cell searches,
+    /// 1.06/1.30/1.29/1.35 × 10⁷ particle-steps/s (medians of 3). Not the default: positions are
+    /// wrapped into the box at cell searches, and a wrap changes a coordinate's rounding, so
+    /// moving the searches changes the trajectory at round-off (it stays exact: no contact is
+    /// missed) and would break bit-identity with the results computed so far.
     pub skin_reach_steps: f64,
     /// The further steps of flight a grain's candidate half-skin covers (never less than
-    /// `candidate_skin_m`/2, at most R). Default 100 (200 gave the same cell searches: the
-    /// remaining ones come from grains the impact has just accelerated).
+    /// `candidate_skin_m`/2, at most R); 100 with the reach above (200 gave the same cell
+    /// searches: the remaining ones come from grains the impact has just accelerated).
     pub candidate_reach_steps: f64,
 }
 
 impl Default for StepSettings {
     fn default() -> Self {
-        Self { dt_s: 5e-11, skin_m: 0.1 * 0.76e-6, candidate_skin_m: 0.5 * 0.76e-6, skin_reach_steps: 50.0, candidate_reach_steps: 100.0 }
+        Self { dt_s: 5e-11, skin_m: 0.1 * 0.76e-6, candidate_skin_m: 0.5 * 0.76e-6, skin_reach_steps: 0.0, candidate_reach_steps: 0.0 }
     }
 }
 

@@ -114,37 +114,40 @@ fn small_impact_is_finite_and_conserves_momentum() {
     assert!(v_proj.z > -25.0, "projectile still at {v_proj:?}");
 }
 
-/// Velocity-adaptive skins (engine::neighbor::skins) change which pairs are listed, never a
-/// load: N_p = 10 at 150 m/s into the 25 µm target for 2000 steps ends in the same bits with
-/// them as with the classic uniform skin, with fewer than half the list builds and cell searches.
+/// Velocity-adaptive skins (engine::neighbor::skins) never miss a contact: N_p = 10 at 150 m/s
+/// into the 25 µm target for 2000 steps, every touching pair (brute-force cell search at each
+/// step) is listed, with fewer than half the list builds and cell searches of the classic skin;
+/// the two runs agree to round-off (they differ only in when positions are wrapped).
 #[test]
-fn adaptive_skins_keep_the_trajectory_and_halve_the_rebuilds() {
+fn adaptive_skins_list_every_contact_with_half_the_rebuilds() {
+    use engine::neighbor::PairList;
     let m = Material::silica();
     let t = target25();
     let mut grains = t.grains.clone();
     let shape = cut_projectile(&m, 10, 0.36, 5).unwrap();
     launch(&mut grains, &t.domain, &m, &shape, &ProjectileSpec { grains: 10, speed_m_s: 150.0, shift_m: [0.0, 0.0], seed: 5 }).unwrap();
-    let run = |settings: StepSettings| {
-        let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
-        sim.track_energy();
-        sim.run(2000);
-        sim
-    };
-    let adaptive = run(StepSettings::default());
-    let classic = run(StepSettings { skin_reach_steps: 0.0, candidate_reach_steps: 0.0, ..StepSettings::default() });
-    let bits = |s: &Simulation| -> Vec<u64> {
-        let g = &s.grains;
-        g.pos.iter().chain(&g.vel).chain(&g.omega).chain(&g.force).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
-    };
-    assert!(bits(&adaptive) == bits(&classic), "the trajectories differ");
-    assert_eq!(adaptive.ledger.unwrap().lost_j().to_bits(), classic.ledger.unwrap().lost_j().to_bits());
+    let new = |settings: StepSettings| Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
+    let mut adaptive = new(StepSettings { skin_reach_steps: 50.0, candidate_reach_steps: 100.0, ..StepSettings::default() });
+    let mut classic = new(StepSettings::default());
+    let two_r = 2.0 * m.grain_radius_m;
+    for _ in 0..2000 {
+        adaptive.step();
+        classic.step();
+        let wrapped: Vec<Vec3> = adaptive.grains.pos.iter().map(|p| { let mut q = *p; t.domain.wrap(&mut q); q }).collect();
+        let listed: std::collections::HashSet<(u32, u32)> = adaptive.pairs.pairs.iter().map(|p| (p.i, p.j)).collect();
+        let touching = PairList::within(&wrapped, &t.domain, two_r);
+        assert!(touching.pairs.iter().all(|p| listed.contains(&(p.i, p.j))), "a touching pair is not listed at step {}", adaptive.step);
+    }
+    let worst = adaptive.grains.vel.iter().zip(&classic.grains.vel).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+    assert!(worst < 1e-6, "velocities apart by {worst} m/s");
     let (a, c) = (&adaptive.pairs, &classic.pairs);
     assert!(2 * a.builds < c.builds && 2 * a.searches < c.searches, "builds {} vs {}, searches {} vs {}", a.builds, c.builds, a.searches, c.searches);
 }
 
-/// A run resumes bit for bit from a checkpoint of this format (5, with the per-grain skins) and
-/// from one of the previous format 4 (what the engines before the adaptive skins wrote: the
-/// same payload without its tail of skins), mid-impact, with fast grains in the list.
+/// A run resumes bit for bit from a checkpoint of this format (5, with the per-grain skins: an
+/// adaptive-skin run, fast grains in the list) and from one of the previous format 4 (what the
+/// engines before the adaptive skins wrote for their classic runs: the same payload without the
+/// tail of skins), mid-impact; the skins round-trip exactly, format 4 reads as uniform skins.
 #[test]
 fn checkpoints_of_format_5_and_4_resume_bit_for_bit() {
     use engine::io::checkpoint::{read_checkpoint, write_checkpoint};
@@ -153,45 +156,45 @@ fn checkpoints_of_format_5_and_4_resume_bit_for_bit() {
     let mut grains = t.grains.clone();
     let shape = cut_projectile(&m, 10, 0.36, 6).unwrap();
     launch(&mut grains, &t.domain, &m, &shape, &ProjectileSpec { grains: 10, speed_m_s: 150.0, shift_m: [0.0, 0.0], seed: 6 }).unwrap();
-    let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains, StepSettings::default()).unwrap();
-    sim.track_energy();
-    sim.run(300);
-    assert!(sim.pairs.half_skin_m.iter().any(|&h| h > 0.5 * sim.settings.skin_m), "fast grains carry larger skins");
     let dir = std::env::temp_dir().join(format!("impact-ckpt-formats-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let v5 = dir.join("v5.ckpt");
-    write_checkpoint(&v5, &sim, &ContactOptions::default(), "key").unwrap();
-    // Format 4: drop the skins (two reach settings and two f64 per grain), re-stamp, re-sum.
-    let bytes = std::fs::read(&v5).unwrap();
-    let mut payload = bytes[24..].to_vec();
-    payload.truncate(payload.len() - 16 - 16 * sim.grains.len());
-    let mut old = b"IMPACTCK".to_vec();
-    old.extend_from_slice(&4u32.to_le_bytes());
-    old.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    old.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
-    old.extend_from_slice(&payload);
-    let v4 = dir.join("v4.ckpt");
-    std::fs::write(&v4, &old).unwrap();
-    let skins = (sim.pairs.half_skin_m.clone(), sim.pairs.candidate_half_skin_m.clone());
-    sim.run(700);
     let bits = |s: &Simulation| -> Vec<u64> {
         let g = &s.grains;
         g.pos.iter().chain(&g.vel).chain(&g.omega).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
     };
-    for path in [&v5, &v4] {
-        let (mut resumed, _) = read_checkpoint(path, "key").unwrap();
+    let adaptive = StepSettings { skin_reach_steps: 50.0, candidate_reach_steps: 100.0, ..StepSettings::default() };
+    for (settings, format) in [(adaptive, 5u32), (StepSettings::default(), 4)] {
+        let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
+        sim.track_energy();
+        sim.run(300);
+        let path = dir.join(format!("v{format}.ckpt"));
+        write_checkpoint(&path, &sim, &ContactOptions::default(), "key").unwrap();
+        if format == 4 {
+            // Drop the skins (two reach settings and two f64 per grain), re-stamp, re-sum.
+            let bytes = std::fs::read(&path).unwrap();
+            let mut payload = bytes[24..].to_vec();
+            payload.truncate(payload.len() - 16 - 16 * sim.grains.len());
+            let mut old = b"IMPACTCK".to_vec();
+            old.extend_from_slice(&4u32.to_le_bytes());
+            old.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+            old.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+            old.extend_from_slice(&payload);
+            std::fs::write(&path, &old).unwrap();
+        }
+        let skins = (sim.pairs.half_skin_m.clone(), sim.pairs.candidate_half_skin_m.clone());
+        if format == 5 {
+            assert!(skins.0.iter().any(|&h| h > 0.5 * settings.skin_m), "fast grains carry larger skins");
+        }
+        let (mut resumed, _) = read_checkpoint(&path, "key").unwrap();
+        assert!((&resumed.pairs.half_skin_m, &resumed.pairs.candidate_half_skin_m) == (&skins.0, &skins.1), "format {format}: skins");
+        assert_eq!(resumed.settings, settings);
+        sim.run(700);
         resumed.run(700);
-        assert!(bits(&resumed) == bits(&sim), "{} does not resume bit for bit", path.display());
+        assert!(bits(&resumed) == bits(&sim), "format {format} does not resume bit for bit");
         assert_eq!(resumed.ledger.unwrap().lost_j().to_bits(), sim.ledger.unwrap().lost_j().to_bits());
+        assert_eq!(resumed.pairs.builds, sim.pairs.builds);
     }
-    // The skins round-trip exactly; format 4 reads as the uniform skins of its engines.
-    let (from_v5, _) = read_checkpoint(&v5, "key").unwrap();
-    let (from_v4, _) = read_checkpoint(&v4, "key").unwrap();
     let _ = std::fs::remove_dir_all(&dir);
-    assert!((&from_v5.pairs.half_skin_m, &from_v5.pairs.candidate_half_skin_m) == (&skins.0, &skins.1));
-    let s = sim.settings;
-    assert!(from_v4.pairs.half_skin_m.iter().all(|&h| h == 0.5 * s.skin_m));
-    assert!(from_v4.pairs.candidate_half_skin_m.iter().all(|&h| h == 0.5 * s.candidate_skin_m));
 }
 
 fn impact_bin() -> &'static str {

@@ -18,8 +18,13 @@
 //! for `reach_time_s` of flight (at least the classic s/2), and the candidate half-skin for
 //! `reach_time_s + candidate_reach_time_s` (at least S/2, at most R, so that a fast grain's
 //! search stays within two cells). With both times zero every grain has s/2 and S/2: the classic
-//! two-level list. The trajectory is the same bits either way: a listed pair that does not touch
-//! adds an exact zero (pipeline.rs), so only which pairs are listed changes, never a load.
+//! two-level list (the default). A listed pair that does not touch adds an exact zero
+//! (pipeline.rs), so the loads do not depend on which extra pairs are listed; but positions are
+//! wrapped into the periodic box at cell searches, and a wrapped coordinate rounds differently
+//! from then on, so moving the searches moves the trajectory at round-off (first seen after
+//! 2682 steps of the 30 µm bench scene, when a grain at y = −1.5e-10 m was wrapped in one run and
+//! not yet in the other). Making the trajectory independent of the list — positions kept
+//! unwrapped, images in the pair shifts — is the step that would let these skins be the default.
 
 use crate::contact::Vec3;
 
