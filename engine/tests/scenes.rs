@@ -262,6 +262,29 @@ fn interrupted_run_resumes_bit_identically() {
     assert!(rb["run"]["resumed_from_step"].as_u64().unwrap() > 0);
 }
 
+/// `impact run --adaptive-skins`: a run of its own (another run key, so a classic run's
+/// checkpoints are never resumed into it) with under 60 % of the list builds (5 grains at 40 m/s:
+/// 61 against 118), and the same impact to within round-off growth (kinetic energy within 1e-6,
+/// 3000 steps in).
+#[test]
+fn adaptive_skins_run_from_the_cli() {
+    let base = target_file().parent().unwrap().to_path_buf();
+    let (classic, adaptive) = (base.join("skins-classic"), base.join("skins-adaptive"));
+    let out = Command::new(impact_bin()).args(run_args(&classic)).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new(impact_bin()).args(run_args(&adaptive)).arg("--adaptive-skins").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let read = |d: &Path, f: &str| -> serde_json::Value { serde_json::from_slice(&std::fs::read(d.join(f)).unwrap()).unwrap() };
+    let (c, a) = (read(&classic, "result.json"), read(&adaptive, "result.json"));
+    assert_ne!(read(&classic, "run.json")["run_key"], read(&adaptive, "run.json")["run_key"]);
+    assert_eq!(read(&adaptive, "run.json")["identity"]["adaptive_skins"], true);
+    assert!(read(&classic, "run.json")["identity"].get("adaptive_skins").is_none(), "classic keys unchanged");
+    let (bc, ba) = (c["run"]["neighbor_builds"].as_u64().unwrap(), a["run"]["neighbor_builds"].as_u64().unwrap());
+    assert!(10 * ba < 6 * bc, "builds: adaptive {ba}, classic {bc}");
+    let ke = |r: &serde_json::Value| r["energy"]["kinetic_translational_j"].as_f64().unwrap();
+    assert!((ke(&a) / ke(&c) - 1.0).abs() < 1e-6, "kinetic energy {} vs {}", ke(&a), ke(&c));
+}
+
 /// A corrupted checkpoint is detected (CRC) and refused: with every checkpoint damaged, the
 /// resume fails with exit 2 and a one-line message naming the problem.
 #[test]

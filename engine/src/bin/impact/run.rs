@@ -62,6 +62,11 @@ pub struct RunArgs {
     /// Candidate skin of the cell search (m), ≥ --skin; default max(0.5 R, skin).
     #[arg(long, allow_negative_numbers = true)]
     candidate_skin: Option<f64>,
+    /// Velocity-adaptive skins (engine::neighbor::skins): a grain's skin covers 50 steps of its
+    /// flight (its candidate skin 100 more), so fast grains stop forcing rebuilds of the whole
+    /// list. Exact, but the trajectory differs from the classic skin's at round-off.
+    #[arg(long)]
+    adaptive_skins: bool,
     /// Adhesion preset (eq2 or dmt-reduced).
     #[arg(long, default_value = "eq2")]
     adhesion: String,
@@ -120,6 +125,9 @@ struct RunIdentity<'a> {
     dt_s: f64,
     skin_m: f64,
     candidate_skin_m: f64,
+    /// Absent for the classic skin, so its runs keep their keys.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    adaptive_skins: bool,
     adhesion: AdhesionPreset,
     options: ContactOptions,
     compat_version: u32,
@@ -187,7 +195,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         )
         .into());
     }
-    let settings = StepSettings { dt_s: args.dt, skin_m, candidate_skin_m, ..StepSettings::default() };
+    let (skin_reach_steps, candidate_reach_steps) = if args.adaptive_skins { (50.0, 100.0) } else { (0.0, 0.0) };
+    let settings = StepSettings { dt_s: args.dt, skin_m, candidate_skin_m, skin_reach_steps, candidate_reach_steps };
     settings.validate()?;
     let options: ContactOptions = serde_json::from_str(&args.contact_options)
         .map_err(|e| crate::UsageError(format!("--contact-options: {e}")))?;
@@ -215,6 +224,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         dt_s: args.dt,
         skin_m,
         candidate_skin_m,
+        adaptive_skins: args.adaptive_skins,
         adhesion: material.adhesion,
         options,
         compat_version: engine::COMPAT_VERSION,
