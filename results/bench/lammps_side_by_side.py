@@ -15,6 +15,7 @@ Usage (from the repository root, after `cargo build --release`):
     python3 -m venv /tmp/lmp && /tmp/lmp/bin/pip install "lammps==2025.7.22.4.0" mpich
     LD_LIBRARY_PATH=/tmp/lmp/lib /tmp/lmp/bin/python results/bench/lammps_side_by_side.py \
         [--side 70.7e-6] [--steps 500] [--repeat 3] [--target results/cache/paper-target-seed1.dump]
+        [--adaptive-skins]
 """
 import argparse
 import json
@@ -94,10 +95,10 @@ def run_lammps(data, steps):
     return n * steps / wall, n
 
 
-def run_engine(impact, target, out, steps):
+def run_engine(impact, target, out, steps, extra=()):
     subprocess.run(
         [impact, "run", "--target", target, "--np", "50", "--v", "150", "--steps", str(steps),
-         "--checkpoint-every", "0", "--threads", "1", "--out", out],
+         "--checkpoint-every", "0", "--threads", "1", "--out", out, *extra],
         check=True, stderr=subprocess.DEVNULL,
     )
     with open(os.path.join(out, "result.json")) as f:
@@ -111,16 +112,21 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--impact", default="target/release/impact")
     ap.add_argument("--target", help="reuse this target dump (e.g. results/cache/paper-target-seed1.dump) instead of building one")
+    ap.add_argument("--adaptive-skins", action="store_true",
+                    help="also measure `impact run --adaptive-skins` in each repeat (a second ratio)")
     args = ap.parse_args()
     work = tempfile.mkdtemp(prefix="side-by-side-")
     target = args.target or os.path.join(work, "target.dump")
     if not args.target:
         subprocess.run([args.impact, "target", "--side", repr(args.side), "--seed", "1", "--out", target],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ours, theirs = [], []
+    ours, theirs, adaptive = [], [], []
     for k in range(args.repeat):
         out = os.path.join(work, "run%d" % k)
         ours.append(run_engine(args.impact, target, out, args.steps))
+        if args.adaptive_skins:
+            adaptive.append(run_engine(args.impact, target, out + "-adaptive", args.steps, ["--adaptive-skins"]))
+            print("repeat %d: impact --adaptive-skins %.3e particle-steps/s" % (k, adaptive[-1]), flush=True)
         bounds, rows = read_dump(os.path.join(out, "initial.dump"))
         data = os.path.join(work, "data.lmp")
         write_data(data, bounds, rows)
@@ -129,6 +135,9 @@ def main():
         print("repeat %d: impact %.3e, LAMMPS %.3e particle-steps/s (%d grains)" % (k, ours[-1], rate, n), flush=True)
     o, t = statistics.median(ours), statistics.median(theirs)
     print("median: impact %.3e, LAMMPS %.3e particle-steps/s on one core; ratio impact/LAMMPS %.2f" % (o, t, o / t))
+    if adaptive:
+        a = statistics.median(adaptive)
+        print("median: impact --adaptive-skins %.3e particle-steps/s; ratio impact/LAMMPS %.2f" % (a, a / t))
 
 
 if __name__ == "__main__":
