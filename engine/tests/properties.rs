@@ -346,6 +346,20 @@ fn valid_checkpoint() -> &'static [u8] {
     })
 }
 
+/// Every other format number in the (unsummed) header is refused, the previous format 4
+/// included: a format 5 payload read as 4 leaves its tail of skins unread.
+#[test]
+fn a_checkpoint_with_another_format_number_is_refused() {
+    let original = valid_checkpoint();
+    assert_eq!(u32::from_le_bytes(original[8..12].try_into().unwrap()), engine::io::checkpoint::FORMAT_VERSION);
+    for version in [0u32, 3, 4, 6, 1 << 31] {
+        let mut bytes = original.to_vec();
+        bytes[8..12].copy_from_slice(&version.to_le_bytes());
+        let p = scratch_file(&format!("version-{version}.ckpt"), &bytes);
+        assert!(read_checkpoint(&p, "key").is_err(), "format {version} was accepted");
+    }
+}
+
 /// Mutations of a binary file: flip one bit, overwrite a run of bytes, truncate, append.
 #[derive(Clone, Debug)]
 enum BinEdit {

@@ -93,16 +93,23 @@ fn projectile_is_cut_placed_and_refused_when_impossible() {
     assert_eq!(err.field, "np");
 }
 
+/// The 25 µm target's grains with a projectile of `np` grains launched at `v_m_s` (cut and
+/// placed with `seed`).
+fn target25_hit(np: usize, v_m_s: f64, seed: u64) -> engine::grains::Grains {
+    let m = Material::silica();
+    let t = target25();
+    let mut grains = t.grains.clone();
+    let shape = cut_projectile(&m, np, 0.36, seed).unwrap();
+    launch(&mut grains, &t.domain, &m, &shape, &ProjectileSpec { grains: np, speed_m_s: v_m_s, shift_m: [0.0, 0.0], seed }).unwrap();
+    grains
+}
+
 /// A small impact (N_p = 10 at 50 m/s into the 25 µm target, 1 µs = 20,000 steps) stays finite
 /// and conserves the total momentum to 1e-6 of the projectile's (no external force).
 #[test]
 fn small_impact_is_finite_and_conserves_momentum() {
-    let m = Material::silica();
-    let t = target25();
-    let mut grains = t.grains.clone();
-    let shape = cut_projectile(&m, 10, 0.36, 5).unwrap();
-    launch(&mut grains, &t.domain, &m, &shape, &ProjectileSpec { grains: 10, speed_m_s: 50.0, shift_m: [0.0, 0.0], seed: 5 }).unwrap();
-    let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains, StepSettings::default()).unwrap();
+    let (m, t) = (Material::silica(), target25());
+    let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, target25_hit(10, 50.0, 5), StepSettings::default()).unwrap();
     let p0 = sim.grains.velocity_sum();
     sim.run(20_000);
     engine::scenes::impact::guard(&sim, 0.3).unwrap();
@@ -121,11 +128,8 @@ fn small_impact_is_finite_and_conserves_momentum() {
 #[test]
 fn adaptive_skins_list_every_contact_with_half_the_rebuilds() {
     use engine::neighbor::PairList;
-    let m = Material::silica();
-    let t = target25();
-    let mut grains = t.grains.clone();
-    let shape = cut_projectile(&m, 10, 0.36, 5).unwrap();
-    launch(&mut grains, &t.domain, &m, &shape, &ProjectileSpec { grains: 10, speed_m_s: 150.0, shift_m: [0.0, 0.0], seed: 5 }).unwrap();
+    let (m, t) = (Material::silica(), target25());
+    let grains = target25_hit(10, 150.0, 5);
     let new = |settings: StepSettings| Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
     let mut adaptive = new(StepSettings { skin_reach_steps: 50.0, candidate_reach_steps: 100.0, ..StepSettings::default() });
     let mut classic = new(StepSettings::default());
@@ -151,11 +155,8 @@ fn adaptive_skins_list_every_contact_with_half_the_rebuilds() {
 #[test]
 fn checkpoints_of_format_5_and_4_resume_bit_for_bit() {
     use engine::io::checkpoint::{read_checkpoint, write_checkpoint};
-    let m = Material::silica();
-    let t = target25();
-    let mut grains = t.grains.clone();
-    let shape = cut_projectile(&m, 10, 0.36, 6).unwrap();
-    launch(&mut grains, &t.domain, &m, &shape, &ProjectileSpec { grains: 10, speed_m_s: 150.0, shift_m: [0.0, 0.0], seed: 6 }).unwrap();
+    let (m, t) = (Material::silica(), target25());
+    let grains = target25_hit(10, 150.0, 6);
     let dir = std::env::temp_dir().join(format!("impact-ckpt-formats-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bits = |s: &Simulation| -> Vec<u64> {

@@ -229,6 +229,11 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
                 (half_skin_m[k], candidate_half_skin_m[k]) = (r.f64()?, r.f64()?);
             }
         }
+        // Nothing may be left over: a format 5 file relabelled 4 (one bit of the unsummed header)
+        // would otherwise read without its tail of skins.
+        if r.remaining() != 0 {
+            return None;
+        }
         settings.validate().ok()?;
         let law = crate::contact::ContactLaw::new(&material, &options).ok()?;
         let mut sim = Simulation::assemble(material, law, domain, g, settings);

@@ -510,14 +510,7 @@ mod tests {
                 Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize() * speed
             })
             .collect();
-        let policy = SkinPolicy {
-            contact_distance_m: 1.52e-6,
-            min_half_skin_m: 0.038e-6,
-            min_candidate_half_skin_m: 0.19e-6,
-            max_candidate_half_skin_m: 0.76e-6,
-            reach_time_s: 50.0 * 5e-11,
-            candidate_reach_time_s: 100.0 * 5e-11,
-        };
+        let policy = super::super::skins::test_policy();
         let brute = |pos: &[Vec3], cutoff: &dyn Fn(usize, usize) -> f64| {
             let mut out = Vec::new();
             for i in 0..n {

@@ -79,33 +79,35 @@ impl SkinPolicy {
     }
 }
 
+/// The silica grains' policy with the skins of `impact run --adaptive-skins` at 50 ps (tests).
+#[cfg(test)]
+pub(crate) fn test_policy() -> SkinPolicy {
+    SkinPolicy {
+        contact_distance_m: 1.52e-6,
+        min_half_skin_m: 0.038e-6,
+        min_candidate_half_skin_m: 0.19e-6,
+        max_candidate_half_skin_m: 0.76e-6,
+        reach_time_s: 50.0 * 5e-11,
+        candidate_reach_time_s: 100.0 * 5e-11,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn policy() -> SkinPolicy {
-        SkinPolicy {
-            contact_distance_m: 1.52e-6,
-            min_half_skin_m: 0.038e-6,
-            min_candidate_half_skin_m: 0.19e-6,
-            max_candidate_half_skin_m: 0.76e-6,
-            reach_time_s: 25.0 * 5e-11,
-            candidate_reach_time_s: 100.0 * 5e-11,
-        }
-    }
-
-    /// A grain at rest gets the classic skins; one at 150 m/s what 25 (active) and 125 (candidate)
+    /// A grain at rest gets the classic skins; one at 150 m/s what 50 (active) and 150 (candidate)
     /// steps of flight need, the latter capped.
     #[test]
     fn skins_follow_the_speed_between_their_bounds() {
-        let p = policy();
+        let p = test_policy();
         assert_eq!(p.wanted_half_skin_m(&Vec3::zeros()), 0.038e-6);
         assert_eq!(p.candidate_half_skin_m(&Vec3::zeros(), p.max_candidate_half_skin_m), 0.19e-6);
         let fast = Vec3::new(0.0, 0.0, -150.0);
-        assert!((p.wanted_half_skin_m(&fast) - 150.0 * 25.0 * 5e-11).abs() < 1e-20);
+        assert!((p.wanted_half_skin_m(&fast) - 150.0 * 50.0 * 5e-11).abs() < 1e-20);
         assert_eq!(p.candidate_half_skin_m(&fast, p.max_candidate_half_skin_m), 0.76e-6);
         let moderate = Vec3::new(40.0, 0.0, 0.0);
-        assert!((p.candidate_half_skin_m(&moderate, 1.0) - 40.0 * 125.0 * 5e-11).abs() < 1e-20);
+        assert!((p.candidate_half_skin_m(&moderate, 1.0) - 40.0 * 150.0 * 5e-11).abs() < 1e-20);
         assert_eq!(p.candidate_half_skin_m(&Vec3::new(10.0, 0.0, 0.0), 1.0), 0.19e-6);
         assert!(!SkinPolicy::fixed(1e-6).adaptive() && p.adaptive());
     }
