@@ -1,10 +1,11 @@
 //! Neighbour search: a cell list that feeds a Verlet pair list with a skin (physics.md §4).
 //!
 //! The pair list holds every pair closer than 2R + h_i + h_j when it was built (h: per-grain
-//! half-skins that grow with a grain's speed, [`skins`]), each with its contact history and its
-//! last loads. It is rebuilt when some grain has moved more than its h since the last build, so
-//! no contact can be missed in between. Rebuilds carry every contact history over
-//! (pairs are kept sorted by (i, j), so the carry-over is a linear merge).
+//! half-skins, all skin/2 by default, growing with a grain's speed with the adaptive skins of
+//! [`skins`]), each with its contact history and its last loads. It is rebuilt when some grain
+//! has moved more than its h since the last build, so no contact can be missed in between.
+//! Rebuilds carry every contact history over (pairs are kept sorted by (i, j), so the carry-over
+//! is a linear merge).
 //!
 //! Forces are summed per grain in a fixed order — first the grain's own row (pairs where it is
 //! i), then its j-incidence list — so every bit of the result is independent of the thread count.
