@@ -1,6 +1,6 @@
 //! The step pipeline: one time step as explicit, timed phases (after rapier's `step_inner`).
 //!
-//! Phases, in order: kick + drift → (neighbour rebuild, when a grain moved more than skin/2) →
+//! Phases, in order: kick + drift → (neighbour rebuild, when a grain moved more than its half-skin) →
 //! pair loads row by row (i side summed on the spot) → gather of the j side + kick (→ every few
 //! steps, the sleep check, when grains may sleep: [`crate::sleep`]). [`PhaseTimes`] accumulates
 //! the wall time of each, like the Pair/Neigh/Modify table of a LAMMPS log; [`WorkCounts`] the
@@ -69,6 +69,12 @@ impl Default for StepSettings {
 }
 
 impl StepSettings {
+    /// These settings with the velocity-adaptive skins of `impact run --adaptive-skins`: reach 50
+    /// steps, candidate reach 100 more.
+    pub fn with_adaptive_skins(self) -> Self {
+        Self { skin_reach_steps: 50.0, candidate_reach_steps: 100.0, ..self }
+    }
+
     /// Refuses non-physical settings.
     pub fn validate(&self) -> Result<(), ParamError> {
         crate::material::positive("dt_s", self.dt_s)?;

@@ -131,7 +131,7 @@ fn adaptive_skins_list_every_contact_with_half_the_rebuilds() {
     let (m, t) = (Material::silica(), target25());
     let grains = target25_hit(10, 150.0, 5);
     let new = |settings: StepSettings| Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
-    let mut adaptive = new(StepSettings { skin_reach_steps: 50.0, candidate_reach_steps: 100.0, ..StepSettings::default() });
+    let mut adaptive = new(StepSettings::default().with_adaptive_skins());
     let mut classic = new(StepSettings::default());
     let two_r = 2.0 * m.grain_radius_m;
     for _ in 0..2000 {
@@ -163,7 +163,7 @@ fn checkpoints_of_format_5_and_4_resume_bit_for_bit() {
         let g = &s.grains;
         g.pos.iter().chain(&g.vel).chain(&g.omega).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
     };
-    let adaptive = StepSettings { skin_reach_steps: 50.0, candidate_reach_steps: 100.0, ..StepSettings::default() };
+    let adaptive = StepSettings::default().with_adaptive_skins();
     for (settings, format) in [(adaptive, 5u32), (StepSettings::default(), 4)] {
         let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
         sim.track_energy();

@@ -25,7 +25,7 @@ const MAGIC: &[u8; 8] = b"IMPACTCK";
 pub const FORMAT_VERSION: u32 = 5;
 /// The oldest format still read: 3 lacks the sleep state and the ledger's sleep term (read as
 /// no sleep and zero); 3 and 4 lack the per-grain skins (read as the uniform skins that those
-/// engines used, with the default reach from then on: the trajectory is the same bits).
+/// engines used, and the classic skin from then on: the trajectory is the same bits).
 const OLDEST_READABLE: u32 = 3;
 
 /// Writes a checkpoint of `sim` to `path` atomically.

@@ -318,18 +318,22 @@ impl PairList {
         let two_r = policy.contact_distance_m;
         let mut h = std::mem::take(&mut self.half_skin_m);
         h.clear();
-        h.par_extend(pos.par_iter().zip(&self.candidate_pos).zip(&self.candidate_half_skin_m).enumerate().with_min_len(4096).map(
-            |(k, ((x, x0), &big_h))| {
-                let wanted = if adaptive { policy.wanted_half_skin_m(&vel[k]) } else { policy.min_half_skin_m };
-                wanted.min(big_h - (x - x0).norm())
-            },
-        ));
         let mut active = std::mem::take(&mut self.spare_pairs);
         active.clear();
-        active.extend(self.candidates.iter().filter(|p| {
-            let c = two_r + h[p.i as usize] + h[p.j as usize];
-            Self::separation(pos, p, domain).norm_squared() < c * c
-        }));
+        if adaptive {
+            h.par_extend(pos.par_iter().zip(&self.candidate_pos).zip(&self.candidate_half_skin_m).enumerate().with_min_len(4096).map(
+                |(k, ((x, x0), &big_h))| policy.wanted_half_skin_m(&vel[k]).min(big_h - (x - x0).norm()),
+            ));
+            active.extend(self.candidates.iter().filter(|p| {
+                let c = two_r + h[p.i as usize] + h[p.j as usize];
+                Self::separation(pos, p, domain).norm_squared() < c * c
+            }));
+        } else {
+            // Classic skin: every h is s/2 (what `candidates_hold` leaves), one cutoff 2R + s.
+            h.resize(pos.len(), policy.min_half_skin_m);
+            let c = two_r + 2.0 * policy.min_half_skin_m;
+            active.extend(self.candidates.iter().filter(|p| Self::separation(pos, p, domain).norm_squared() < c * c));
+        }
         self.half_skin_m = h;
         let mut history = std::mem::take(&mut self.spare_history);
         carry_over(&self.pairs, &self.history, &active, &mut history);

@@ -195,8 +195,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         )
         .into());
     }
-    let (skin_reach_steps, candidate_reach_steps) = if args.adaptive_skins { (50.0, 100.0) } else { (0.0, 0.0) };
-    let settings = StepSettings { dt_s: args.dt, skin_m, candidate_skin_m, skin_reach_steps, candidate_reach_steps };
+    let settings = StepSettings { dt_s: args.dt, skin_m, candidate_skin_m, ..StepSettings::default() };
+    let settings = if args.adaptive_skins { settings.with_adaptive_skins() } else { settings };
     settings.validate()?;
     let options: ContactOptions = serde_json::from_str(&args.contact_options)
         .map_err(|e| crate::UsageError(format!("--contact-options: {e}")))?;
