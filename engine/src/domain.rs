@@ -29,6 +29,19 @@ impl Domain {
         p.y = wrap_coordinate(p.y, self.period_y_m);
     }
 
+    /// Wraps x and y into [0, L) exactly as [`Self::wrap`], and returns the image (k_x, k_y) the
+    /// point came from: p_before ≈ p_after + (k_x L_x, k_y L_y, 0). A simulation wraps its
+    /// positions often enough ([`crate::neighbor::wrap`]) that |k| ≤ 1 between wraps; the image
+    /// saturates at ±127 (only the first wrap of a far-flung input may reach it, and there is no
+    /// list yet to follow it then).
+    #[inline]
+    pub fn wrap_image(&self, p: &mut Vec3) -> [i8; 2] {
+        let before = *p;
+        self.wrap(p);
+        let image = |moved: f64, period: f64| (moved / period).round() as i8;
+        [image(before.x - p.x, self.period_x_m), image(before.y - p.y, self.period_y_m)]
+    }
+
     /// Minimum-image separation a − b in x and y.
     #[inline]
     pub fn separation(&self, a: &Vec3, b: &Vec3) -> Vec3 {
@@ -60,6 +73,11 @@ mod tests {
         let s = d.separation(&Vec3::new(0.5, 9.5, 0.0), &Vec3::new(9.5, 0.5, 1.0));
         assert_eq!(s, Vec3::new(1.0, -1.0, -1.0));
         assert!(wrap_coordinate(-1e-18, 10.0) < 10.0);
+        let mut q = Vec3::new(-0.5, 23.0, 7.0);
+        assert_eq!(d.wrap_image(&mut q), [-1, 2]);
+        assert_eq!(q, p);
+        assert_eq!(d.wrap_image(&mut q), [0, 0]);
+        assert_eq!(q, p, "a point inside the box is left exactly as it is");
         assert!(Domain::square(-1.0).is_err());
     }
 }

@@ -17,11 +17,12 @@ use crate::contact::Vec3;
 /// Grains per parallel work unit; small systems run as a single unit (no scheduling overhead).
 pub const MIN_PARALLEL_LEN: usize = 2048;
 
-/// Step 1 and 2 fused: half kick then drift. Returns the largest d_k² − h_k² over the grains,
-/// d_k the displacement from `reference` (the positions at the last neighbour-list build) and
-/// h_k the grain's half-skin: the list is due for a rebuild when it is positive
-/// ([`crate::neighbor::skins`]). With `state` (the sleep state of [`crate::sleep`]), only awake
-/// grains move.
+/// Step 1 and 2 fused: half kick then drift. Returns the largest d_k² − h_k² over the grains for
+/// two criteria: the pair list's (d_k the displacement from `list_reference`, the positions at
+/// the list's last build, and h_k the grain's half-skin: the list is due for a rebuild when it is
+/// positive, [`crate::neighbor::skins`]) and the wrap schedule's (from `schedule_reference`, with
+/// the one half-skin `schedule_half_skin_m`, [`crate::neighbor::wrap`]). With `state` (the sleep
+/// state of [`crate::sleep`]), only awake grains move.
 #[allow(clippy::too_many_arguments)]
 pub fn kick_drift(
     pos: &mut [Vec3],
@@ -29,44 +30,41 @@ pub fn kick_drift(
     omega: &mut [Vec3],
     force: &[Vec3],
     torque: &[Vec3],
-    reference: &[Vec3],
+    list_reference: &[Vec3],
     half_skin_m: &[f64],
+    schedule_reference: &[Vec3],
+    schedule_half_skin_m: f64,
     state: Option<&[u8]>,
     half_dt_over_mass: f64,
     half_dt_over_inertia: f64,
     dt_s: f64,
-) -> f64 {
+) -> (f64, f64) {
     // A shorter list would silently skip grains in the zip below (and their rebuild checks).
-    assert!(reference.len() == pos.len() && half_skin_m.len() == pos.len(), "neighbour list not built for these grains");
+    let n = pos.len();
+    assert!(list_reference.len() == n && half_skin_m.len() == n && schedule_reference.len() == n, "neighbour list not built for these grains");
+    let h2 = schedule_half_skin_m * schedule_half_skin_m;
     let grains = pos
         .par_iter_mut()
         .zip(vel.par_iter_mut())
         .zip(omega.par_iter_mut())
-        .zip(force.par_iter().zip(torque.par_iter()).zip(reference.par_iter().zip(half_skin_m.par_iter())));
+        .zip(force.par_iter().zip(torque.par_iter()))
+        .zip(list_reference.par_iter().zip(half_skin_m.par_iter()).zip(schedule_reference.par_iter()));
+    let none = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let max2 = |a: (f64, f64), b: (f64, f64)| (a.0.max(b.0), a.1.max(b.1));
+    let drift = |x: &mut Vec3, v: &mut Vec3, w: &mut Vec3, f: &Vec3, t: &Vec3, x0: &Vec3, h: f64, s0: &Vec3| {
+        *v += f * half_dt_over_mass;
+        *w += t * half_dt_over_inertia;
+        *x += *v * dt_s;
+        ((*x - x0).norm_squared() - h * h, (*x - s0).norm_squared() - h2)
+    };
     if let Some(state) = state {
         return grains
             .zip(state.par_iter())
             .with_min_len(MIN_PARALLEL_LEN)
-            .map(|((((x, v), w), ((f, t), (x0, h))), &s)| {
-                if s != crate::sleep::AWAKE {
-                    return f64::NEG_INFINITY;
-                }
-                *v += f * half_dt_over_mass;
-                *w += t * half_dt_over_inertia;
-                *x += *v * dt_s;
-                (*x - x0).norm_squared() - h * h
-            })
-            .reduce(|| f64::NEG_INFINITY, f64::max);
+            .map(|(((((x, v), w), (f, t)), ((x0, h), s0)), &s)| if s == crate::sleep::AWAKE { drift(x, v, w, f, t, x0, *h, s0) } else { none })
+            .reduce(|| none, max2);
     }
-    grains
-        .with_min_len(MIN_PARALLEL_LEN)
-        .map(|(((x, v), w), ((f, t), (x0, h)))| {
-            *v += f * half_dt_over_mass;
-            *w += t * half_dt_over_inertia;
-            *x += *v * dt_s;
-            (*x - x0).norm_squared() - h * h
-        })
-        .reduce(|| f64::NEG_INFINITY, f64::max)
+    grains.with_min_len(MIN_PARALLEL_LEN).map(|((((x, v), w), (f, t)), ((x0, h), s0))| drift(x, v, w, f, t, x0, *h, s0)).reduce(|| none, max2)
 }
 
 /// Step 4: the second half kick.

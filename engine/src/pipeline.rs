@@ -1,6 +1,7 @@
 //! The step pipeline: one time step as explicit, timed phases (after rapier's `step_inner`).
 //!
-//! Phases, in order: kick + drift → (neighbour rebuild, when a grain moved more than its half-skin) →
+//! Phases, in order: kick + drift → (wrap into the periodic box, on its own schedule:
+//! [`crate::neighbor::wrap`]) → (neighbour rebuild, when a grain moved more than its half-skin) →
 //! pair loads row by row (i side summed on the spot) → gather of the j side + kick (→ every few
 //! steps, the sleep check, when grains may sleep: [`crate::sleep`]). [`PhaseTimes`] accumulates
 //! the wall time of each, like the Pair/Neigh/Modify table of a LAMMPS log; [`WorkCounts`] the
@@ -21,7 +22,7 @@ use crate::error::ParamError;
 use crate::grains::Grains;
 use crate::integrate::{self, MIN_PARALLEL_LEN};
 use crate::material::Material;
-use crate::neighbor::{JLoad, PairList, SkinPolicy};
+use crate::neighbor::{JLoad, PairList, SkinPolicy, WrapSchedule};
 use crate::sleep::{self, Sleep};
 
 /// Grains per block of the row pass: fixed, so the work split never depends on the thread count
@@ -48,13 +49,13 @@ pub struct StepSettings {
     /// Velocity-adaptive skins ([`crate::neighbor::skins`]): a grain's half-skin covers this many
     /// steps of flight at its present speed (never less than `skin_m`/2), so a fast projectile
     /// or ejectum no longer forces the whole list to be rebuilt every few steps; 0 (with
-    /// `candidate_reach_steps` 0, the default) is the classic uniform skin. On the bench scene
+    /// `candidate_reach_steps` 0) is the classic uniform skin. Default 50. On the bench scene
     /// (bench-step, first 1000 steps of N_p = 50 at 150 m/s, one thread) reach 0/25/50/100 steps
     /// (candidate 0/100/100/100) took 173/55/39/35 list builds and 44/15/13/13 cell searches,
-    /// 1.06/1.30/1.29/1.35 × 10⁷ particle-steps/s (medians of 3). Not the default: positions are
-    /// wrapped into the box at cell searches, and a wrap changes a coordinate's rounding, so
-    /// moving the searches changes the trajectory at round-off (it stays exact: no contact is
-    /// missed) and would break bit-identity with the results computed so far.
+    /// 1.06/1.30/1.29/1.35 × 10⁷ particle-steps/s (medians of 3). The skins change only the cost:
+    /// positions are wrapped on the classic list's schedule ([`crate::neighbor::wrap`]), so the
+    /// trajectory is the classic list's bit for bit. Grains that may sleep keep the classic skin
+    /// ([`Simulation::enable_sleep`]).
     pub skin_reach_steps: f64,
     /// The further steps of flight a grain's candidate half-skin covers (never less than
     /// `candidate_skin_m`/2, at most R); 100 with the reach above (200 gave the same cell
@@ -64,15 +65,15 @@ pub struct StepSettings {
 
 impl Default for StepSettings {
     fn default() -> Self {
-        Self { dt_s: 5e-11, skin_m: 0.1 * 0.76e-6, candidate_skin_m: 0.5 * 0.76e-6, skin_reach_steps: 0.0, candidate_reach_steps: 0.0 }
+        Self { dt_s: 5e-11, skin_m: 0.1 * 0.76e-6, candidate_skin_m: 0.5 * 0.76e-6, skin_reach_steps: 50.0, candidate_reach_steps: 100.0 }
     }
 }
 
 impl StepSettings {
-    /// These settings with the velocity-adaptive skins of `impact run --adaptive-skins`: reach 50
-    /// steps, candidate reach 100 more.
-    pub fn with_adaptive_skins(self) -> Self {
-        Self { skin_reach_steps: 50.0, candidate_reach_steps: 100.0, ..self }
+    /// These settings with the classic uniform skins (`impact run --classic-skins`): the same
+    /// trajectory, at the classic list's cost (for measurements and for sleeping grains).
+    pub fn with_classic_skins(self) -> Self {
+        Self { skin_reach_steps: 0.0, candidate_reach_steps: 0.0, ..self }
     }
 
     /// Refuses non-physical settings.
@@ -140,6 +141,8 @@ pub struct Simulation {
     pub grains: Grains,
     /// Pair list with contact history.
     pub pairs: PairList,
+    /// When positions are wrapped into the box ([`crate::neighbor::wrap`]).
+    pub wrap: WrapSchedule,
     /// Steps taken.
     pub step: u64,
     /// Wall time per phase.
@@ -163,6 +166,8 @@ pub struct Simulation {
     half_dt_over_inertia: f64,
     /// max over grains of d² − h² after the last drift (> 0: the list is due for a rebuild).
     skin_excess_m2: f64,
+    /// The same for the wrap schedule (> 0: the classic list would be rebuilt).
+    schedule_excess_m2: f64,
 }
 
 impl Simulation {
@@ -185,6 +190,7 @@ impl Simulation {
             ));
         }
         let mut sim = Self::assemble(material, law, domain, grains, settings);
+        sim.wrap_positions();
         sim.rebuild_neighbors();
         sim.compute_forces(0.0);
         Ok(sim)
@@ -201,6 +207,7 @@ impl Simulation {
             settings,
             grains,
             pairs: PairList::default(),
+            wrap: WrapSchedule::default(),
             step: 0,
             times: PhaseTimes::default(),
             work: WorkCounts::default(),
@@ -212,6 +219,7 @@ impl Simulation {
             half_dt_over_mass: 0.5 * settings.dt_s / mass,
             half_dt_over_inertia: 0.5 * settings.dt_s / inertia,
             skin_excess_m2: f64::NEG_INFINITY,
+            schedule_excess_m2: f64::NEG_INFINITY,
         }
     }
 
@@ -232,7 +240,7 @@ impl Simulation {
     pub fn step(&mut self) {
         let t0 = Instant::now();
         let g = &mut self.grains;
-        self.skin_excess_m2 = integrate::kick_drift(
+        (self.skin_excess_m2, self.schedule_excess_m2) = integrate::kick_drift(
             &mut g.pos,
             &mut g.vel,
             &mut g.omega,
@@ -240,12 +248,21 @@ impl Simulation {
             &g.torque,
             &self.pairs.reference_pos,
             &self.pairs.half_skin_m,
+            &self.wrap.build_pos,
+            0.5 * self.settings.skin_m,
             self.sleep.as_ref().map(|s| &s.state[..]),
             self.half_dt_over_mass,
             self.half_dt_over_inertia,
             self.settings.dt_s,
         );
         self.times.integrate += t0.elapsed();
+        if self.schedule_excess_m2 > 0.0 {
+            let t1 = Instant::now();
+            if self.wrap.wrap_due(&self.grains.pos, 0.5 * self.settings.skin_m, 0.5 * self.settings.candidate_skin_m) {
+                self.wrap_positions();
+            }
+            self.times.neighbor += t1.elapsed();
+        }
         if self.skin_excess_m2 > 0.0 {
             self.rebuild_neighbors();
         }
@@ -261,9 +278,16 @@ impl Simulation {
     }
 
     /// Lets grains sleep from now on (issue 7, [`crate::sleep`]): all start awake; still ones
-    /// fall asleep at the following checks.
+    /// fall asleep at the following checks. Call it before the first step. The list is kept with
+    /// the classic skin from now on (searched anew if it was not): the halo is made of *listed*
+    /// neighbours, so the adaptive skins' extra pairs would change which grains wake.
     pub fn enable_sleep(&mut self, settings: sleep::SleepSettings) -> Result<(), ParamError> {
         self.sleep = Some(Sleep::new(settings, &self.material, &self.grains.pos)?);
+        if self.skin_policy().adaptive() {
+            self.settings = self.settings.with_classic_skins();
+            let policy = self.skin_policy();
+            self.pairs.rebuild(&self.grains.pos, &self.grains.vel, &self.domain, &policy);
+        }
         Ok(())
     }
 
@@ -283,19 +307,22 @@ impl Simulation {
         }
     }
 
+    /// Wraps the positions into the box ([`crate::neighbor::wrap`]); the pair list follows the
+    /// grains that moved by a period.
+    fn wrap_positions(&mut self) {
+        let images = self.wrap.wrap(&mut self.grains.pos, &self.domain);
+        self.pairs.shift_images(images, &self.domain);
+    }
+
     /// Rebuilds the active pair list (history carried over): by re-filtering the candidates
-    /// while they still cover every grain ([`PairList::candidates_hold`]), otherwise by wrapping
-    /// the positions into the box and searching the cells again. Positions are wrapped only at
-    /// cell searches, because the candidates' periodic shifts refer to the positions of that
-    /// search.
+    /// while they still cover every grain ([`PairList::candidates_hold`]), otherwise by
+    /// searching the cells again. Positions are not wrapped here ([`Self::wrap_positions`]).
     pub fn rebuild_neighbors(&mut self) {
         let t0 = Instant::now();
         let policy = self.skin_policy();
         if self.pairs.candidates_hold(&self.grains.pos, &policy) {
             self.pairs.refilter(&self.grains.pos, &self.grains.vel, &self.domain, &policy);
         } else {
-            let domain = self.domain;
-            self.grains.pos.par_iter_mut().with_min_len(MIN_PARALLEL_LEN).for_each(|p| domain.wrap(p));
             self.pairs.rebuild(&self.grains.pos, &self.grains.vel, &self.domain, &policy);
         }
         if let Some(sl) = self.sleep.as_mut() {
@@ -546,7 +573,7 @@ impl Simulation {
             + g.kind.capacity()
             + (g.pos.capacity() + g.vel.capacity() + g.omega.capacity() + g.force.capacity() + g.torque.capacity()) * size_of::<Vec3>();
         let sleep = self.sleep.as_ref().map_or(0, |s| s.state.capacity() + s.quiet.capacity() * 2 + s.check_pos.capacity() * size_of::<Vec3>());
-        grains + self.pairs.heap_bytes() + sleep + (self.external_force.capacity() + self.external_torque.capacity()) * size_of::<Vec3>()
+        grains + self.pairs.heap_bytes() + self.wrap.heap_bytes() + sleep + (self.external_force.capacity() + self.external_torque.capacity()) * size_of::<Vec3>()
     }
 
     /// Simulated time since step 0 (s).

@@ -121,39 +121,68 @@ fn small_impact_is_finite_and_conserves_momentum() {
     assert!(v_proj.z > -25.0, "projectile still at {v_proj:?}");
 }
 
-/// Velocity-adaptive skins (engine::neighbor::skins) never miss a contact: N_p = 10 at 150 m/s
-/// into the 25 µm target for 2000 steps, every touching pair (brute-force cell search at each
-/// step) is listed, with fewer than half the list builds and cell searches of the classic skin;
-/// the two runs agree to round-off (they differ only in when positions are wrapped).
+/// Velocity-adaptive skins (engine::neighbor::skins, the default) never miss a contact and
+/// give the classic skin's trajectory bit for bit: N_p = 10 at 150 m/s into the 25 µm target for
+/// 6000 steps, every touching pair (brute-force cell search at each of the first 2000 steps) is
+/// listed, with fewer than half the list builds and two thirds of the cell searches of the
+/// classic skin (141 against 341 and 44 against 85), and
+/// positions, velocities, spins and the energy ledger end with the same bits. Positions are
+/// wrapped on the classic list's schedule (engine::neighbor::wrap); the run must include wraps
+/// that move a grain by a period between two cell searches of the adaptive list (the pair shifts
+/// follow the wrap) and cell searches of grains outside the box.
 #[test]
-fn adaptive_skins_list_every_contact_with_half_the_rebuilds() {
+fn adaptive_and_classic_skins_give_the_same_bits() {
     use engine::neighbor::PairList;
     let (m, t) = (Material::silica(), target25());
     let grains = target25_hit(10, 150.0, 5);
-    let new = |settings: StepSettings| Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
-    let mut adaptive = new(StepSettings::default().with_adaptive_skins());
-    let mut classic = new(StepSettings::default());
+    let new = |settings: StepSettings| {
+        let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
+        sim.track_energy();
+        sim
+    };
+    let mut adaptive = new(StepSettings::default());
+    let mut classic = new(StepSettings::default().with_classic_skins());
+    assert!(adaptive.skin_policy().adaptive() && !classic.skin_policy().adaptive());
     let two_r = 2.0 * m.grain_radius_m;
-    for _ in 0..2000 {
+    let outside = |s: &Simulation| s.grains.pos.iter().any(|p| p.x < 0.0 || p.y < 0.0 || p.x >= t.domain.period_x_m || p.y >= t.domain.period_y_m);
+    let (mut wraps_between_searches, mut searches_outside) = (0, 0);
+    for step in 0..6000 {
+        let (wraps, searches) = (adaptive.wrap.wraps, adaptive.pairs.searches);
+        let before = adaptive.grains.pos.clone();
+        let was_outside = outside(&adaptive);
         adaptive.step();
         classic.step();
-        let wrapped: Vec<Vec3> = adaptive.grains.pos.iter().map(|p| { let mut q = *p; t.domain.wrap(&mut q); q }).collect();
-        let listed: std::collections::HashSet<(u32, u32)> = adaptive.pairs.pairs.iter().map(|p| (p.i, p.j)).collect();
-        let touching = PairList::within(&wrapped, &t.domain, two_r);
-        assert!(touching.pairs.iter().all(|p| listed.contains(&(p.i, p.j))), "a touching pair is not listed at step {}", adaptive.step);
+        let jumped = adaptive.grains.pos.iter().zip(&before).any(|(a, b)| (a.x - b.x).abs() > 0.5 * t.domain.period_x_m || (a.y - b.y).abs() > 0.5 * t.domain.period_y_m);
+        if adaptive.wrap.wraps > wraps && jumped && adaptive.pairs.searches == searches {
+            wraps_between_searches += 1;
+        }
+        if adaptive.pairs.searches > searches && adaptive.wrap.wraps == wraps && was_outside && outside(&adaptive) {
+            searches_outside += 1;
+        }
+        if step < 2000 {
+            let listed: std::collections::HashSet<(u32, u32)> = adaptive.pairs.pairs.iter().map(|p| (p.i, p.j)).collect();
+            let touching = PairList::within(&adaptive.grains.pos, &t.domain, two_r);
+            assert!(touching.pairs.iter().all(|p| listed.contains(&(p.i, p.j))), "a touching pair is not listed at step {}", adaptive.step);
+        }
     }
-    let worst = adaptive.grains.vel.iter().zip(&classic.grains.vel).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
-    assert!(worst < 1e-6, "velocities apart by {worst} m/s");
+    assert!(wraps_between_searches > 0 && searches_outside > 0, "wraps between searches {wraps_between_searches}, searches outside the box {searches_outside}");
+    let bits = |s: &Simulation| -> Vec<u64> {
+        let g = &s.grains;
+        g.pos.iter().chain(&g.vel).chain(&g.omega).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
+    };
+    assert!(bits(&adaptive) == bits(&classic), "the skins changed the trajectory");
+    assert_eq!(adaptive.ledger.unwrap().lost_j().to_bits(), classic.ledger.unwrap().lost_j().to_bits());
     let (a, c) = (&adaptive.pairs, &classic.pairs);
-    assert!(2 * a.builds < c.builds && 2 * a.searches < c.searches, "builds {} vs {}, searches {} vs {}", a.builds, c.builds, a.searches, c.searches);
+    assert!(2 * a.builds < c.builds && 3 * a.searches < 2 * c.searches, "builds {} vs {}, searches {} vs {}", a.builds, c.builds, a.searches, c.searches);
+    assert_eq!(adaptive.wrap, classic.wrap, "one wrap schedule");
 }
 
-/// A run resumes bit for bit from a checkpoint of this format (5, with the per-grain skins: an
-/// adaptive-skin run, fast grains in the list) and from one of the previous format 4 (what the
-/// engines before the adaptive skins wrote for their classic runs: the same payload without the
-/// tail of skins), mid-impact; the skins round-trip exactly, format 4 reads as uniform skins.
+/// A run resumes bit for bit from a checkpoint of this format (6: the wrap schedule and the
+/// per-grain skins of an adaptive-skin run, fast grains in the list) and from ones of the previous
+/// formats that classic-skin engines wrote (5 without the schedule, 4 also without the skins),
+/// mid-impact; the skins round-trip exactly, format 4 reads as uniform skins.
 #[test]
-fn checkpoints_of_format_5_and_4_resume_bit_for_bit() {
+fn checkpoints_of_format_6_5_and_4_resume_bit_for_bit() {
     use engine::io::checkpoint::{read_checkpoint, write_checkpoint};
     let (m, t) = (Material::silica(), target25());
     let grains = target25_hit(10, 150.0, 6);
@@ -163,37 +192,42 @@ fn checkpoints_of_format_5_and_4_resume_bit_for_bit() {
         let g = &s.grains;
         g.pos.iter().chain(&g.vel).chain(&g.omega).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
     };
-    let adaptive = StepSettings::default().with_adaptive_skins();
-    for (settings, format) in [(adaptive, 5u32), (StepSettings::default(), 4)] {
+    let classic = StepSettings::default().with_classic_skins();
+    for (settings, format) in [(StepSettings::default(), 6u32), (classic, 5), (classic, 4)] {
         let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
         sim.track_energy();
         sim.run(300);
         let path = dir.join(format!("v{format}.ckpt"));
         write_checkpoint(&path, &sim, &ContactOptions::default(), "key").unwrap();
-        if format == 4 {
-            // Drop the skins (two reach settings and two f64 per grain), re-stamp, re-sum.
+        let n = sim.grains.len();
+        if format < 6 {
+            // Drop the schedule (a count and two positions per grain) and for format 4 the skins
+            // (two reach settings and two f64 per grain), re-stamp, re-sum.
             let bytes = std::fs::read(&path).unwrap();
             let mut payload = bytes[24..].to_vec();
-            payload.truncate(payload.len() - 16 - 16 * sim.grains.len());
+            let tail = 8 + 48 * n + if format == 4 { 16 + 16 * n } else { 0 };
+            payload.truncate(payload.len() - tail);
             let mut old = b"IMPACTCK".to_vec();
-            old.extend_from_slice(&4u32.to_le_bytes());
+            old.extend_from_slice(&format.to_le_bytes());
             old.extend_from_slice(&(payload.len() as u64).to_le_bytes());
             old.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
             old.extend_from_slice(&payload);
             std::fs::write(&path, &old).unwrap();
         }
         let skins = (sim.pairs.half_skin_m.clone(), sim.pairs.candidate_half_skin_m.clone());
-        if format == 5 {
+        if format == 6 {
             assert!(skins.0.iter().any(|&h| h > 0.5 * settings.skin_m), "fast grains carry larger skins");
         }
         let (mut resumed, _) = read_checkpoint(&path, "key").unwrap();
         assert!((&resumed.pairs.half_skin_m, &resumed.pairs.candidate_half_skin_m) == (&skins.0, &skins.1), "format {format}: skins");
         assert_eq!(resumed.settings, settings);
-        sim.run(700);
-        resumed.run(700);
+        assert_eq!(resumed.wrap.build_pos, sim.wrap.build_pos, "format {format}: schedule");
+        sim.run(2700);
+        resumed.run(2700);
         assert!(bits(&resumed) == bits(&sim), "format {format} does not resume bit for bit");
         assert_eq!(resumed.ledger.unwrap().lost_j().to_bits(), sim.ledger.unwrap().lost_j().to_bits());
         assert_eq!(resumed.pairs.builds, sim.pairs.builds);
+        assert_eq!(resumed.wrap, sim.wrap);
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -263,27 +297,29 @@ fn interrupted_run_resumes_bit_identically() {
     assert!(rb["run"]["resumed_from_step"].as_u64().unwrap() > 0);
 }
 
-/// `impact run --adaptive-skins`: a run of its own (another run key, so a classic run's
-/// checkpoints are never resumed into it) with under 60 % of the list builds (5 grains at 40 m/s:
-/// 61 against 118), and the same impact to within round-off growth (kinetic energy within 1e-6,
-/// 3000 steps in).
+/// `impact run --classic-skins` (and the old `--adaptive-skins`, now the default) is the same run:
+/// the same run key and a byte-identical final.dump and result (5 grains at 40 m/s, 3000 steps),
+/// the default with under 60 % of the classic list builds.
 #[test]
-fn adaptive_skins_run_from_the_cli() {
+fn the_skins_change_the_cost_not_the_run() {
     let base = target_file().parent().unwrap().to_path_buf();
-    let (classic, adaptive) = (base.join("skins-classic"), base.join("skins-adaptive"));
-    let out = Command::new(impact_bin()).args(run_args(&classic)).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let out = Command::new(impact_bin()).args(run_args(&adaptive)).arg("--adaptive-skins").output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let read = |d: &Path, f: &str| -> serde_json::Value { serde_json::from_slice(&std::fs::read(d.join(f)).unwrap()).unwrap() };
-    let (c, a) = (read(&classic, "result.json"), read(&adaptive, "result.json"));
-    assert_ne!(read(&classic, "run.json")["run_key"], read(&adaptive, "run.json")["run_key"]);
-    assert_eq!(read(&adaptive, "run.json")["identity"]["adaptive_skins"], true);
-    assert!(read(&classic, "run.json")["identity"].get("adaptive_skins").is_none(), "classic keys unchanged");
-    let (bc, ba) = (c["run"]["neighbor_builds"].as_u64().unwrap(), a["run"]["neighbor_builds"].as_u64().unwrap());
-    assert!(10 * ba < 6 * bc, "builds: adaptive {ba}, classic {bc}");
-    let ke = |r: &serde_json::Value| r["energy"]["kinetic_translational_j"].as_f64().unwrap();
-    assert!((ke(&a) / ke(&c) - 1.0).abs() < 1e-6, "kinetic energy {} vs {}", ke(&a), ke(&c));
+    let runs: Vec<PathBuf> = ["skins-default", "skins-classic", "skins-adaptive"].iter().map(|d| base.join(d)).collect();
+    for (dir, flag) in runs.iter().zip([None, Some("--classic-skins"), Some("--adaptive-skins")]) {
+        let out = Command::new(impact_bin()).args(run_args(dir)).args(flag).output().unwrap();
+        assert!(out.status.success(), "{flag:?}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let (d, c) = (&runs[0], &runs[1]);
+    for other in &runs[1..] {
+        assert_eq!(read(d, "run.json")["run_key"], read(other, "run.json")["run_key"]);
+        assert!(std::fs::read(d.join("final.dump")).unwrap() == std::fs::read(other.join("final.dump")).unwrap(), "{}: final.dump", other.display());
+        let (a, b) = (read(d, "result.json"), read(other, "result.json"));
+        for key in ["crater", "ejecta", "energy"] {
+            assert_eq!(a[key], b[key], "{key}");
+        }
+    }
+    let builds = |dir: &Path| read(dir, "result.json")["run"]["neighbor_builds"].as_u64().unwrap();
+    assert!(10 * builds(d) < 6 * builds(c), "builds: adaptive {}, classic {}", builds(d), builds(c));
 }
 
 /// A corrupted checkpoint is detected (CRC) and refused: with every checkpoint damaged, the

@@ -41,6 +41,9 @@ MODES = {
     "perturbed": ["--shift-x", "1e-12"],
     "fast": ["--fast"],
     "fast-dt100": ["--fast", "--dt", "1e-10"],
+    # Checks every 0.5 us with a looser kinetic test: the 10-minute setting of issue 7, read off
+    # the stop-time/error curve of results/bench/stop_time_error.py (see the README).
+    "fast-quick": ["--fast", "--early-stop-options", '{"check_every_s": 5e-7, "bed_kinetic_fraction": 3.5e-3}'],
     "sleep-fast": ["--fast", "--sleep"],
 }
 

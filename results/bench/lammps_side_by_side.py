@@ -15,7 +15,7 @@ Usage (from the repository root, after `cargo build --release`):
     python3 -m venv /tmp/lmp && /tmp/lmp/bin/pip install "lammps==2025.7.22.4.0" mpich
     LD_LIBRARY_PATH=/tmp/lmp/lib /tmp/lmp/bin/python results/bench/lammps_side_by_side.py \
         [--side 70.7e-6] [--steps 500] [--repeat 3] [--target results/cache/paper-target-seed1.dump]
-        [--adaptive-skins]
+        [--classic-skins]
 """
 import argparse
 import json
@@ -112,21 +112,22 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--impact", default="target/release/impact")
     ap.add_argument("--target", help="reuse this target dump (e.g. results/cache/paper-target-seed1.dump) instead of building one")
-    ap.add_argument("--adaptive-skins", action="store_true",
-                    help="also measure `impact run --adaptive-skins` in each repeat (a second ratio)")
+    ap.add_argument("--classic-skins", action="store_true",
+                    help="also measure `impact run --classic-skins` in each repeat (the same trajectory with "
+                         "the classic uniform skin; a second ratio)")
     args = ap.parse_args()
     work = tempfile.mkdtemp(prefix="side-by-side-")
     target = args.target or os.path.join(work, "target.dump")
     if not args.target:
         subprocess.run([args.impact, "target", "--side", repr(args.side), "--seed", "1", "--out", target],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ours, theirs, adaptive = [], [], []
+    ours, theirs, classic = [], [], []
     for k in range(args.repeat):
         out = os.path.join(work, "run%d" % k)
         ours.append(run_engine(args.impact, target, out, args.steps))
-        if args.adaptive_skins:
-            adaptive.append(run_engine(args.impact, target, out + "-adaptive", args.steps, ["--adaptive-skins"]))
-            print("repeat %d: impact --adaptive-skins %.3e particle-steps/s" % (k, adaptive[-1]), flush=True)
+        if args.classic_skins:
+            classic.append(run_engine(args.impact, target, out + "-classic", args.steps, ["--classic-skins"]))
+            print("repeat %d: impact --classic-skins %.3e particle-steps/s" % (k, classic[-1]), flush=True)
         bounds, rows = read_dump(os.path.join(out, "initial.dump"))
         data = os.path.join(work, "data.lmp")
         write_data(data, bounds, rows)
@@ -135,9 +136,9 @@ def main():
         print("repeat %d: impact %.3e, LAMMPS %.3e particle-steps/s (%d grains)" % (k, ours[-1], rate, n), flush=True)
     o, t = statistics.median(ours), statistics.median(theirs)
     print("median: impact %.3e, LAMMPS %.3e particle-steps/s on one core; ratio impact/LAMMPS %.2f" % (o, t, o / t))
-    if adaptive:
-        a = statistics.median(adaptive)
-        print("median: impact --adaptive-skins %.3e particle-steps/s; ratio impact/LAMMPS %.2f" % (a, a / t))
+    if classic:
+        c = statistics.median(classic)
+        print("median: impact --classic-skins %.3e particle-steps/s; ratio impact/LAMMPS %.2f" % (c, c / t))
 
 
 if __name__ == "__main__":

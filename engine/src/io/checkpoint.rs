@@ -17,15 +17,17 @@ use crate::domain::Domain;
 use crate::error::EngineError;
 use crate::grains::Grains;
 use crate::material::{AdhesionPreset, Material};
-use crate::neighbor::{Pair, SavedList};
+use crate::neighbor::{Pair, SavedList, WrapSchedule};
 use crate::pipeline::{EnergyLedger, Simulation, StepSettings};
 
 const MAGIC: &[u8; 8] = b"IMPACTCK";
 /// Bump when the payload layout changes.
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 /// The oldest format still read: 3 lacks the sleep state and the ledger's sleep term (read as
 /// no sleep and zero); 3 and 4 lack the per-grain skins (read as the uniform skins that those
-/// engines used, and the classic skin from then on: the trajectory is the same bits).
+/// engines used, and the classic skin from then on: the trajectory is the same bits); 3 to 5
+/// lack the wrap schedule (read as the pair list's reference positions, which is what it is for
+/// a classic list: the engines that wrote them wrapped at that list's cell searches).
 const OLDEST_READABLE: u32 = 3;
 
 /// Writes a checkpoint of `sim` to `path` atomically.
@@ -98,6 +100,12 @@ pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions,
     for (&h, &big_h) in sim.pairs.half_skin_m.iter().zip(&sim.pairs.candidate_half_skin_m) {
         w.f64(h);
         w.f64(big_h);
+    }
+    // Format 6: the wrap schedule.
+    w.u64(sim.wrap.wraps);
+    for (b, x) in sim.wrap.build_pos.iter().zip(&sim.wrap.wrap_pos) {
+        w.vec3(b);
+        w.vec3(x);
     }
     let payload = w.0;
     let mut file = Vec::with_capacity(payload.len() + 24);
@@ -222,13 +230,26 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         let (mut half_skin_m, mut candidate_half_skin_m) = (vec![0.5 * settings.skin_m; n], vec![0.5 * settings.candidate_skin_m; n]);
         if version >= 5 {
             (settings.skin_reach_steps, settings.candidate_reach_steps) = (r.f64()?, r.f64()?);
-            if r.remaining() != 16 * n {
+            if r.remaining() != if version >= 6 { 16 * n + 8 + 48 * n } else { 16 * n } {
                 return None;
             }
             for k in 0..n {
                 (half_skin_m[k], candidate_half_skin_m[k]) = (r.f64()?, r.f64()?);
             }
+        } else {
+            settings = settings.with_classic_skins();
         }
+        let wrap = if version >= 6 {
+            let wraps = r.u64()?;
+            let (mut build_pos, mut wrap_pos) = (Vec::with_capacity(n), Vec::with_capacity(n));
+            for _ in 0..n {
+                build_pos.push(r.vec3()?);
+                wrap_pos.push(r.vec3()?);
+            }
+            WrapSchedule::restore(build_pos, wrap_pos, wraps)
+        } else {
+            WrapSchedule::restore(reference.clone(), candidate_pos.clone(), searches)
+        };
         // Nothing may be left over: a format 5 file relabelled 4 (one bit of the unsummed header)
         // would otherwise read without its tail of skins.
         if r.remaining() != 0 {
@@ -242,6 +263,7 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         sim.sleep = sleep;
         let saved = SavedList { candidates, candidate_pos, candidate_half_skin_m, searches, pairs, history, reference_pos: reference, half_skin_m, builds };
         sim.pairs.restore(saved);
+        sim.wrap = wrap;
         Some((sim, options, key))
     };
     let (sim, options, key) = decode(&mut r).ok_or_else(|| bad("malformed payload".into()))?;

@@ -26,7 +26,8 @@ pub struct CellGrid {
 }
 
 impl CellGrid {
-    /// Bins `pos` (already wrapped into the box in x and y) with cells of side ≥ `min_side_m`.
+    /// Bins `pos` with cells of side ≥ `min_side_m`, each grain by its position wrapped into the
+    /// box in x and y (positions may lie outside it: [`super::wrap`]).
     pub fn build(&mut self, pos: &[Vec3], domain: &Domain, min_side_m: f64) {
         let nx = ((domain.period_x_m / min_side_m).floor() as usize).max(1);
         let ny = ((domain.period_y_m / min_side_m).floor() as usize).max(1);
@@ -49,7 +50,11 @@ impl CellGrid {
 
         let mut cell_of = std::mem::take(&mut self.cell_of);
         cell_of.clear();
-        cell_of.extend(pos.iter().map(|p| self.cell_index(p) as u32));
+        cell_of.extend(pos.iter().map(|p| {
+            let mut w = *p;
+            domain.wrap(&mut w);
+            self.cell_index(&w) as u32
+        }));
         self.cell_of = cell_of;
         self.start.clear();
         self.start.resize(n_cells + 1, 0);

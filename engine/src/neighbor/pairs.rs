@@ -57,6 +57,8 @@ pub struct PairList {
     /// Candidate half-skin H_i of each grain, chosen at the last cell search.
     pub candidate_half_skin_m: Vec<f64>,
     cells: CellGrid,
+    // The image of each grain's position at the last cell search (reused).
+    images: Vec<[i8; 2]>,
     // Buffers of the previous build, reused so that rebuilds do not page in fresh memory.
     spare_pairs: Vec<Pair>,
     spare_history: Vec<ContactHistory>,
@@ -126,7 +128,31 @@ impl PairList {
         list
     }
 
-    /// Cell search: rebuilds the candidate list for `pos` (x, y already wrapped into the box),
+    /// Follows a wrap of the positions ([`super::wrap`]): grain g moved by −(k_x L_x, k_y L_y, 0)
+    /// for its image k = `images[g]`, so its reference positions move with it and every pair's
+    /// shift gains k_i − k_j (r_ij = x_i − x_j + shift·L stays the same vector).
+    pub fn shift_images(&mut self, images: &[[i8; 2]], domain: &Domain) {
+        if images.iter().all(|k| *k == [0, 0]) {
+            return;
+        }
+        let offset = |k: [i8; 2]| Vec3::new(k[0] as f64 * domain.period_x_m, k[1] as f64 * domain.period_y_m, 0.0);
+        for refs in [&mut self.reference_pos, &mut self.candidate_pos] {
+            if refs.len() == images.len() {
+                for (x0, &k) in refs.iter_mut().zip(images) {
+                    if k != [0, 0] {
+                        *x0 -= offset(k);
+                    }
+                }
+            }
+        }
+        for p in self.pairs.iter_mut().chain(self.candidates.iter_mut()) {
+            let (ki, kj) = (images[p.i as usize], images[p.j as usize]);
+            p.shift = [p.shift[0] + ki[0] - kj[0], p.shift[1] + ki[1] - kj[1]];
+        }
+    }
+
+    /// Cell search: rebuilds the candidate list for `pos` (x, y anywhere: the cells bin copies
+    /// wrapped into the box, and the shifts are those of the unwrapped positions),
     /// with each grain's candidate half-skin H_i chosen from its velocity in `vel` by `policy`
     /// (`vel` is not read when the policy is not adaptive), then filters the active list from
     /// it ([`Self::refilter`]). Grain indices must not have changed since the last build. The box
@@ -143,6 +169,14 @@ impl PairList {
     pub fn rebuild(&mut self, pos: &[Vec3], vel: &[Vec3], domain: &Domain, policy: &SkinPolicy) {
         let two_r = policy.contact_distance_m;
         let base_cutoff = two_r + 2.0 * policy.min_candidate_half_skin_m;
+        let wrapped = |p: &Vec3| {
+            let mut w = *p;
+            domain.wrap(&mut w);
+            w
+        };
+        self.images.clear();
+        self.images.par_extend(pos.par_iter().with_min_len(4096).map(|p| domain.wrap_image(&mut p.clone())));
+        let outside = self.images.iter().any(|k| *k != [0, 0]);
         self.cells.build(pos, domain, base_cutoff);
         let cells = &self.cells;
         let [nx, ny, nz] = cells.dims;
@@ -166,8 +200,9 @@ impl PairList {
         let fast = &fast[..];
 
         let cutoff_sq = base_cutoff * base_cutoff;
-        // Positions in cell order, so that the candidate loops read memory sequentially.
-        let cell_pos: Vec<Vec3> = cells.grains.iter().map(|&g| pos[g as usize]).collect();
+        // Positions in cell order, so that the candidate loops read memory sequentially, wrapped
+        // into the box (the shifts found between them are corrected by the images below).
+        let cell_pos: Vec<Vec3> = cells.grains.iter().map(|&g| wrapped(&pos[g as usize])).collect();
         let cell_pos = &cell_pos[..];
         let grain_of = &cells.grains[..];
         let start = &cells.start;
@@ -282,9 +317,17 @@ impl PairList {
             row_start[g + 1] += row_start[g];
         }
         let mut fill = row_start.clone();
+        let images = &self.images[..];
         for p in found.iter().flatten() {
-            sorted[fill[p.i as usize] as usize] = *p;
-            fill[p.i as usize] += 1;
+            let mut q = *p;
+            if outside {
+                // Found between wrapped copies w = x − k·L: r_ij = w_i − w_j + s·L
+                // = x_i − x_j + (s − k_i + k_j)·L.
+                let (ki, kj) = (images[q.i as usize], images[q.j as usize]);
+                q.shift = [q.shift[0] - ki[0] + kj[0], q.shift[1] - ki[1] + kj[1]];
+            }
+            sorted[fill[q.i as usize] as usize] = q;
+            fill[q.i as usize] += 1;
         }
         for g in 0..n {
             sorted[row_start[g] as usize..row_start[g + 1] as usize].sort_unstable_by_key(|p| p.j);
@@ -386,6 +429,7 @@ impl PairList {
             + self.load_j.capacity() * size_of::<JLoad>()
             + (self.row_start.capacity() + self.j_start.capacity() + self.j_pairs.capacity() + self.j_of.capacity()) * size_of::<u32>()
             + (self.reference_pos.capacity() + self.candidate_pos.capacity()) * size_of::<Vec3>()
+            + self.images.capacity() * size_of::<[i8; 2]>()
             + (self.half_skin_m.capacity() + self.candidate_half_skin_m.capacity()) * size_of::<f64>()
             + self.candidates.capacity() * size_of::<Pair>()
             + self.spare_pairs.capacity() * size_of::<Pair>()
@@ -557,6 +601,38 @@ mod tests {
         let k = (0..n).find(|&k| big_h[k] > 0.3e-6).unwrap();
         beyond[k] = pos[k] + Vec3::new(big_h[k], 0.0, 0.0);
         assert!(!list.candidates_hold(&beyond, &policy));
+
+        // Positions need not be in the box (they are wrapped on their own schedule): grains a
+        // period or so outside it give the same pairs with the shifts of their true positions,
+        // and a wrap afterwards ([`PairList::shift_images`]) keeps every separation.
+        let outside: Vec<Vec3> = moved
+            .iter()
+            .map(|p| p + Vec3::new(rng.random_range(-1..=1) as f64 * 12e-6, rng.random_range(-1..=1) as f64 * 12e-6, 0.0))
+            .collect();
+        let mut far = PairList::default();
+        far.rebuild(&outside, &vel, &domain, &policy);
+        let big_h = far.candidate_half_skin_m.clone();
+        let got: Vec<(u32, u32)> = far.candidates.iter().map(|p| (p.i, p.j)).collect();
+        assert_eq!(got, brute(&outside, &|i, j| 1.52e-6 + big_h[i] + big_h[j]), "candidates of grains outside the box");
+        let nearest = |list: &PairList, pos: &[Vec3], what: &str| {
+            for p in list.candidates.iter().chain(&list.pairs) {
+                let r = PairList::separation(pos, p, &domain);
+                assert!((r - domain.separation(&pos[p.i as usize], &pos[p.j as usize])).norm() < 1e-17, "{what}: nearest image");
+            }
+        };
+        nearest(&far, &outside, "outside");
+        let mut wrapped = outside.clone();
+        let images: Vec<[i8; 2]> = wrapped.iter_mut().map(|p| domain.wrap_image(p)).collect();
+        assert!(images.iter().filter(|k| **k != [0, 0]).count() > n / 2);
+        let before: Vec<Vec3> = far.candidates.iter().map(|p| PairList::separation(&outside, p, &domain)).collect();
+        far.shift_images(&images, &domain);
+        nearest(&far, &wrapped, "after the wrap");
+        for (p, r) in far.candidates.iter().zip(&before) {
+            assert!((PairList::separation(&wrapped, p, &domain) - r).norm() < 1e-17, "the wrap changed a separation");
+        }
+        for (k, (x0, x)) in far.candidate_pos.iter().zip(&wrapped).enumerate() {
+            assert!((x0 - x).norm() < 1e-17, "grain {k}: the reference position did not follow the wrap");
+        }
     }
 
     /// The chunked carry-over equals a plain lookup, across many chunk boundaries.

@@ -18,13 +18,13 @@
 //! for `reach_time_s` of flight (at least the classic s/2), and the candidate half-skin for
 //! `reach_time_s + candidate_reach_time_s` (at least S/2, at most R, so that a fast grain's
 //! search stays within two cells). With both times zero every grain has s/2 and S/2: the classic
-//! two-level list (the default). A listed pair that does not touch adds an exact zero
-//! (pipeline.rs), so the loads do not depend on which extra pairs are listed; but positions are
-//! wrapped into the periodic box at cell searches, and a wrapped coordinate rounds differently
-//! from then on, so moving the searches moves the trajectory at round-off (first seen after
-//! 2682 steps of the 30 µm bench scene, when a grain at y = −1.5e-10 m was wrapped in one run and
-//! not yet in the other). Making the trajectory independent of the list — positions kept
-//! unwrapped, images in the pair shifts — is the step that would let these skins be the default.
+//! two-level list. A listed pair that does not touch adds an exact zero (pipeline.rs), so the
+//! loads do not depend on which extra pairs are listed, and positions are wrapped into the box on
+//! the classic list's schedule whatever the skins ([`super::wrap`]): the trajectory is the same,
+//! bit for bit, for every choice (tested: `scenes::adaptive_and_classic_skins_give_the_same_bits`).
+//! Before that schedule, wrapping at this list's own cell searches moved the trajectory at
+//! round-off (first seen after 2682 steps of the 30 µm bench scene, a grain at y = −1.5e-10 m
+//! wrapped in one run and not yet in the other), which kept these skins an option.
 
 use crate::contact::Vec3;
 
@@ -79,7 +79,7 @@ impl SkinPolicy {
     }
 }
 
-/// The silica grains' policy with the skins of `impact run --adaptive-skins` at 50 ps (tests).
+/// The silica grains' policy with the default adaptive skins at 50 ps (tests).
 #[cfg(test)]
 pub(crate) fn test_policy() -> SkinPolicy {
     SkinPolicy {

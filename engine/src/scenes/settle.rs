@@ -237,7 +237,7 @@ impl Settle {
             step: sim.step,
             projected_to_s: end_s,
             reason: format!(
-                "settled: kinetic energy of the bed (own frame) and returning clusters {fraction:.2e} of E_tot (< {:.0e}), crater V/d/r within {:.0} % and yield within {:.0} % of the check {:e} s before",
+                "settled: kinetic energy of the bed (own frame) and returning clusters {fraction:.2e} of E_tot (< {:e}), crater V/d/r within {:.0} % and yield within {:.0} % of the check {:e} s before",
                 self.settings.bed_kinetic_fraction,
                 100.0 * tol,
                 100.0 * self.settings.yield_tolerance,

@@ -62,10 +62,13 @@ pub struct RunArgs {
     /// Candidate skin of the cell search (m), ≥ --skin; default max(0.5 R, skin).
     #[arg(long, allow_negative_numbers = true)]
     candidate_skin: Option<f64>,
-    /// Velocity-adaptive skins (engine::neighbor::skins): a grain's skin covers 50 steps of its
-    /// flight (its candidate skin 100 more), so fast grains stop forcing rebuilds of the whole
-    /// list. Exact, but the trajectory differs from the classic skin's at round-off.
+    /// Keep the pair list with the classic uniform skin instead of the velocity-adaptive skins
+    /// (engine::neighbor::skins). The results are the same bits (positions are wrapped on their
+    /// own schedule, engine::neighbor::wrap); only the cost differs. For measurements.
     #[arg(long)]
+    classic_skins: bool,
+    /// The default since the adaptive skins no longer change results; accepted for old scripts.
+    #[arg(long, hide = true, conflicts_with = "classic_skins")]
     adaptive_skins: bool,
     /// Adhesion preset (eq2 or dmt-reduced).
     #[arg(long, default_value = "eq2")]
@@ -125,9 +128,6 @@ struct RunIdentity<'a> {
     dt_s: f64,
     skin_m: f64,
     candidate_skin_m: f64,
-    /// Absent for the classic skin, so its runs keep their keys.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    adaptive_skins: bool,
     adhesion: AdhesionPreset,
     options: ContactOptions,
     compat_version: u32,
@@ -196,7 +196,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         .into());
     }
     let settings = StepSettings { dt_s: args.dt, skin_m, candidate_skin_m, ..StepSettings::default() };
-    let settings = if args.adaptive_skins { settings.with_adaptive_skins() } else { settings };
+    let settings = if args.classic_skins { settings.with_classic_skins() } else { settings };
     settings.validate()?;
     let options: ContactOptions = serde_json::from_str(&args.contact_options)
         .map_err(|e| crate::UsageError(format!("--contact-options: {e}")))?;
@@ -224,7 +224,6 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         dt_s: args.dt,
         skin_m,
         candidate_skin_m,
-        adaptive_skins: args.adaptive_skins,
         adhesion: material.adhesion,
         options,
         compat_version: engine::COMPAT_VERSION,
@@ -340,6 +339,8 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
                 "sleep": sim.times.sleep.as_secs_f64(),
             },
             "neighbor_builds": sim.pairs.builds,
+            "cell_searches": sim.pairs.searches,
+            "box_wraps": sim.wrap.wraps,
             "planned_steps": total_steps,
             "work": sim.work,
             "state_heap_bytes": sim.heap_bytes(),

@@ -1,0 +1,84 @@
+#!/usr/bin/env python3
+"""Error of stopping early, as a function of the stop time (issue 7).
+
+A fast run at 50 ps is bit-identical to the reference run up to its stop, so the error of an
+early stop at time t is exactly the difference between the state projected from t (free clusters
+carried ballistically, the bed with its drift, to 20 us) and the reference's end state. A *probe
+run* measures that projection at every check without ever stopping:
+
+    impact run --target results/cache/paper-target-seed1.dump --np 50 --v 150 --out /work/probe \\
+        --threads 1 --fast --early-stop-options \\
+        '{"check_every_s":5e-7,"bed_kinetic_fraction":1.0,"crater_tolerance":1e-300,"yield_tolerance":1e-300}' \\
+        2> probe.log          # (may be stopped once the times of interest are past)
+
+This script reads the probes from such a log (the `impact: step N: unsettled ...` lines) and prints,
+for every check (the log's spacing of checks is the replay's), the kinetic criterion and the differences of V, d, r and Y from the reference run
+of results/bench/fast_vs_reference.py (re-measured by this build's `impact analyze`, bed frame),
+and where a set of early-stop criteria (--kinetic, --crater-tol, --yield-tol) would have stopped.
+
+    python3 results/bench/stop_time_error.py probe.log --np 50 --v 150 [--kinetic 3e-3]
+
+Standard library only.
+"""
+
+import argparse
+import json
+import os
+import re
+import subprocess
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+PROBE = re.compile(r"impact: step (\d+): unsettled kinetic energy ([0-9.e+-]+) E_tot.*crater Some\(\[([^\]]+)\]\), yield Some\((\d+)\)")
+
+
+def reference(args):
+    out = os.path.join(args.work, f"ref-np{args.np}-v{args.v:g}")
+    res = json.load(open(os.path.join(out, "result.json")))
+    axis = res["analysis"]["surface"]["impact_xy_m"]
+    cmd = [args.impact, "analyze", "--initial", os.path.join(out, "initial.dump"), "--final", os.path.join(out, "final.dump"),
+           "--json", "--impact-x", repr(axis[0]), "--impact-y", repr(axis[1]), "--impact-energy", repr(res["impact_energy_j"])]
+    a = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    return [a["crater"]["volume_m3"], a["crater"]["depth_m"], a["crater"]["radius_m"], a["ejecta"]["yield"]]
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("log")
+    p.add_argument("--np", type=int, required=True)
+    p.add_argument("--v", type=float, required=True)
+    p.add_argument("--dt", type=float, default=5e-11)
+    p.add_argument("--impact", default=os.path.join(ROOT, "target", "release", "impact"))
+    p.add_argument("--work", default=os.path.join(ROOT, "results", "cache", "fast-vs-ref"))
+    p.add_argument("--kinetic", type=float, default=3e-3, help="bed_kinetic_fraction of the criteria to replay")
+    p.add_argument("--crater-tol", type=float, default=0.02)
+    p.add_argument("--yield-tol", type=float, default=0.03)
+    args = p.parse_args()
+    ref = reference(args)
+    print(f"# probes of {args.log}; N_p = {args.np}, v = {args.v:g} m/s; reference (20 us, bed frame): "
+          f"V={ref[0]:.4e} m3 d={ref[1]:.4e} m r={ref[2]:.4e} m Y={ref[3]}")
+    print(f"# replayed criteria: kinetic fraction < {args.kinetic:g}, crater within {args.crater_tol:g} and yield within "
+          f"{args.yield_tol:g} of the previous check")
+    print(f"{'t_us':>6} {'kinetic':>9} {'V':>8} {'d':>8} {'r':>8} {'Y':>8}  stop")
+    previous, stopped = None, False
+    for line in open(args.log):
+        m = PROBE.search(line)
+        if not m:
+            continue
+        step, kinetic = int(m.group(1)), float(m.group(2))
+        now = [float(x) for x in m.group(3).split(",")] + [int(m.group(4))]
+        diffs = [100 * (a - b) / abs(b) for a, b in zip(now, ref)]
+        mark = ""
+        if kinetic < args.kinetic and not stopped:
+            if previous is not None:
+                crater = all(abs(a - b) <= args.crater_tol * max(abs(a), abs(b)) for a, b in zip(now[:3], previous[:3]))
+                yld = abs(now[3] - previous[3]) <= max(args.yield_tol * max(now[3], previous[3]), 1)
+                if crater and yld:
+                    mark, stopped = "<- stops here", True
+            previous = now
+        else:
+            previous = None
+        print(f"{step * args.dt * 1e6:6.2f} {kinetic:9.2e} " + " ".join(f"{d:+7.2f}%" for d in diffs) + f"  {mark}")
+
+
+if __name__ == "__main__":
+    main()
