@@ -11,6 +11,7 @@ use orchestrator::identity::{JobParams, TargetParams};
 use orchestrator::procs;
 use orchestrator::rundir::RunDir;
 use orchestrator::spec::{FitSpec, Spec};
+use orchestrator::store::no_sweep;
 use orchestrator::store::{FitRow, JobRow, SpectrumFitRow, Store, SweepInfo};
 use serde_json::{Value, json};
 use std::collections::HashSet;
@@ -64,18 +65,13 @@ pub async fn open(args: &DbArgs) -> anyhow::Result<(Store, SweepInfo)> {
     let path = resolve_db(args.db.as_deref())?;
     // A sweep that is not there is refused before any connection writes side files.
     let store = Store::open_sweep(&path, args.sweep.as_deref()).await?;
+    // (Checked again here only because another process may delete the sweep in between.)
     let sweep = closing_on_error(&store, async {
-        Ok(match &args.sweep {
-            Some(name) => store.sweep_by_name(name).await?.ok_or_else(|| {
-                InputError::Database(format!("--sweep {name}: no such sweep in {}", path.display()))
-            })?,
-            None => store
-                .sweeps()
-                .await?
-                .into_iter()
-                .next()
-                .ok_or_else(|| InputError::Database(format!("{}: holds no sweep yet", path.display())))?,
-        })
+        let found = match &args.sweep {
+            Some(name) => store.sweep_by_name(name).await?,
+            None => store.sweeps().await?.into_iter().next(),
+        };
+        Ok(found.ok_or_else(|| no_sweep(&path, args.sweep.as_deref()))?)
     })
     .await?;
     Ok((store, sweep))

@@ -134,6 +134,14 @@ fn side_file(path: &Path, suffix: &str) -> PathBuf {
     s.into()
 }
 
+/// The error for a database without the sweep `name` (or, with `None`, without any sweep).
+pub fn no_sweep(path: &Path, name: Option<&str>) -> InputError {
+    InputError::Database(match name {
+        Some(n) => format!("--sweep {n}: no such sweep in {}", path.display()),
+        None => format!("{}: holds no sweep yet", path.display()),
+    })
+}
+
 impl Store {
     /// Opens the sweep database at `path`, creating it where there is no file or an empty one
     /// (a 0-byte file or a SQLite database without any schema: nothing there can be damaged),
@@ -155,14 +163,12 @@ impl Store {
     pub async fn open_sweep(path: &Path, name: Option<&str>) -> Result<Store, StoreError> {
         match inspect(path).await? {
             Found::Ours(sweeps) => {
-                match name {
-                    Some(n) if !sweeps.iter().any(|s| s == n) => {
-                        return Err(InputError::Database(format!("--sweep {n}: no such sweep in {}", path.display())).into());
-                    }
-                    None if sweeps.is_empty() => {
-                        return Err(InputError::Database(format!("{}: holds no sweep yet", path.display())).into());
-                    }
-                    _ => {}
+                let present = match name {
+                    Some(n) => sweeps.iter().any(|s| s == n),
+                    None => !sweeps.is_empty(),
+                };
+                if !present {
+                    return Err(no_sweep(path, name).into());
                 }
                 Store::connect(path, false).await
             }
