@@ -162,7 +162,7 @@ impl Sleep {
             if self.state[k] != AWAKE {
                 continue;
             }
-            // Positions are wrapped at cell searches: measure the displacement as a minimum image.
+            // Positions are wrapped now and then (neighbor::wrap): measure the displacement as a minimum image.
             let moved = domain.separation(&g.pos[k], &self.check_pos[k]);
             self.check_pos[k] = g.pos[k];
             if moved.norm_squared() >= step_m * step_m || self.pushed(&g.force[k], &g.torque[k]) {
