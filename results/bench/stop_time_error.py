@@ -25,19 +25,20 @@ import argparse
 import json
 import os
 import re
-import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import fast_vs_reference  # noqa: E402  (its run directories and its re-analysis)
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 PROBE = re.compile(r"impact: step (\d+): unsettled kinetic energy ([0-9.e+-]+) E_tot.*crater Some\(\[([^\]]+)\]\), yield Some\((\d+)\)")
 
 
 def reference(args):
-    out = os.path.join(args.work, f"ref-np{args.np}-v{args.v:g}")
-    res = json.load(open(os.path.join(out, "result.json")))
-    axis = res["analysis"]["surface"]["impact_xy_m"]
-    cmd = [args.impact, "analyze", "--initial", os.path.join(out, "initial.dump"), "--final", os.path.join(out, "final.dump"),
-           "--json", "--impact-x", repr(axis[0]), "--impact-y", repr(axis[1]), "--impact-energy", repr(res["impact_energy_j"])]
-    a = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    """The reference run's V, d, r, Y, measured as fast_vs_reference.py measures it."""
+    run = fast_vs_reference.run_dir(args.work, args.np, args.v, "reference")
+    res = json.load(open(os.path.join(run, "result.json")))
+    a = fast_vs_reference.reanalyze(argparse.Namespace(work=args.work, impact=args.impact, frame="bed"), args.np, args.v, "reference", res)
     return [a["crater"]["volume_m3"], a["crater"]["depth_m"], a["crater"]["radius_m"], a["ejecta"]["yield"]]
 
 
