@@ -353,7 +353,8 @@ pub fn results_csv(sweep_name: &str, rows: &[JobRow]) -> String {
         "dt_s", "state", "attempts", "failures",
     ];
     head.extend(OBSERVABLES.iter().map(|c| c.0));
-    head.extend(["cluster_sizes", "ejecta_energies", "engine_version", "last_error"]);
+    // `snapshot` last, so that the columns of earlier versions keep their positions.
+    head.extend(["cluster_sizes", "ejecta_energies", "engine_version", "last_error", "snapshot"]);
     let mut out = head.join(",") + "\n";
     for r in rows {
         let result: Value =
@@ -379,6 +380,7 @@ pub fn results_csv(sweep_name: &str, rows: &[JobRow]) -> String {
         f.push(orchestrator::ingest::ejecta_energies(&result).len().to_string());
         f.push(csv_field(r.engine_version.as_deref().unwrap_or("")));
         f.push(csv_field(r.last_error.as_deref().unwrap_or("")));
+        f.push(r.snapshot.to_string());
         out += &(f.join(",") + "\n");
     }
     out
@@ -401,7 +403,7 @@ pub async fn results(args: ResultsArgs) -> anyhow::Result<u8> {
                     json!({
                         "job": r.hash, "sweep": sweep.name, "np": r.np, "v_m_s": r.v_m_s,
                         "shift_m": [r.shift_x_m, r.shift_y_m], "seed": r.seed, "impact_index": r.impact_index,
-                        "spectrum": r.spectrum, "steps": r.steps, "dt_s": r.dt_s, "state": r.state,
+                        "spectrum": r.spectrum, "snapshot": r.snapshot, "steps": r.steps, "dt_s": r.dt_s, "state": r.state,
                         "attempts": r.attempt, "failures": r.failures, "last_error": r.last_error,
                         "observables": obs,
                         "result": r.result_json.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()),
@@ -457,7 +459,7 @@ pub async fn plan(args: PlanArgs) -> anyhow::Result<u8> {
             let p = JobParams::from_impact(&spec, imp);
             json!({
                 "job": p.hash(compat), "np": p.np, "v_m_s": p.v_m_s, "shift_m": [p.shift_x_m, p.shift_y_m],
-                "seed": p.seed, "impact_index": imp.index, "spectrum": imp.spectrum, "steps": p.steps, "dt_s": p.dt_s,
+                "seed": p.seed, "impact_index": imp.index, "spectrum": imp.spectrum, "snapshot": imp.snapshot, "steps": p.steps, "dt_s": p.dt_s,
             })
         })
         .collect();
@@ -482,12 +484,13 @@ pub async fn plan(args: PlanArgs) -> anyhow::Result<u8> {
         for (imp, j) in spec.impacts().iter().zip(&jobs) {
             let _ = writeln!(
                 out,
-                "  {}  np={:<4} v={:<6} impact {}{}",
+                "  {}  np={:<4} v={:<6} impact {}{}{}",
                 &j["job"].as_str().unwrap_or("")[..16],
                 imp.np,
                 imp.v_m_s,
                 imp.index,
-                if imp.spectrum { "  (spectrum)" } else { "" }
+                if imp.spectrum { "  (spectrum)" } else { "" },
+                if imp.snapshot { format!("  (snapshot at {} steps)", imp.steps) } else { String::new() }
             );
         }
         emit(&out);

@@ -101,9 +101,9 @@ impl JobParams {
             shift_x_m: fold(impact.shift_m[0]),
             shift_y_m: fold(impact.shift_m[1]),
             seed: impact.seed,
-            steps: spec.run.steps,
+            steps: impact.steps,
             dt_s: fold(spec.run.dt_s),
-            extra_args: spec.run.extra_args.clone(),
+            extra_args: impact.extra_args.clone(),
         }
     }
 

@@ -170,6 +170,7 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
                 position: i as i64,
                 impact_index: imp.index,
                 spectrum: imp.spectrum,
+                snapshot: imp.snapshot,
                 max_attempts: spec.run.max_attempts,
             }
         })

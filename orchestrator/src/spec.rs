@@ -59,6 +59,8 @@ pub struct Spec {
     pub cells: Vec<Cell>,
     /// The order in which the impacts are queued (`grid.order`).
     pub order: Order,
+    /// Snapshot runs (`[[snapshots]]`), queued right after the impact they replay.
+    pub snapshots: Vec<Snapshots>,
     /// How `sweep run --backend slurm` submits the jobs (`[slurm]`; unused by the local backend).
     pub slurm: SlurmSpec,
 }
@@ -311,6 +313,42 @@ pub struct Impact {
     pub seed: u64,
     /// Whether the cell is an energy-spectrum cell.
     pub spectrum: bool,
+    /// Number of steps: `run.steps`, or a snapshot's time over `run.dt_s`.
+    pub steps: u64,
+    /// Extra `impact run` arguments: `run.extra_args`, or a snapshot table's own.
+    pub extra_args: Vec<String>,
+    /// Snapshot of a grid impact ([`Snapshots`]): its state at an earlier time, not an impact of
+    /// the grid (fits, plots and per-cell statistics leave it out).
+    pub snapshot: bool,
+}
+
+/// `[[snapshots]]`: one impact of a grid cell run again to each of `times_s`, so that its state at
+/// those times is in the database (the paper's timeline, the compaction at 2 µs and the
+/// compaction wave of the exemplary impact, [P §3.1, Figs. 1 and 3]). The engine is deterministic,
+/// so a run of t/Δt steps is exactly the first t of the grid impact with the same seed and impact
+/// point; `extra_args` replaces `run.extra_args` (give `[]` to leave out `--fast`, whose early
+/// stop would project the state instead of reaching it).
+///
+/// ```toml
+/// [[snapshots]]
+/// np = 50
+/// v_m_s = 150
+/// impact = 0                       # which impact of the cell (its seed and impact point)
+/// times_s = [0.5e-6, 2e-6, 5e-6]
+/// extra_args = []
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshots {
+    /// Projectile size of the cell (grains).
+    pub np: u32,
+    /// Speed of the cell (m/s).
+    pub v_m_s: f64,
+    /// Index of the replayed impact within its cell.
+    pub impact: u32,
+    /// The times (s), each a whole number of steps.
+    pub steps: Vec<u64>,
+    /// Extra `impact run` arguments of these runs.
+    pub extra_args: Vec<String>,
 }
 
 impl Spec {
@@ -330,15 +368,35 @@ impl Spec {
         validate(raw, path, text).map_err(err)
     }
 
-    /// Every impact of the grid, in queue order ([`Order`]).
+    /// Every impact of the grid, in queue order ([`Order`]), each snapshot run right after the
+    /// impact it replays (they are short, and they are what the timeline rows wait for).
     pub fn impacts(&self) -> Vec<Impact> {
-        let mut out = self.impacts_in_grid_order();
+        let mut grid = self.impacts_in_grid_order();
         if self.order == Order::CoarseFirst {
             // A stable sort: ties stay in grid order.
-            out.sort_by_key(|imp| {
+            grid.sort_by_key(|imp| {
                 let c = &self.cells[imp.cell];
                 (imp.index, c.table.unwrap_or(usize::MAX), std::cmp::Reverse(coarseness(c.grid_index)))
             });
+        }
+        let mut out = Vec::with_capacity(grid.len());
+        for imp in grid {
+            let replays: Vec<Impact> = self
+                .snapshots
+                .iter()
+                .filter(|s| s.np == imp.np && s.v_m_s == imp.v_m_s && s.impact == imp.index)
+                .flat_map(|s| {
+                    s.steps.iter().map(|&steps| Impact {
+                        steps,
+                        extra_args: s.extra_args.clone(),
+                        snapshot: true,
+                        spectrum: false,
+                        ..imp.clone()
+                    })
+                })
+                .collect();
+            out.push(imp);
+            out.extend(replays);
         }
         out
     }
@@ -356,6 +414,9 @@ impl Spec {
                     shift_m: self.shifts_m[k as usize],
                     seed: self.run.seed + u64::from(k),
                     spectrum: c.spectrum,
+                    steps: self.run.steps,
+                    extra_args: self.run.extra_args.clone(),
+                    snapshot: false,
                 });
             }
         }
@@ -395,6 +456,8 @@ struct RawSpec {
     grid: RawGrid,
     #[serde(default)]
     cells: Vec<RawCells>,
+    #[serde(default)]
+    snapshots: Vec<RawSnapshots>,
     #[serde(default)]
     fit: RawFit,
     #[serde(default)]
@@ -466,6 +529,17 @@ struct RawCells {
     impacts: Option<u32>,
     #[serde(default)]
     spectrum: bool,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSnapshots {
+    np: u32,
+    v_m_s: f64,
+    #[serde(default)]
+    impact: u32,
+    times_s: Vec<f64>,
+    extra_args: Option<Vec<String>>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -644,6 +718,13 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
         }
     }
 
+    let snapshots = raw
+        .snapshots
+        .into_iter()
+        .enumerate()
+        .map(|(k, t)| validate_snapshots(k, t, &cells, &run))
+        .collect::<Result<Vec<_>, _>>()?;
+
     // Fit.
     let d = FitSpec::default();
     let fit = FitSpec {
@@ -671,8 +752,47 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
         shifts_m,
         cells,
         order: g.order.unwrap_or(Order::Grid),
+        snapshots,
         slurm,
     })
+}
+
+/// `[[snapshots]]` table `k`: a cell of the grid, one of its impacts, times that are distinct
+/// whole numbers of steps within the run.
+fn validate_snapshots(k: usize, t: RawSnapshots, cells: &[Cell], run: &RunSpec) -> Result<Snapshots, String> {
+    let cell = cells.iter().find(|c| c.np == t.np && c.v_m_s == t.v_m_s).ok_or_else(|| {
+        format!("snapshots[{k}]: np = {}, v_m_s = {} is not a cell of the grid (grid.np × grid.v_m_s)", t.np, t.v_m_s)
+    })?;
+    if t.impact >= cell.impacts {
+        return Err(format!(
+            "snapshots[{k}].impact = {}: the cell np = {}, v_m_s = {} has impacts 0–{}",
+            t.impact,
+            t.np,
+            t.v_m_s,
+            cell.impacts - 1
+        ));
+    }
+    if t.times_s.is_empty() {
+        return Err(format!("snapshots[{k}].times_s = []: give at least one time (s)"));
+    }
+    let mut steps = Vec::with_capacity(t.times_s.len());
+    for (i, &time) in t.times_s.iter().enumerate() {
+        let key = format!("snapshots[{k}].times_s[{i}]");
+        positive(&key, time, "s")?;
+        let n = (time / run.dt_s).round();
+        if (n * run.dt_s - time).abs() > 1e-6 * time || n < 1.0 {
+            return Err(format!("{key} = {time}: not a whole number of time steps dt_s = {}", run.dt_s));
+        }
+        let n = n as u64;
+        if n >= run.steps {
+            return Err(format!("{key} = {time}: not before the end of the run ({} steps of {} s)", run.steps, run.dt_s));
+        }
+        if steps.contains(&n) {
+            return Err(format!("{key} = {time}: listed twice"));
+        }
+        steps.push(n);
+    }
+    Ok(Snapshots { np: t.np, v_m_s: t.v_m_s, impact: t.impact, steps, extra_args: t.extra_args.unwrap_or_else(|| run.extra_args.clone()) })
 }
 
 /// The grains of every study: the paper's silica [P §2.2]. None of the limits below depends on

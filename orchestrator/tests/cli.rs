@@ -107,7 +107,8 @@ fn a_sweep_with_the_fake_engine_gives_every_output() {
         &[5, 10, 20],
         200,
         50,
-        "[[cells]]\nnp = [10]\nv_m_s = [50.0]\nimpacts = 3\nspectrum = true\n",
+        "[[cells]]\nnp = [10]\nv_m_s = [50.0]\nimpacts = 3\nspectrum = true\n\
+         [[snapshots]]\nnp = 10\nv_m_s = 50.0\nimpact = 1\ntimes_s = [2.5e-9, 5e-9]\n",
     );
     let study = Study::new(&text);
     let db = study.db.display().to_string();
@@ -123,18 +124,18 @@ fn a_sweep_with_the_fake_engine_gives_every_output() {
     assert!(stdout.trim_end().ends_with("(10 files)"), "and the path of the plots: {stdout}");
 
     let s = study.status();
-    for (k, v) in [("total", 11), ("done", 11), ("running", 0), ("pending", 0), ("failed", 0), ("attempts", 11)] {
+    for (k, v) in [("total", 13), ("done", 13), ("running", 0), ("pending", 0), ("failed", 0), ("attempts", 13)] {
         assert_eq!(s[k], v, "status {k}: {s}");
     }
     let ledger = study.ledger();
     assert_eq!(ledger.events("target").len(), 1, "the target is built once");
-    assert_eq!(ledger.events("done").len(), 11);
+    assert_eq!(ledger.events("done").len(), 13);
 
     // results: one row per job with every observable.
     let csv = output(study.sweep(&["results", "--db", &db]), Duration::from_secs(30));
     let csv = String::from_utf8(csv.stdout).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines.len(), 12);
+    assert_eq!(lines.len(), 14);
     let head: Vec<&str> = lines[0].split(',').collect();
     for col in ["job", "np", "v_m_s", "shift_x_m", "impact_energy_j", "volume_m3", "depth_m", "radius_m", "aspect_ratio", "yield", "spectrum_u_j", "mean_origin_depth_m", "energy_fraction"] {
         assert!(head.contains(&col), "column {col} in {head:?}");
@@ -147,7 +148,18 @@ fn a_sweep_with_the_fake_engine_gives_every_output() {
     }
     let json = output(study.sweep(&["results", "--db", &db, "--format", "json"]), Duration::from_secs(30));
     let rows: Vec<Value> = serde_json::from_slice(&json.stdout).unwrap();
-    assert_eq!(rows.len(), 11);
+    assert_eq!(rows.len(), 13);
+    // The two snapshot runs: impact 1 of the cell (its seed and impact point) to 50 and 100 steps.
+    let snaps: Vec<&Value> = rows.iter().filter(|r| r["snapshot"] == true).collect();
+    assert_eq!(snaps.iter().map(|r| r["steps"].as_i64().unwrap()).collect::<Vec<_>>(), [50, 100]);
+    let replayed = rows.iter().find(|r| r["snapshot"] == false && r["np"] == 10 && r["impact_index"] == 1).unwrap();
+    for r in &snaps {
+        for k in ["np", "v_m_s", "seed", "shift_m", "impact_index"] {
+            assert_eq!(r[k], replayed[k], "{k}");
+        }
+    }
+    let snap_col = head.iter().position(|c| *c == "snapshot").expect("snapshot column");
+    assert_eq!(lines[1..].iter().filter(|l| l.split(',').nth(snap_col) == Some("true")).count(), 2);
     assert!(rows.iter().all(|r| r["state"] == "done" && r["observables"]["depth_m"].as_f64().unwrap() > 0.0));
     assert!(rows.iter().all(|r| r["result"]["ejecta"]["energies_j"].is_array()));
 
@@ -168,6 +180,7 @@ fn a_sweep_with_the_fake_engine_gives_every_output() {
     let get = |q: &str, a: &str, r: &str| {
         fits.iter().find(|f| f["quantity"] == q && f["against"] == a && f["regime"] == r).unwrap_or_else(|| panic!("{q} {a} {r}"))
     };
+    assert_eq!(get("volume", "energy", "all")["points"], 11, "the snapshot runs are not impacts of the grid");
     let alpha = get("volume", "v", "joint np<100")["exponent"].as_f64().unwrap();
     let beta = get("volume", "np", "joint np<100")["exponent"].as_f64().unwrap();
     let eps = get("yield", "v", "joint")["exponent"].as_f64().unwrap();

@@ -36,9 +36,16 @@ fn paper_toml_is_the_papers_grid() {
     assert!(!cell(10, 100.0).spectrum);
     assert_eq!(cell(500, 200.0).impacts, 1);
     // 88 cells, 9 error cells with 3 impacts (2 of which are also spectrum cells → 5), and the
-    // spectrum cell (150, 25) with 5: 88 + 7·2 + 2·4 + 4 = 114.
-    let impacts = spec.impacts();
+    // spectrum cell (150, 25) with 5: 88 + 7·2 + 2·4 + 4 = 114; and 7 snapshots of the exemplary
+    // impact (0.5–10 µs, without fast mode).
+    let all = spec.impacts();
+    let impacts: Vec<Impact> = all.iter().filter(|i| !i.snapshot).cloned().collect();
     assert_eq!(impacts.len(), 114);
+    let snaps: Vec<&Impact> = all.iter().filter(|i| i.snapshot).collect();
+    assert_eq!(snaps.iter().map(|i| i.steps).collect::<Vec<_>>(), [10_000, 20_000, 40_000, 60_000, 100_000, 150_000, 200_000]);
+    assert!(snaps.iter().all(|i| (i.np, i.v_m_s, i.index, i.seed) == (50, 150.0, 0, 1) && i.extra_args.is_empty()));
+    assert!(snaps.iter().all(|i| !i.spectrum), "a snapshot's ejecta are not pooled into its cell's spectrum");
+    assert_eq!(all[1..8].iter().collect::<Vec<_>>(), snaps, "queued right after the exemplary impact");
     // Impact k of a cell: shift k and seed + k.
     let k4: Vec<_> = impacts.iter().filter(|i| i.np == 50 && i.v_m_s == 150.0).collect();
     assert_eq!(k4.len(), 5);
@@ -52,8 +59,8 @@ fn paper_toml_is_the_papers_grid() {
 fn coarse_first_queues_every_cells_first_impact_first_spread_over_the_grid() {
     let spec = Spec::load(&sweeps_dir().join("paper.toml")).expect("paper.toml parses");
     assert_eq!(spec.order, Order::CoarseFirst);
-    let queued = spec.impacts();
-    let grid = Spec { order: Order::Grid, ..spec.clone() }.impacts();
+    let queued: Vec<Impact> = spec.impacts().into_iter().filter(|i| !i.snapshot).collect();
+    let grid: Vec<Impact> = Spec { order: Order::Grid, ..spec.clone() }.impacts().into_iter().filter(|i| !i.snapshot).collect();
     // The same impacts, only reordered.
     let key = |i: &Impact| (i.np, i.v_m_s.to_bits(), i.index);
     let mut a: Vec<_> = queued.iter().map(key).collect();
@@ -109,6 +116,45 @@ np = [1, 2, 4]
 shifts_m = [[0.0, 0.0], [1e-6, 0.0]]
 "#;
 
+/// A `[[snapshots]]` table for `GOOD` (20 and 50 steps of cell N_p = 2, v = 20 m/s).
+const SNAP: &str = "[[snapshots]]\nnp = 2\nv_m_s = 20\ntimes_s = [1e-9, 2.5e-9]\n";
+
+/// Snapshot runs: queued right after the impact they replay, with its seed and impact point, their
+/// own step counts and arguments; the grid's impacts and their identities do not change.
+#[test]
+fn snapshots_replay_an_impact_to_earlier_times() {
+    use orchestrator::identity::JobParams;
+    let text = GOOD.replace("[run]\n", "[run]\nextra_args = [\"--fast\"]\n");
+    let plain = Spec::from_toml(Path::new("t.toml"), &text).unwrap();
+    let with = Spec::from_toml(Path::new("t.toml"), &format!("{text}[[cells]]\nnp = [2]\nv_m_s = [20]\nimpacts = 2\n{SNAP}impact = 1\nextra_args = []\n")).unwrap();
+    let grid: Vec<Impact> = with.impacts().into_iter().filter(|i| !i.snapshot).collect();
+    let snaps: Vec<Impact> = with.impacts().into_iter().filter(|i| i.snapshot).collect();
+    assert_eq!(grid.len(), 10);
+    assert_eq!(snaps.len(), 2);
+    // The replayed impact (index 1 of the cell) and its snapshots right after it.
+    let all = with.impacts();
+    let at = all.iter().position(|i| i.np == 2 && i.v_m_s == 20.0 && i.index == 1 && !i.snapshot).unwrap();
+    assert_eq!(all[at + 1..at + 3], snaps[..]);
+    for (s, steps) in snaps.iter().zip([20, 50]) {
+        assert_eq!((s.np, s.v_m_s, s.index, s.seed, s.shift_m), (2, 20.0, 1, with.run.seed + 1, [1e-6, 0.0]));
+        assert_eq!(s.steps, steps);
+        assert!(s.extra_args.is_empty(), "the table's extra_args replace run.extra_args");
+    }
+    // Identities: the grid's impacts keep theirs (the first impacts are the plain file's), the
+    // snapshots have their own, distinct ones.
+    let key = |spec: &Spec, i: &Impact| JobParams::from_impact(spec, i).hash(1);
+    let plain_keys: Vec<String> = plain.impacts().iter().map(|i| key(&plain, i)).collect();
+    let firsts: Vec<String> = grid.iter().filter(|i| i.index == 0).map(|i| key(&with, i)).collect();
+    assert_eq!(firsts, plain_keys);
+    let mut keys: Vec<String> = all.iter().map(|i| key(&with, i)).collect();
+    keys.sort();
+    keys.dedup();
+    assert_eq!(keys.len(), 12);
+    // Without extra_args a snapshot inherits run.extra_args.
+    let inherit = Spec::from_toml(Path::new("t.toml"), &format!("{text}{SNAP}")).unwrap();
+    assert!(inherit.impacts().iter().filter(|i| i.snapshot).all(|i| i.extra_args == ["--fast"]));
+}
+
 #[test]
 fn a_minimal_file_gets_the_defaults() {
     let s = Spec::from_toml(Path::new("t.toml"), GOOD).unwrap();
@@ -152,6 +198,13 @@ fn bad_cases() -> Vec<(&'static str, String, &'static str)> {
         ("malformed TOML", sub("name = \"t\"", "name = "), "line 2, column 8"),
         ("bad name", sub("name = \"t\"", "name = \"a/b\""), "name = \"a/b\""),
         ("zero checkpoint interval", sub("steps = 1000", "steps = 1000\ncheckpoint_every = 0"), "run.checkpoint_every = 0"),
+        ("snapshot of no cell", format!("{GOOD}{SNAP}").replace("np = 2\n", "np = 3\n"), "snapshots[0]: np = 3, v_m_s = 20 is not a cell of the grid"),
+        ("snapshot of a missing impact", format!("{GOOD}{SNAP}impact = 1\n"), "snapshots[0].impact = 1: the cell np = 2, v_m_s = 20 has impacts 0–0"),
+        ("snapshot without times", format!("{GOOD}{SNAP}").replace("[1e-9, 2.5e-9]", "[]"), "snapshots[0].times_s = []"),
+        ("snapshot between steps", format!("{GOOD}{SNAP}").replace("2.5e-9", "2.62e-9"), "snapshots[0].times_s[1] = 0.00000000262: not a whole number of time steps"),
+        ("snapshot after the end", format!("{GOOD}{SNAP}").replace("2.5e-9", "5e-8"), "snapshots[0].times_s[1] = 0.00000005: not before the end of the run (1000 steps"),
+        ("snapshot time twice", format!("{GOOD}{SNAP}").replace("2.5e-9", "1e-9"), "snapshots[0].times_s[1] = 0.000000001: listed twice"),
+        ("negative snapshot time", format!("{GOOD}{SNAP}").replace("2.5e-9", "-1e-9"), "snapshots[0].times_s[1] = -0.000000001: must be a finite number > 0 (s)"),
     ]
 }
 

@@ -28,6 +28,7 @@ fn job(np: u32, v: f64) -> NewJob {
         position: i64::from(np) * 1000 + v as i64,
         impact_index: 0,
         spectrum: false,
+        snapshot: false,
         max_attempts: 3,
     }
 }

@@ -26,6 +26,7 @@ pub mod edt;
 pub mod ejecta;
 pub mod exterior;
 pub mod geometry;
+pub mod projectile;
 pub mod spectrum;
 pub mod structure;
 pub mod surface;
@@ -206,6 +207,8 @@ pub struct Analysis {
     pub frames: Option<Frames>,
     /// Structure of the bed.
     pub structure: Structure,
+    /// What became of the projectile aggregate (`None` without projectile grains).
+    pub projectile: Option<projectile::ProjectileFate>,
     /// Wall time of each phase (s), for benchmarks; not serialised.
     #[serde(skip)]
     pub timings_s: Vec<(&'static str, f64)>,
@@ -319,7 +322,16 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
     lap("ejecta", &mut timings);
     let (crater, kept) = (measured.crater, measured.kept);
 
-    let structure = structure_block(initial, primary, opts, &lat, &target, &kept, &index_i, axis, z_s, z_bottom);
+    let mut structure = structure_block(initial, primary, opts, &lat, &target, &kept, &index_i, axis, z_s, z_bottom);
+    structure.displacement_pattern = Some(structure::displacement_pattern(
+        &structure.displacement_slice,
+        [axis[0], axis[1], z_s],
+        &lat,
+        opts.grain_radius_m,
+        crater.depth_m,
+        crater.radius_m,
+        measured.cut_z,
+    ));
     lap("structure", &mut timings);
 
     let frames = drift.map(|(displacement_m, reference_grains)| {
@@ -340,8 +352,9 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
         }
     });
     lap("other frame", &mut timings);
+    let projectile = projectile::fate(initial, final_, &lat, ptype);
 
-    Ok(Analysis { surface, grains, crater, ejecta, frames, structure, timings_s: timings })
+    Ok(Analysis { surface, grains, crater, ejecta, frames, structure, projectile, timings_s: timings })
 }
 
 /// What the final snapshot is measured against: the initial target's geometry.
@@ -655,6 +668,7 @@ fn structure_block(
         column_width_m: opts.column_width_m,
         shell_profile: bins_of(&sh_i, &sh_f, w),
         displacement_slice_grains: slice.len(),
+        displacement_pattern: None,
         displacement_slice: slice,
         slice_thickness_m: opts.slice_thickness_m,
     }

@@ -60,6 +60,80 @@ pub struct Displacement {
     pub displacement_m: [f64; 3],
 }
 
+/// The displacement field of the slice in two numbers, for the paper's description of Fig. 4
+/// [P §3.1]: "Around the projectile impact point, a radial motion of the material is observed
+/// [...] outside the final crater formed – an exclusively downward motion of the target [...] no
+/// crater rims are observed". Only grains that moved by at least half a grain radius and were not
+/// ejected (final centre below z_s + the ejecta cut) count; O = (x₀, y₀, z_s) is the impact point
+/// on the original surface.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct DisplacementPattern {
+    /// Smallest displacement counted (m): R/2.
+    pub moved_threshold_m: f64,
+    /// Radius of the near zone around O (m): the crater depth d, at least 2R.
+    pub near_radius_m: f64,
+    /// Moved grains that started within the near zone.
+    pub near_moved: usize,
+    /// Their median cosine between the displacement and the outward direction from O (1 =
+    /// radial; the pattern counts as radial at ≥ cos 45° = 0.71).
+    pub near_median_cos_radial: Option<f64>,
+    /// Lateral distance from the impact axis beyond which a grain is outside the crater (m): the
+    /// crater radius r.
+    pub outside_lateral_m: f64,
+    /// Moved grains that started outside the crater (lateral distance > r, below z_s).
+    pub outside_moved: usize,
+    /// The fraction of them that moved down (Δz < 0): 1 for an exclusively downward motion; the
+    /// rest moved up, as a rim would.
+    pub outside_downward_fraction: Option<f64>,
+}
+
+/// The [`DisplacementPattern`] of `slice` around the impact point `origin` = (x₀, y₀, z_s), for
+/// a crater of `depth_m` and `radius_m`; grains whose final centre is at or above `ejected_z_m`
+/// are left out.
+pub fn displacement_pattern(
+    slice: &[Displacement],
+    origin: [f64; 3],
+    lat: &Lateral,
+    grain_radius_m: f64,
+    depth_m: f64,
+    radius_m: f64,
+    ejected_z_m: f64,
+) -> DisplacementPattern {
+    let threshold = 0.5 * grain_radius_m;
+    let near_radius = depth_m.max(2.0 * grain_radius_m);
+    let (mut cosines, mut outside, mut down) = (Vec::new(), 0usize, 0usize);
+    for g in slice {
+        let d = g.displacement_m;
+        let moved = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        if moved < threshold || g.initial_m[2] + d[2] >= ejected_z_m {
+            continue;
+        }
+        let rel = lat.separation(g.initial_m, origin);
+        let dist = (rel[0] * rel[0] + rel[1] * rel[1] + rel[2] * rel[2]).sqrt();
+        if dist < near_radius && dist > 0.0 {
+            cosines.push((rel[0] * d[0] + rel[1] * d[1] + rel[2] * d[2]) / (dist * moved));
+        }
+        if (rel[0] * rel[0] + rel[1] * rel[1]).sqrt() > radius_m && rel[2] < 0.0 {
+            outside += 1;
+            down += usize::from(d[2] < 0.0);
+        }
+    }
+    cosines.sort_by(f64::total_cmp);
+    let median = (!cosines.is_empty()).then(|| {
+        let n = cosines.len();
+        if n % 2 == 1 { cosines[n / 2] } else { 0.5 * (cosines[n / 2 - 1] + cosines[n / 2]) }
+    });
+    DisplacementPattern {
+        moved_threshold_m: threshold,
+        near_radius_m: near_radius,
+        near_moved: cosines.len(),
+        near_median_cos_radial: median,
+        outside_lateral_m: radius_m,
+        outside_moved: outside,
+        outside_downward_fraction: (outside > 0).then(|| down as f64 / outside as f64),
+    }
+}
+
 /// The structure block of an analysis.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Structure {
@@ -83,6 +157,8 @@ pub struct Structure {
     pub displacement_slice: Vec<Displacement>,
     /// Number of grains in the displacement slice.
     pub displacement_slice_grains: usize,
+    /// The slice's displacement field in numbers ([`DisplacementPattern`]).
+    pub displacement_pattern: Option<DisplacementPattern>,
     /// Slice thickness (m).
     pub slice_thickness_m: f64,
 }
@@ -220,4 +296,48 @@ pub fn write_structure_files(dir: &Path, a: &Analysis) -> Result<(), EngineError
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A field that is radial within the crater depth of O and downward beyond the crater radius
+    /// gives cosine 1 and downward fraction 1; tangential motion near O and upward motion outside
+    /// (a rim) give 0; grains that barely moved or were ejected do not count.
+    #[test]
+    fn displacement_pattern_of_known_fields() {
+        let lat = Lateral { lo: [0.0, 0.0], len: [100e-6, 100e-6] };
+        let o = [50e-6, 50e-6, 60e-6];
+        let (r_grain, depth, radius, ejected_z) = (0.76e-6, 20e-6, 12e-6, 63.5e-6);
+        let grain = |id: u64, at: [f64; 3], d: [f64; 3]| Displacement { id, initial_m: at, displacement_m: d };
+        let field = |near: &dyn Fn([f64; 3]) -> [f64; 3], far: [f64; 3]| {
+            let mut v = Vec::new();
+            for k in 0..20 {
+                let a = k as f64 * 0.3;
+                // Near O: 10 µm away, in the lower half-space, in the slice plane.
+                let u = [a.cos(), 0.0, -a.sin().abs() - 0.1];
+                let n = (u[0] * u[0] + u[2] * u[2]).sqrt();
+                let at = [o[0] + 10e-6 * u[0] / n, o[1], o[2] + 10e-6 * u[2] / n];
+                v.push(grain(k, at, near([u[0] / n, 0.0, u[2] / n])));
+                // Outside the crater: 30 µm off the axis, 5 µm below the surface.
+                v.push(grain(100 + k, [o[0] + 30e-6, o[1], o[2] - 5e-6 - k as f64 * 1e-7], far));
+            }
+            // Barely moved, and ejected: both ignored.
+            v.push(grain(500, [o[0] + 30e-6, o[1], o[2] - 5e-6], [0.0, 0.0, 0.1e-6]));
+            v.push(grain(501, [o[0] + 30e-6, o[1], o[2] - 1e-6], [0.0, 0.0, 10e-6]));
+            v
+        };
+        let radial = field(&|u| [u[0] * 1e-6, 0.0, u[2] * 1e-6], [0.0, 0.0, -1e-6]);
+        let p = displacement_pattern(&radial, o, &lat, r_grain, depth, radius, ejected_z);
+        assert_eq!((p.near_moved, p.outside_moved), (20, 20));
+        assert!((p.near_median_cos_radial.unwrap() - 1.0).abs() < 1e-12);
+        assert_eq!(p.outside_downward_fraction, Some(1.0));
+        // Tangential near O (perpendicular to the radial direction), upward outside.
+        let sideways = field(&|u| [-u[2] * 1e-6, 0.0, u[0] * 1e-6], [0.0, 0.0, 1e-6]);
+        let q = displacement_pattern(&sideways, o, &lat, r_grain, depth, radius, ejected_z);
+        assert!(q.near_median_cos_radial.unwrap().abs() < 1e-12);
+        assert_eq!(q.outside_downward_fraction, Some(0.0));
+        assert_eq!(displacement_pattern(&[], o, &lat, r_grain, depth, radius, ejected_z).near_median_cos_radial, None);
+    }
 }

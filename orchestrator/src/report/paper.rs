@@ -13,6 +13,8 @@ use crate::store::{FitRow, JobRow, SpectrumFitRow};
 use serde_json::Value;
 use std::collections::BTreeMap;
 
+mod timeline;
+
 /// A verdict of one comparison.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Verdict {
@@ -132,8 +134,10 @@ impl Done<'_> {
 pub struct Data<'a> {
     /// Every job of the sweep (done or not).
     pub rows: &'a [JobRow],
-    /// The finished ones.
+    /// The finished impacts of the grid.
     pub done: Vec<Done<'a>>,
+    /// The finished snapshot runs (`[[snapshots]]`: a grid impact's state at an earlier time).
+    pub snapshots: Vec<Done<'a>>,
     /// The sweep's fits.
     pub fits: &'a [FitRow],
     /// The sweep's spectrum fits.
@@ -196,7 +200,7 @@ fn impacts(n: usize) -> String {
 impl<'a> Data<'a> {
     /// Builds the data of a sweep's rows.
     pub fn new(rows: &'a [JobRow], fits: &'a [FitRow], spectra: &'a [SpectrumFitRow], np_split: u32) -> Data<'a> {
-        let done = rows
+        let (snapshots, done) = rows
             .iter()
             .filter(|r| r.state == "done")
             .filter_map(|r| {
@@ -204,8 +208,23 @@ impl<'a> Data<'a> {
                 let params = parse_job_json(&r.params_json).ok().map(|p| p.1);
                 Some(Done { row: r, result, params })
             })
-            .collect();
-        Data { rows, done, fits, spectra, np_split }
+            .partition(|d| d.row.snapshot);
+        Data { rows, done, snapshots, fits, spectra, np_split }
+    }
+
+    /// The exemplary impacts and their snapshots, by the time their state stands for.
+    fn exemplary_states(&self) -> Vec<&Done<'a>> {
+        let (np, v) = EXEMPLARY;
+        let mut all: Vec<&Done> = self.cell(np, v);
+        all.extend(self.snapshots.iter().filter(|d| d.row.np == i64::from(np) && same_v(d.row.v_m_s, v)));
+        all.sort_by(|a, b| a.end_state_s().total_cmp(&b.end_state_s()));
+        all
+    }
+
+    /// Snapshot runs of the exemplary cell not finished yet.
+    fn exemplary_snapshots_pending(&self) -> usize {
+        let (np, v) = EXEMPLARY;
+        self.rows.iter().filter(|r| r.snapshot && r.state != "done" && r.np == i64::from(np) && same_v(r.v_m_s, v)).count()
     }
 
     /// Finished runs of one cell.
@@ -218,7 +237,7 @@ impl<'a> Data<'a> {
         let mut parts = Vec::new();
         for &(np, v) in cells {
             let mut states: BTreeMap<&str, usize> = BTreeMap::new();
-            for r in self.rows.iter().filter(|r| r.np == i64::from(np) && same_v(r.v_m_s, v)) {
+            for r in self.rows.iter().filter(|r| !r.snapshot && r.np == i64::from(np) && same_v(r.v_m_s, v)) {
                 *states.entry(r.state.as_str()).or_default() += 1;
             }
             let what = if states.is_empty() {
@@ -456,24 +475,29 @@ fn shell_peak(d: &Done) -> Option<f64> {
 }
 
 impl Data<'_> {
-    /// The exemplary cell's runs that end at `t_s` (±2 %), or why there are none.
+    /// The exemplary cell's runs and snapshot runs whose state stands for `t_s` (±2 %), or why
+    /// there are none.
     fn exemplary_at(&self, t_s: f64) -> Result<Vec<&Done<'_>>, String> {
-        let runs = self.cell(EXEMPLARY.0, EXEMPLARY.1);
-        if runs.is_empty() {
+        let runs = self.exemplary_states();
+        let at: Vec<&Done> = runs.iter().copied().filter(|d| (d.end_state_s() - t_s).abs() <= 0.02 * t_s).collect();
+        if !at.is_empty() {
+            return Ok(at);
+        }
+        let pending = self.exemplary_snapshots_pending();
+        if runs.is_empty() && pending == 0 {
             return Err(self.not_run(&[EXEMPLARY]));
         }
-        let at: Vec<&Done> = runs.iter().copied().filter(|d| (d.end_state_s() - t_s).abs() <= 0.02 * t_s).collect();
-        if at.is_empty() {
-            let mut ends: Vec<String> =
-                runs.iter().map(|d| format!("{} µs", short(d.end_state_s() * 1e6, 3))).collect();
-            ends.dedup();
-            return Err(format!(
-                "not measured yet: needs the state at {} µs (the runs end at {}; time-resolved snapshots are not in the database)",
-                short(t_s * 1e6, 3),
-                ends.join(", ")
-            ));
-        }
-        Ok(at)
+        let mut ends: Vec<String> = runs.iter().map(|d| format!("{} µs", short(d.end_state_s() * 1e6, 3))).collect();
+        ends.dedup();
+        let finished = if ends.is_empty() { "no run has finished".to_string() } else { format!("the finished states are at {}", ends.join(", ")) };
+        Err(if pending > 0 {
+            format!("not yet run: needs the state at {} µs ({finished}; {} pending)", short(t_s * 1e6, 3), plural(pending, "snapshot run"))
+        } else {
+            format!(
+                "not measured yet: needs the state at {} µs ({finished}; add the time to the study's `[[snapshots]]`)",
+                short(t_s * 1e6, 3)
+            )
+        })
     }
 
     /// A row over the exemplary runs ending at `t_s` with a tolerance band (rule T) or per-cell
@@ -639,32 +663,23 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
         |x| x.row.ejecta_yield,
     ));
     // 7. Timeline.
-    out.push(not_measured(
-        row(
-            "7",
-            "timeline",
-            &cell_name(50, 150.0),
-            "projectile destroyed by ~0.5 µs; crater complete at ~5 µs; small changes to 10 µs [P §3.1]",
-            "Q",
-        ),
-        "needs time-resolved snapshots (`impact run --dump-every`), which the database does not hold",
-    ));
+    out.push(timeline::timeline(d));
     // 8. Crater depth at 2 µs.
     {
-        let c = row("8", "crater depth at 2 µs", &cell_name(50, 150.0), "≈ 20 µm [P §3.1]", "C");
+        let mut c = row("8", "crater depth at 2 µs", &cell_name(50, 150.0), "≈ 20 µm [P §3.1]", "C");
         match d.exemplary_at(2e-6) {
-            Err(why) => out.push(Comparison { ours: why, ..c }),
-            Ok(_) => out.push(d.per_cell(
-                "8",
-                "crater depth at 2 µs",
-                &ex,
-                20e-6,
-                0.0,
-                "≈ 20 µm [P §3.1]",
-                Unit::Micron,
-                |x| ((x.end_state_s() - 2e-6).abs() <= 0.04e-6).then_some(x.row.depth_m).flatten(),
-            )),
+            Err(why) => c.ours = why,
+            Ok(runs) => match Estimate::of(&runs.iter().filter_map(|x| x.row.depth_m).collect::<Vec<_>>()) {
+                None => c = not_measured(c, "the states at 2 µs report no depth"),
+                Some(e) => {
+                    c.value = Some(e.mean);
+                    c.ours = format!("{} ({})", show(&e, Unit::Micron), impacts(e.n));
+                    c.verdict = judge_cell(&e, 20e-6, 0.0);
+                    (c.lo, c.hi) = e.ci95().unzip();
+                }
+            },
         }
+        out.push(c);
     }
     // 9. Column compaction at 2 µs.
     out.push(d.exemplary_profile(
@@ -739,21 +754,9 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
         Unit::Percent,
         shell_peak,
     ));
-    // 12, 13.
-    out.push(not_measured(
-        row("12", "compaction-wave speed", &cell_name(50, 150.0), "1–1.25 m/s (strongly subsonic) [P §3.1]", "T"),
-        "needs density profiles at several times (time-resolved snapshots)",
-    ));
-    out.push(not_measured(
-        row(
-            "13",
-            "displacement pattern",
-            &cell_name(50, 150.0),
-            "radial near the crater, purely downward outside it; no rim [P §3.1, Fig. 4]",
-            "Q",
-        ),
-        "the displacement field is written to the run directories (structure files), not to the database",
-    ));
+    // 12. Compaction-wave speed; 13. displacement pattern.
+    out.push(timeline::wave_speed(d));
+    out.push(timeline::displacement(d));
     // 14. V vs E_tot (Eq. 7).
     out.push(d.exponent(
         "14a",

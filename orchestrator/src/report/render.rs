@@ -254,7 +254,9 @@ fn state_counts(input: &Input) -> String {
         .iter()
         .map(|s| format!("{} {s}", by.get(s).copied().unwrap_or(0)))
         .collect();
-    format!("{} in the sweep: {}", input.rows.len(), parts.join(", "))
+    let snapshots = input.rows.iter().filter(|r| r.snapshot).count();
+    let of_which = if snapshots > 0 { format!(" ({snapshots} of them snapshot runs)") } else { String::new() };
+    format!("{} in the sweep{of_which}: {}", input.rows.len(), parts.join(", "))
 }
 
 fn find<'a>(rows: &'a [Comparison], id: &str) -> Option<&'a Comparison> {
@@ -799,7 +801,8 @@ fn model_choices(o: &mut String, input: &Input, data: &Data) {
 fn coverage(o: &mut String, input: &Input, data: &Data) {
     let _ = writeln!(o, "## Coverage of the grid\n");
     let mut cells: BTreeMap<(i64, u64), (usize, usize)> = BTreeMap::new();
-    for r in input.rows {
+    let grid: Vec<_> = input.rows.iter().filter(|r| !r.snapshot).collect();
+    for r in &grid {
         let e = cells.entry((r.np, r.v_m_s.to_bits())).or_default();
         e.0 += 1;
         if r.state == "done" {
@@ -813,7 +816,7 @@ fn coverage(o: &mut String, input: &Input, data: &Data) {
         complete,
         cells.len(),
         data.done.len(),
-        input.rows.len()
+        grid.len()
     );
     let open: Vec<String> = cells
         .iter()

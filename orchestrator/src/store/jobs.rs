@@ -62,6 +62,8 @@ pub struct NewJob {
     pub impact_index: u32,
     /// Energy-spectrum cell.
     pub spectrum: bool,
+    /// A snapshot run (`[[snapshots]]`), not an impact of the grid.
+    pub snapshot: bool,
     /// Retry budget.
     pub max_attempts: u32,
 }
@@ -210,6 +212,7 @@ impl Store {
                 .bind(j.position)
                 .bind(i64::from(j.impact_index))
                 .bind(j.spectrum)
+                .bind(j.snapshot)
                 .execute(&mut *tx)
                 .await?;
         }

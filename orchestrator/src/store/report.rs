@@ -46,6 +46,7 @@ pub struct JobRow {
     pub position: i64,
     pub impact_index: i64,
     pub spectrum: bool,
+    pub snapshot: bool,
     pub impact_energy_j: Option<f64>,
     pub volume_m3: Option<f64>,
     pub depth_m: Option<f64>,

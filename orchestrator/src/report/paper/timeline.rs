@@ -1,0 +1,335 @@
+//! The time-resolved rows of the exemplary impact (physics.md §10 #7 and #12, [P §3.1, Figs. 1
+//! and 3b]), from the states of one impact at several times: its `[[snapshots]]` runs (the same
+//! seed and impact point run to an earlier time; the engine is deterministic, so each is exactly
+//! the grid impact at that time) and the grid impact itself (20 µs).
+
+use super::{Comparison, Data, Done, Verdict, cell_name, compaction, not_measured, plural, profile, row};
+use crate::report::stats::{overlap, short, sig, t975};
+
+/// The states of the exemplary impact that has snapshots, by time: (t in s, state). The impact
+/// is the one the earliest snapshot replays; its own grid run supplies the 20 µs state.
+fn series<'d>(d: &'d Data) -> Vec<(f64, &'d Done<'d>)> {
+    let states = d.exemplary_states();
+    let Some(first) = states.iter().find(|x| x.row.snapshot) else { return Vec::new() };
+    let key = |x: &Done| (x.row.seed, x.row.shift_x_m.to_bits(), x.row.shift_y_m.to_bits());
+    let k = key(first);
+    states.into_iter().filter(|x| key(x) == k).map(|x| (x.end_state_s(), x)).collect()
+}
+
+/// Why a time-resolved row cannot be measured yet, if it cannot.
+fn missing(d: &Data, s: &[(f64, &Done)]) -> Option<String> {
+    let pending = d.exemplary_snapshots_pending();
+    let has_final = s.iter().any(|(t, x)| !x.row.snapshot && (*t - 20e-6).abs() <= 0.4e-6);
+    match (s.iter().filter(|(_, x)| x.row.snapshot).count(), pending, has_final) {
+        (0, 0, _) => Some("needs snapshot runs of the exemplary impact (`[[snapshots]]` in the study file)".into()),
+        (_, p, _) if p > 0 => Some(format!("not yet run ({} of the exemplary impact pending)", plural(p, "snapshot run"))),
+        (_, _, false) => Some("not yet run (the replayed grid impact has not finished)".into()),
+        _ => None,
+    }
+}
+
+fn volume(x: &Done) -> Option<f64> {
+    x.row.volume_m3.filter(|v| v.is_finite())
+}
+
+/// Row 7: the projectile is destroyed by ~0.5 µs (at most half of its original contacts hold,
+/// [`engine::analysis::projectile`]); the crater is complete at ~5 µs
+/// (its volume first reaches 90 % of the 20 µs volume between 3 and 7.5 µs); small changes to
+/// 10 µs and after (every later state within ±10 % of the 20 µs volume).
+pub(super) fn timeline(d: &Data) -> Comparison {
+    let c = row(
+        "7",
+        "timeline",
+        &cell_name(50, 150.0),
+        "projectile destroyed by ~0.5 µs; crater complete at ~5 µs; small changes to 10 µs [P §3.1]",
+        "Q",
+    );
+    let s = series(d);
+    if let Some(why) = missing(d, &s) {
+        return if why.starts_with("not yet run") { Comparison { ours: why, ..c } } else { not_measured(c, &why) };
+    }
+    let Some(v20) = s.iter().rev().find(|(_, x)| !x.row.snapshot).and_then(|(_, x)| volume(x)).filter(|v| *v > 0.0) else {
+        return not_measured(c, "the 20 µs state has no crater volume");
+    };
+    let at_half = s.iter().find(|(t, _)| (*t - 0.5e-6).abs() <= 0.01e-6).map(|(_, x)| &x.result);
+    let fate = |k: &str| at_half.and_then(|r| r.pointer(&format!("/analysis/projectile/{k}"))).and_then(|v| v.as_f64());
+    let (Some(holding), Some(largest), Some(largest_initial)) = (fate("holding_fraction"), fate("largest_fragment"), fate("largest_initial"))
+    else {
+        return not_measured(c, "needs the state at 0.5 µs with the projectile's bonds (`analysis.projectile`)");
+    };
+    let ratios: Vec<(f64, f64)> = s.iter().filter_map(|(t, x)| Some((*t, volume(x)? / v20))).collect();
+    let t90 = ratios.iter().find(|(_, r)| *r >= 0.9).map(|(t, _)| *t);
+    let later_ok = t90.is_some_and(|t90| ratios.iter().filter(|(t, _)| *t >= t90).all(|(_, r)| (r - 1.0).abs() <= 0.1));
+    let destroyed = holding <= 0.5;
+    let complete = t90.is_some_and(|t| (3e-6 * 0.98..=7.5e-6 * 1.02).contains(&t));
+    let curve = ratios
+        .iter()
+        .filter(|(t, _)| *t < 19.6e-6)
+        .map(|(t, r)| format!("{} at {} µs", short(*r, 2), short(t * 1e6, 3)))
+        .collect::<Vec<_>>()
+        .join(", ");
+    Comparison {
+        ours: format!(
+            "at 0.5 µs {} % of the projectile's contacts hold, largest piece {} grains (initially {}): {}; V/V(20 µs) = {curve}: 90 % first at {} µs; {} thereafter (1 impact)",
+            short(holding * 100.0, 2),
+            largest,
+            largest_initial,
+            if destroyed { "destroyed" } else { "not destroyed" },
+            t90.map_or("—".into(), |t| short(t * 1e6, 3)),
+            if later_ok { "within ±10 %" } else { "not within ±10 %" },
+        ),
+        verdict: Verdict::of(destroyed && complete && later_ok),
+        value: t90,
+        ..c
+    }
+}
+
+/// Radius (m) of the shell-compaction maximum of a state: the vertex of the parabola through the
+/// peak shell and its neighbours (the shells are 5 µm thick, coarser than the motion), the peak
+/// shell's centre at the ends of the profile.
+fn shell_peak_radius_m(x: &Done) -> Option<f64> {
+    let shells: Vec<(f64, f64)> = profile(x, "shell_profile").iter().filter_map(|b| Some((0.5 * (b.0 + b.1), compaction(b)?))).collect();
+    let k = (0..shells.len()).max_by(|&a, &b| shells[a].1.total_cmp(&shells[b].1))?;
+    if k == 0 || k + 1 == shells.len() {
+        return Some(shells[k].0);
+    }
+    let ((x0, y0), (x1, y1), (x2, y2)) = (shells[k - 1], shells[k], shells[k + 1]);
+    let h = x1 - x0;
+    let curvature = y0 - 2.0 * y1 + y2;
+    if (x2 - x1 - h).abs() > 1e-9 * h || curvature >= 0.0 {
+        return Some(x1);
+    }
+    Some(x1 + 0.5 * h * (y0 - y2) / curvature)
+}
+
+/// Least-squares line y = a + b t: (b, standard error of b); at least three points.
+pub(super) fn slope(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let n = points.len();
+    if n < 3 {
+        return None;
+    }
+    let (mt, my) = (points.iter().map(|p| p.0).sum::<f64>() / n as f64, points.iter().map(|p| p.1).sum::<f64>() / n as f64);
+    let stt: f64 = points.iter().map(|p| (p.0 - mt) * (p.0 - mt)).sum();
+    if stt <= 0.0 {
+        return None;
+    }
+    let b = points.iter().map(|p| (p.0 - mt) * (p.1 - my)).sum::<f64>() / stt;
+    let rss: f64 = points.iter().map(|p| (p.1 - my - b * (p.0 - mt)).powi(2)).sum();
+    Some((b, (rss / (n - 2) as f64 / stt).sqrt()))
+}
+
+/// Row 12: the speed of the shell-compaction maximum from 2 µs on [P §3.1: "This density maximum
+/// travels outward with a speed of roughly 1–1.25 m/s"]: the slope of its radius against time,
+/// with a Student-t 95 % interval; agrees if that interval overlaps 1–1.25 m/s.
+pub(super) fn wave_speed(d: &Data) -> Comparison {
+    let c = row("12", "compaction-wave speed", &cell_name(50, 150.0), "1–1.25 m/s (strongly subsonic) [P §3.1]", "T");
+    let s = series(d);
+    if let Some(why) = missing(d, &s) {
+        return if why.starts_with("not yet run") { Comparison { ours: why, ..c } } else { not_measured(c, &why) };
+    }
+    let points: Vec<(f64, f64)> = s.iter().filter(|(t, _)| *t >= 1.96e-6).filter_map(|(t, x)| Some((*t, shell_peak_radius_m(x)?))).collect();
+    let Some((b, se)) = slope(&points) else {
+        return not_measured(c, "needs shell profiles at three or more times from 2 µs on");
+    };
+    let h = t975(points.len() - 2) * se;
+    let track = points.iter().map(|(t, r)| format!("{} µm at {} µs", short(r * 1e6, 3), short(t * 1e6, 3))).collect::<Vec<_>>().join(", ");
+    Comparison {
+        ours: format!(
+            "{} m/s, 95 % interval [{}, {}] (maximum at {track}; 1 impact)",
+            sig(b, 3),
+            sig(b - h, 3),
+            sig(b + h, 3)
+        ),
+        verdict: Verdict::of(overlap((b - h, b + h), (1.0, 1.25))),
+        value: Some(b),
+        lo: Some(b - h),
+        hi: Some(b + h),
+        ..c
+    }
+}
+
+/// Row 13: the displacement field of the slice [P §3.1, Fig. 4] — radial near the impact point
+/// (median cosine to the outward direction ≥ cos 45°, `analysis.structure.displacement_pattern`),
+/// downward outside the crater (≥ 90 % of the moved grains beyond the crater radius move down; the
+/// rest would be a rim's uplift). From the latest state of the exemplary impacts that carries the
+/// pattern: a 20 µs run, else the latest snapshot run (said in the text).
+pub(super) fn displacement(d: &Data) -> Comparison {
+    let c = row(
+        "13",
+        "displacement pattern",
+        &cell_name(50, 150.0),
+        "radial near the crater, purely downward outside it; no rim [P §3.1, Fig. 4]",
+        "Q",
+    );
+    let states = d.exemplary_states();
+    if states.is_empty() && d.exemplary_snapshots_pending() == 0 {
+        return Comparison { ours: d.not_run(&[super::EXEMPLARY]), ..c };
+    }
+    let pattern = |x: &Done| x.result.pointer("/analysis/structure/displacement_pattern").filter(|p| p.is_object()).cloned();
+    let Some((t, p)) = states.iter().rev().find_map(|x| Some((x.end_state_s(), pattern(x)?))) else {
+        return not_measured(c, "no finished state of the exemplary impacts carries `analysis.structure.displacement_pattern` (engines before 2026-12-14 do not write it)");
+    };
+    let num = |k: &str| p.get(k).and_then(|v| v.as_f64());
+    let (Some(cos), Some(down), Some(near), Some(outside)) =
+        (num("near_median_cos_radial"), num("outside_downward_fraction"), num("near_moved"), num("outside_moved"))
+    else {
+        return not_measured(c, "the displacement pattern has no moved grains near the impact point or outside the crater");
+    };
+    let radial = cos >= std::f64::consts::FRAC_1_SQRT_2;
+    let downward = down >= 0.9;
+    Comparison {
+        ours: format!(
+            "at {} µs: near the impact point median cos(displacement, radial) = {} over {near} moved grains ({}); outside the crater {} % of {outside} moved grains move down ({}; 1 impact)",
+            short(t * 1e6, 3),
+            short(cos, 2),
+            if radial { "radial" } else { "not radial" },
+            short(down * 100.0, 3),
+            if downward { "no uplift, no rim" } else { "uplift" },
+        ),
+        verdict: Verdict::of(radial && downward),
+        value: Some(down),
+        ..c
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::JobRow;
+    use serde_json::json;
+
+    /// A finished job of the exemplary cell: impact 0 (seed 1, centre) run `steps` steps.
+    fn job(steps: i64, snapshot: bool, state: &str, result: serde_json::Value) -> JobRow {
+        JobRow {
+            hash: format!("{steps}-{snapshot}"),
+            params_json: String::new(),
+            np: 50,
+            v_m_s: 150.0,
+            shift_x_m: 0.0,
+            shift_y_m: 0.0,
+            seed: 1,
+            steps,
+            dt_s: 5e-11,
+            state: state.into(),
+            attempt: 1,
+            failures: 0,
+            last_error: None,
+            position: steps,
+            impact_index: 0,
+            spectrum: false,
+            snapshot,
+            impact_energy_j: Some(2e-11),
+            volume_m3: result["v"].as_f64(),
+            depth_m: Some(1e-5),
+            radius_m: Some(1e-5),
+            aspect_ratio: Some(1.0),
+            ellipsoid_volume_m3: None,
+            ejecta_yield: Some(100.0),
+            from_projectile: None,
+            from_target: None,
+            spectrum_u_j: None,
+            mean_origin_depth_m: None,
+            energy_fraction: None,
+            target_grains: None,
+            target_filling_factor: None,
+            target_mean_coordination: None,
+            surface_z_m: None,
+            wall_s: None,
+            particle_steps_per_s: None,
+            engine_version: None,
+            ingestions: Some(1),
+            result_json: (state == "done").then(|| result.to_string()),
+        }
+    }
+
+    /// A state at `t_s`: crater volume `ratio` × 1e-15 m³, a fraction `fragment` of the
+    /// projectile's bonds holding, shell compaction a parabola 0.25 − 1e9 (r − r_peak)² peaking at
+    /// r_peak = 15 µm + speed × (t − 2 µs).
+    fn state(t_s: f64, ratio: f64, fragment: f64, speed_m_s: f64) -> serde_json::Value {
+        let peak = 15e-6 + speed_m_s * (t_s - 2e-6);
+        let shells: Vec<_> = (0..16)
+            .map(|k| {
+                let (lo, hi) = (k as f64 * 5e-6, (k + 1) as f64 * 5e-6);
+                let c = (0.25 - 1e9 * (0.5 * (lo + hi) - peak).powi(2)).max(-0.1);
+                json!({"lo_m": lo, "hi_m": hi, "filling_initial": 0.36, "filling_final": 0.36 * (1.0 + c)})
+            })
+            .collect();
+        let pattern = json!({"near_median_cos_radial": 0.8, "outside_downward_fraction": 0.95 - t_s * 1e3, "near_moved": 300, "outside_moved": 900});
+        json!({"v": ratio * 1e-15, "run": {"simulated_s": t_s},
+               "analysis": {"structure": {"shell_profile": shells, "displacement_pattern": pattern},
+                            "projectile": {"holding_fraction": fragment, "largest_fragment": 7, "largest_initial": 40}}})
+    }
+
+    const TIMES_US: [f64; 7] = [0.5, 1.0, 2.0, 3.0, 5.0, 7.5, 10.0];
+
+    fn rows(ratios: [f64; 7], fragment: f64, speed: f64, last: &str) -> Vec<JobRow> {
+        let mut rows = vec![job(400_000, false, "done", state(20e-6, 1.0, fragment, speed))];
+        for (k, (&t, &r)) in TIMES_US.iter().zip(&ratios).enumerate() {
+            let done = if k + 1 == TIMES_US.len() { last } else { "done" };
+            rows.push(job((t * 2e4) as i64, true, done, state(t * 1e-6, r, fragment, speed)));
+        }
+        rows
+    }
+
+    const GROWTH: [f64; 7] = [0.05, 0.2, 0.5, 0.75, 0.93, 0.98, 1.01];
+
+    /// The timeline and the wave speed from snapshot states of known shape; each statement of
+    /// the timeline fails on its own when its number is off; pending snapshots say so.
+    #[test]
+    fn time_resolved_rows_from_snapshots() {
+        let judge = |rows: &[JobRow]| {
+            let d = Data::new(rows, &[], &[], 100);
+            (timeline(&d), wave_speed(&d))
+        };
+        let good = rows(GROWTH, 0.2, 1.1, "done");
+        let (t, w) = judge(&good);
+        assert_eq!(t.verdict, Verdict::Agrees, "{}", t.ours);
+        assert!((t.value.unwrap() - 5e-6).abs() < 1e-15, "90 % first reached at 5 µs");
+        assert!(t.ours.starts_with("at 0.5 µs 20 % of the projectile's contacts hold, largest piece 7 grains (initially 40): destroyed"), "{}", t.ours);
+        assert_eq!(w.verdict, Verdict::Agrees, "{}", w.ours);
+        assert!((w.value.unwrap() - 1.1).abs() < 1e-9, "{}", w.ours);
+        // The snapshots are not impacts of the cell.
+        assert_eq!(Data::new(&good, &[], &[], 100).cell(50, 150.0).len(), 1);
+
+        assert_eq!(judge(&rows(GROWTH, 0.8, 1.1, "done")).0.verdict, Verdict::Disagrees, "projectile intact");
+        let late = [0.05, 0.2, 0.3, 0.4, 0.6, 0.8, 0.95];
+        assert_eq!(judge(&rows(late, 0.2, 1.1, "done")).0.verdict, Verdict::Disagrees, "crater complete at 10 µs");
+        let wobbly = [0.05, 0.2, 0.5, 0.95, 0.8, 0.98, 1.01];
+        assert_eq!(judge(&rows(wobbly, 0.2, 1.1, "done")).0.verdict, Verdict::Disagrees, "not within ±10 % after t90");
+        let (_, fast) = judge(&rows(GROWTH, 0.2, 3.0, "done"));
+        assert_eq!(fast.verdict, Verdict::Disagrees, "{}", fast.ours);
+        assert!((fast.value.unwrap() - 3.0).abs() < 1e-9);
+
+        // The displacement pattern of the latest state (20 µs: 0.93 move down) agrees; from the
+        // 10 µs snapshot alone (0.94) too; a 20 µs state with 0.85 does not.
+        let m = displacement(&Data::new(&good, &[], &[], 100));
+        assert_eq!(m.verdict, Verdict::Agrees, "{}", m.ours);
+        assert!(m.ours.starts_with("at 20 µs:") && (m.value.unwrap() - 0.93).abs() < 1e-12, "{}", m.ours);
+        let early = displacement(&Data::new(&good[1..], &[], &[], 100));
+        assert!(early.ours.starts_with("at 10 µs:"), "{}", early.ours);
+        let mut uplift = good.clone();
+        let mut raised = state(20e-6, 1.0, 0.2, 1.1);
+        raised["analysis"]["structure"]["displacement_pattern"]["outside_downward_fraction"] = json!(0.85);
+        uplift[0].result_json = Some(raised.to_string());
+        assert_eq!(displacement(&Data::new(&uplift, &[], &[], 100)).verdict, Verdict::Disagrees);
+
+        let (t, w) = judge(&rows(GROWTH, 0.2, 1.1, "pending"));
+        assert_eq!(t.verdict, Verdict::NotMeasured);
+        assert!(t.ours.starts_with("not yet run (1 snapshot run of"), "{}", t.ours);
+        assert_eq!(w.verdict, Verdict::NotMeasured);
+    }
+
+    /// The slope and its standard error on points with known scatter: a perfect line has zero
+    /// error; one outlier gives the textbook value.
+    #[test]
+    fn slope_of_a_line_and_its_error() {
+        let line: Vec<(f64, f64)> = (0..5).map(|k| (k as f64, 2.0 + 0.5 * k as f64)).collect();
+        let (b, se) = slope(&line).unwrap();
+        assert!((b - 0.5).abs() < 1e-15 && se < 1e-15);
+        // y = 0, 0, 1 at t = 0, 1, 2: b = 0.5, residuals 1/6, -1/3, 1/6 → RSS 1/6, se = sqrt(1/6 / 1 / 2).
+        let (b, se) = slope(&[(0.0, 0.0), (1.0, 0.0), (2.0, 1.0)]).unwrap();
+        assert!((b - 0.5).abs() < 1e-15);
+        assert!((se - (1.0f64 / 12.0).sqrt()).abs() < 1e-15, "{se}");
+        assert!(slope(&[(0.0, 0.0), (1.0, 1.0)]).is_none());
+    }
+}
