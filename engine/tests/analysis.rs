@@ -190,6 +190,11 @@ fn placed_ejecta_are_counted_exactly() {
     let an = analyze(&bed, &fin, &opts).unwrap();
     let e = &an.ejecta;
     assert_eq!(e.yield_count, 10 + 6 + 4);
+    // At the other heights: the grain at 3.4 µm joins at 3 µm; above, the monomers at 4–40 µm,
+    // the dimers at 6, 9, 12 µm and the projectile grains at 3.5 µm (+1 nm), 30 and 50 µm drop out
+    // as the height passes them.
+    let by_cut: Vec<(f64, usize)> = e.yield_by_cut.iter().map(|c| (c.cut_m, c.yield_count)).collect();
+    assert_eq!(by_cut, [(3.0e-6, 21), (3.5e-6, 20), (5e-6, 18), (7e-6, 16), (10e-6, 13)]);
     assert_eq!(e.from_projectile, 3);
     assert_eq!(e.from_target, 17);
     assert_eq!(e.cluster_sizes, std::collections::BTreeMap::from([(1, 12), (2, 4)]));

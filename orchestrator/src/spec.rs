@@ -324,7 +324,8 @@ pub struct Impact {
 
 /// `[[snapshots]]`: one impact of a grid cell run again to each of `times_s`, so that its state at
 /// those times is in the database (the paper's timeline, the compaction at 2 µs and the
-/// compaction wave of the exemplary impact, [P §3.1, Figs. 1 and 3]). The engine is deterministic,
+/// compaction wave of the exemplary impact, [P §3.1, Figs. 1 and 3]; times beyond the run's end
+/// give the same impact run longer, the paper's check of its run length [P §2.2]). The engine is deterministic,
 /// so a run of t/Δt steps is exactly the first t of the grid impact with the same seed and impact
 /// point; `extra_args` replaces `run.extra_args` (give `[]` to leave out `--fast`, whose early
 /// stop would project the state instead of reaching it).
@@ -758,7 +759,7 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
 }
 
 /// `[[snapshots]]` table `k`: a cell of the grid, one of its impacts, times that are distinct
-/// whole numbers of steps within the run.
+/// whole numbers of steps that the engine accepts, none the grid impact itself.
 fn validate_snapshots(k: usize, t: RawSnapshots, cells: &[Cell], run: &RunSpec) -> Result<Snapshots, String> {
     let cell = cells.iter().find(|c| c.np == t.np && c.v_m_s == t.v_m_s).ok_or_else(|| {
         format!("snapshots[{k}]: np = {}, v_m_s = {} is not a cell of the grid (grid.np × grid.v_m_s)", t.np, t.v_m_s)
@@ -775,6 +776,7 @@ fn validate_snapshots(k: usize, t: RawSnapshots, cells: &[Cell], run: &RunSpec) 
     if t.times_s.is_empty() {
         return Err(format!("snapshots[{k}].times_s = []: give at least one time (s)"));
     }
+    let extra_args = t.extra_args.unwrap_or_else(|| run.extra_args.clone());
     let mut steps = Vec::with_capacity(t.times_s.len());
     for (i, &time) in t.times_s.iter().enumerate() {
         let key = format!("snapshots[{k}].times_s[{i}]");
@@ -784,15 +786,18 @@ fn validate_snapshots(k: usize, t: RawSnapshots, cells: &[Cell], run: &RunSpec) 
             return Err(format!("{key} = {time}: not a whole number of time steps dt_s = {}", run.dt_s));
         }
         let n = n as u64;
-        if n >= run.steps {
-            return Err(format!("{key} = {time}: not before the end of the run ({} steps of {} s)", run.steps, run.dt_s));
+        if n == run.steps && extra_args == run.extra_args {
+            return Err(format!("{key} = {time}: the grid impact itself (the run's {} steps with its extra_args)", run.steps));
+        }
+        if let Err(e) = engine::limits::check_steps("steps", n) {
+            return Err(format!("{key} = {time} ({n} steps): {}", e.reason));
         }
         if steps.contains(&n) {
             return Err(format!("{key} = {time}: listed twice"));
         }
         steps.push(n);
     }
-    Ok(Snapshots { np: t.np, v_m_s: t.v_m_s, impact: t.impact, steps, extra_args: t.extra_args.unwrap_or_else(|| run.extra_args.clone()) })
+    Ok(Snapshots { np: t.np, v_m_s: t.v_m_s, impact: t.impact, steps, extra_args })
 }
 
 /// The grains of every study: the paper's silica [P §2.2]. None of the limits below depends on

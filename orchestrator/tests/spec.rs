@@ -36,16 +36,19 @@ fn paper_toml_is_the_papers_grid() {
     assert!(!cell(10, 100.0).spectrum);
     assert_eq!(cell(500, 200.0).impacts, 1);
     // 88 cells, 9 error cells with 3 impacts (2 of which are also spectrum cells → 5), and the
-    // spectrum cell (150, 25) with 5: 88 + 7·2 + 2·4 + 4 = 114; and 7 snapshots of the exemplary
-    // impact (0.5–10 µs, without fast mode).
+    // spectrum cell (150, 25) with 5: 88 + 7·2 + 2·4 + 4 = 114; and 9 snapshots of the exemplary
+    // impact (0.5–10 µs, and 20 and 50 µs for the run-length check; without fast mode).
     let all = spec.impacts();
     let impacts: Vec<Impact> = all.iter().filter(|i| !i.snapshot).cloned().collect();
     assert_eq!(impacts.len(), 114);
     let snaps: Vec<&Impact> = all.iter().filter(|i| i.snapshot).collect();
-    assert_eq!(snaps.iter().map(|i| i.steps).collect::<Vec<_>>(), [10_000, 20_000, 40_000, 60_000, 100_000, 150_000, 200_000]);
+    assert_eq!(
+        snaps.iter().map(|i| i.steps).collect::<Vec<_>>(),
+        [10_000, 20_000, 40_000, 60_000, 100_000, 150_000, 200_000, 400_000, 1_000_000]
+    );
     assert!(snaps.iter().all(|i| (i.np, i.v_m_s, i.index, i.seed) == (50, 150.0, 0, 1) && i.extra_args.is_empty()));
     assert!(snaps.iter().all(|i| !i.spectrum), "a snapshot's ejecta are not pooled into its cell's spectrum");
-    assert_eq!(all[1..8].iter().collect::<Vec<_>>(), snaps, "queued right after the exemplary impact");
+    assert_eq!(all[1..10].iter().collect::<Vec<_>>(), snaps, "queued right after the exemplary impact");
     // Impact k of a cell: shift k and seed + k.
     let k4: Vec<_> = impacts.iter().filter(|i| i.np == 50 && i.v_m_s == 150.0).collect();
     assert_eq!(k4.len(), 5);
@@ -202,7 +205,8 @@ fn bad_cases() -> Vec<(&'static str, String, &'static str)> {
         ("snapshot of a missing impact", format!("{GOOD}{SNAP}impact = 1\n"), "snapshots[0].impact = 1: the cell np = 2, v_m_s = 20 has impacts 0–0"),
         ("snapshot without times", format!("{GOOD}{SNAP}").replace("[1e-9, 2.5e-9]", "[]"), "snapshots[0].times_s = []"),
         ("snapshot between steps", format!("{GOOD}{SNAP}").replace("2.5e-9", "2.62e-9"), "snapshots[0].times_s[1] = 0.00000000262: not a whole number of time steps"),
-        ("snapshot after the end", format!("{GOOD}{SNAP}").replace("2.5e-9", "5e-8"), "snapshots[0].times_s[1] = 0.00000005: not before the end of the run (1000 steps"),
+        ("snapshot of the grid impact", format!("{GOOD}{SNAP}").replace("2.5e-9", "5e-8"), "snapshots[0].times_s[1] = 0.00000005: the grid impact itself (the run's 1000 steps"),
+        ("snapshot too long", format!("{GOOD}{SNAP}").replace("2.5e-9", "1e3"), "snapshots[0].times_s[1] = 1000 (20000000000000 steps):"),
         ("snapshot time twice", format!("{GOOD}{SNAP}").replace("2.5e-9", "1e-9"), "snapshots[0].times_s[1] = 0.000000001: listed twice"),
         ("negative snapshot time", format!("{GOOD}{SNAP}").replace("2.5e-9", "-1e-9"), "snapshots[0].times_s[1] = -0.000000001: must be a finite number > 0 (s)"),
     ]

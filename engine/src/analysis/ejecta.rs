@@ -45,6 +45,24 @@ pub struct Ejecta {
     pub cut_z_m: f64,
     /// Number of clusters.
     pub clusters: usize,
+    /// The yield at other ejection heights ([`SENSITIVITY_CUTS_M`] above z_s), for the paper's
+    /// check that "a slightly smaller value, or any larger value, would not change the final
+    /// count of ejecta by more than around 5%" [P §4.1].
+    pub yield_by_cut: Vec<CutYield>,
+}
+
+/// Heights above z_s at which [`Ejecta::yield_by_cut`] counts (m): slightly below the paper's
+/// 3.5 µm, the paper's, and larger ones up to 10 µm.
+pub const SENSITIVITY_CUTS_M: [f64; 5] = [3.0e-6, 3.5e-6, 5.0e-6, 7.0e-6, 10.0e-6];
+
+/// The yield at one ejection height.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CutYield {
+    /// Height above z_s (m).
+    pub cut_m: f64,
+    /// Grains with centre z ≥ z_s + cut_m.
+    #[serde(rename = "yield")]
+    pub yield_count: usize,
 }
 
 /// Mean and standard error s/√n (sample standard deviation) of `x`.

@@ -590,6 +590,10 @@ fn ejecta_block(
         impact_energy_j: e_tot,
         impact_energy_source: source.into(),
         cut_z_m: cut_z,
+        yield_by_cut: ejecta::SENSITIVITY_CUTS_M
+            .iter()
+            .map(|&c| ejecta::CutYield { cut_m: c, yield_count: final_.pos.iter().filter(|p| p[2] >= z_s + c).count() })
+            .collect(),
     }
 }
 

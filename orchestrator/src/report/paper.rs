@@ -1269,10 +1269,7 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
             c.verdict = Verdict::of(e.iter().all(|(x, _)| (1e-15..=1e-14).contains(x)));
         }
         out.push(c);
-        out.push(not_measured(
-            row("33b", "energy spectrum tail ∝ E⁻²", "spectrum cells", "tail ∝ E⁻² [P §4.2]", "Q"),
-            "the tail exponent is not fitted (compare the figure fig10_spectra)",
-        ));
+        out.push(spectrum_tail(d));
     }
     // 34. Fitted U.
     for (id, (np, v), p, text) in [
@@ -1341,10 +1338,7 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
     // 38. Shifted impact points.
     out.extend(shift_scatter(d));
     // 39, 40.
-    out.push(not_measured(
-        row("39", "yield-cutoff sensitivity", "all", "≤ 5 % [P §4.1]", "F"),
-        "the results carry the yield at one cut height (z_s + 3.5 µm) only",
-    ));
+    out.push(cut_sensitivity(d));
     out.push(not_measured(
         row(
             "40",
@@ -1356,6 +1350,92 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
         "a different projectile (one sphere of radius 3R), not part of this study's grid",
     ));
     out
+}
+
+/// Row 39: how much the yield changes when the ejection height moves from 3.5 µm to 3 µm or to
+/// 5, 7 or 10 µm (`ejecta.yield_by_cut`): per run the largest |Y(c)/Y(3.5 µm) − 1|, then the
+/// mean over the runs with Y ≥ 20 (fewer ejecta make a relative change meaningless). Rule F:
+/// agrees if that mean is at most twice the paper's 5 %.
+fn cut_sensitivity(d: &Data) -> Comparison {
+    let c = row("39", "yield-cutoff sensitivity (ejection height 3 µm or 5–10 µm instead of 3.5 µm)", "all", "≤ 5 % [P §4.1]", "F");
+    let mut changes: Vec<(f64, f64)> = Vec::new();
+    for x in &d.done {
+        let Some(list) = x.result.pointer("/analysis/ejecta/yield_by_cut").and_then(Value::as_array) else { continue };
+        let by: Vec<(f64, f64)> = list.iter().filter_map(|e| Some((e.get("cut_m")?.as_f64()?, e.get("yield")?.as_f64()?))).collect();
+        let Some(&(_, y0)) = by.iter().find(|(c, _)| (c - 3.5e-6).abs() < 1e-12) else { continue };
+        if y0 < 20.0 {
+            continue;
+        }
+        let worst = by.iter().map(|(_, y)| (y / y0 - 1.0).abs()).fold(0.0, f64::max);
+        let at_10 = by.iter().find(|(c, _)| (c - 10e-6).abs() < 1e-12).map_or(f64::NAN, |(_, y)| y / y0 - 1.0);
+        changes.push((worst, at_10));
+    }
+    let Some(e) = Estimate::of(&changes.iter().map(|c| c.0).collect::<Vec<_>>()) else {
+        return not_measured(c, "no finished run with Y ≥ 20 carries `ejecta.yield_by_cut` (engines before 2026-12-14 do not write it)");
+    };
+    let at_10 = Estimate::of(&changes.iter().map(|c| c.1).collect::<Vec<_>>());
+    Comparison {
+        ours: format!(
+            "{} (mean over {} of the largest change per run; at 10 µm: {}){}",
+            show(&e, Unit::Percent),
+            plural(e.n, "run"),
+            at_10.map_or("—".into(), |a| format!("{} %", short(a.mean * 100.0, 2))),
+            if e.n < 5 { "; few runs so far" } else { "" }
+        ),
+        verdict: Verdict::of(e.mean <= 0.10),
+        value: Some(e.mean),
+        ..c
+    }
+}
+
+/// Maximum-likelihood exponent α of a power-law tail f(E) ∝ E^−α over `energies` ≥ `e_min`:
+/// α̂ = 1 + n / Σ ln(E/E_min), standard error (α̂ − 1)/√n (the continuous Pareto law; Clauset,
+/// Shalizi & Newman 2009, Eq. 3.1). (α̂, se, n); `None` below 20 tail energies.
+pub(crate) fn tail_exponent(energies: &[f64], e_min: f64) -> Option<(f64, f64, usize)> {
+    let logs: Vec<f64> = energies.iter().filter(|e| e.is_finite() && **e >= e_min).map(|e| (e / e_min).ln()).collect();
+    let n = logs.len();
+    let sum: f64 = logs.iter().sum();
+    if n < 20 || sum <= 0.0 {
+        return None;
+    }
+    let alpha = 1.0 + n as f64 / sum;
+    Some((alpha, (alpha - 1.0) / (n as f64).sqrt(), n))
+}
+
+/// Row 33b: the tail of each spectrum cell's pooled ejecta energies above 10 U (where Eq. 13's
+/// local exponent, 1 − 3E/(E + U), is already −1.73 and tends to −2), by [`tail_exponent`];
+/// agrees if every cell's 95 % interval (±1.96 se) contains 2.
+fn spectrum_tail(d: &Data) -> Comparison {
+    let c = row("33b", "energy spectrum tail ∝ E⁻² (exponent above 10 U, maximum likelihood)", "spectrum cells", "tail ∝ E⁻² [P §4.2]", "Q");
+    if d.spectra.is_empty() {
+        return Comparison { ours: "not yet run (no spectrum fit: no cell with ≥ 20 pooled ejecta)".into(), ..c };
+    }
+    let mut parts = Vec::new();
+    let mut all_ok = true;
+    let mut measured = 0;
+    for s in d.spectra {
+        let energies: Vec<f64> = d.cell(s.np as u32, s.v_m_s).iter().flat_map(|x| ejecta_energies(&x.result)).collect();
+        match tail_exponent(&energies, 10.0 * s.u_j) {
+            Some((a, se, n)) => {
+                measured += 1;
+                let (lo, hi) = (a - 1.96 * se, a + 1.96 * se);
+                all_ok &= lo <= 2.0 && 2.0 <= hi;
+                parts.push(format!(
+                    "{}: α = {} [{}, {}] ({n} of {} ejecta above 10 U)",
+                    cell_name(s.np as u32, s.v_m_s),
+                    short(a, 3),
+                    short(lo, 3),
+                    short(hi, 3),
+                    energies.len()
+                ));
+            }
+            None => parts.push(format!("{}: fewer than 20 of {} ejecta above 10 U", cell_name(s.np as u32, s.v_m_s), energies.len())),
+        }
+    }
+    if measured == 0 {
+        return not_measured(c, &parts.join("; "));
+    }
+    Comparison { ours: parts.join("; "), verdict: Verdict::of(all_ok), ..c }
 }
 
 /// Row 34: the fitted U of a cell (pooled spectrum fit with its bootstrap interval, else a fit
@@ -1414,10 +1494,12 @@ fn u_row(d: &Data, id: &str, np: u32, v: f64, p: f64, text: &str) -> Comparison 
     c
 }
 
-/// Row 37: the same impact run for different lengths.
+/// Row 37: the same impact (same parameters and engine arguments) run for different lengths of
+/// at least the paper's 4e5 steps: grid impacts and snapshot runs alike (e.g. `[[snapshots]]` at
+/// 20 and 50 µs without fast mode); per impact the shortest such run against the longest.
 fn longer_runs(d: &Data) -> Vec<Comparison> {
     let mut groups: BTreeMap<String, Vec<&Done>> = BTreeMap::new();
-    for x in &d.done {
+    for x in d.done.iter().chain(&d.snapshots).filter(|x| x.row.steps >= 400_000) {
         if let Some(p) = &x.params {
             let key = format!(
                 "{:?}|{}|{:x}|{:x}|{:x}|{}|{:x}|{:?}",
@@ -1542,4 +1624,27 @@ fn shift_scatter(d: &Data) -> Vec<Comparison> {
             c
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tail_exponent;
+    use rand::{Rng, SeedableRng};
+
+    /// Pareto samples of known exponent give it back within 3 standard errors, and the standard
+    /// error is (α − 1)/√n; too few tail values give none.
+    #[test]
+    fn tail_exponent_of_pareto_samples() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for alpha in [1.5, 2.0, 3.0] {
+            // Inverse CDF of f(E) ∝ E^−α on E ≥ 1e-15, plus values below E_min that must be ignored.
+            let mut e: Vec<f64> = (0..5000).map(|_| 1e-15 * (1.0 - rng.random::<f64>()).powf(-1.0 / (alpha - 1.0))).collect();
+            e.extend((0..500).map(|_| 1e-16 * rng.random::<f64>()));
+            let (a, se, n) = tail_exponent(&e, 1e-15).unwrap();
+            assert_eq!(n, 5000);
+            assert!((a - alpha).abs() < 3.0 * se, "α = {alpha}: {a} ± {se}");
+            assert!((se - (a - 1.0) / 5000f64.sqrt()).abs() < 1e-15);
+        }
+        assert!(tail_exponent(&[2e-15; 19], 1e-15).is_none());
+    }
 }

@@ -260,6 +260,66 @@ mod tests {
                             "projectile": {"holding_fraction": fragment, "largest_fragment": 7, "largest_initial": 40}}})
     }
 
+    /// Row 37 from snapshot runs: the 4e5- and 1e6-step runs without fast mode form the pair;
+    /// the shorter snapshots and the fast-mode grid impact (other arguments) do not.
+    #[test]
+    fn longer_runs_pair_the_long_snapshots() {
+        use crate::identity::{JobParams, TargetParams};
+        let params = |steps: u64, extra: &[&str]| JobParams {
+            target: TargetParams { side_m: 7.07e-5, height_m: 7.07e-5, filling: 0.36, seed: 1, extra_args: vec![] },
+            np: 50,
+            v_m_s: 150.0,
+            shift_x_m: 0.0,
+            shift_y_m: 0.0,
+            seed: 1,
+            steps,
+            dt_s: 5e-11,
+            extra_args: extra.iter().map(|s| s.to_string()).collect(),
+        }
+        .canonical_json(1);
+        let at = |steps: i64, snapshot: bool, extra: &[&str], depth: f64, volume: f64, y: f64| {
+            let mut r = job(steps, snapshot, "done", json!({"v": volume, "run": {"simulated_s": steps as f64 * 5e-11}}));
+            (r.params_json, r.depth_m, r.radius_m, r.ejecta_yield) = (params(steps as u64, extra), Some(depth), Some(1e-5), Some(y));
+            r
+        };
+        let rows = |long_volume: f64| {
+            vec![
+                at(400_000, false, &["--fast"], 1.2e-5, 2e-15, 300.0),
+                at(10_000, true, &[], 0.2e-5, 0.1e-15, 10.0),
+                at(400_000, true, &[], 1e-5, 1e-15, 100.0),
+                at(1_000_000, true, &[], 1.05e-5, long_volume, 106.0),
+            ]
+        };
+        let good = rows(1.01e-15);
+        let c = super::super::longer_runs(&Data::new(&good, &[], &[], 100));
+        let values: Vec<f64> = c.iter().map(|x| x.value.unwrap()).collect();
+        for (v, want) in values.iter().zip([0.05, 0.01, 0.06]) {
+            assert!((v - want).abs() < 1e-9, "{values:?}");
+        }
+        assert!(c.iter().all(|x| x.verdict == Verdict::Agrees && x.ours.ends_with("(1 pair)")), "{c:?}");
+        let grown = rows(1.05e-15);
+        assert_eq!(super::super::longer_runs(&Data::new(&grown, &[], &[], 100))[1].verdict, Verdict::Disagrees, "V +5 % > 2 × 2 %");
+    }
+
+    /// Row 39: the mean over runs with Y ≥ 20 of the largest relative change of Y with the cut.
+    #[test]
+    fn cut_sensitivity_from_yields_by_cut() {
+        let run = |y: [f64; 5]| {
+            let cuts: Vec<_> = [3.0e-6, 3.5e-6, 5e-6, 7e-6, 10e-6].iter().zip(y).map(|(c, y)| json!({"cut_m": c, "yield": y})).collect();
+            let mut r = job(400_000, false, "done", json!({"v": 1e-15, "analysis": {"ejecta": {"yield_by_cut": cuts}}}));
+            r.hash = format!("{y:?}");
+            r
+        };
+        // 4 % and 8 % largest changes; a run with Y = 10 at 3.5 µm does not count.
+        let rows = vec![run([104.0, 100.0, 99.0, 98.0, 97.0]), run([205.0, 200.0, 196.0, 190.0, 184.0]), run([15.0, 10.0, 5.0, 2.0, 1.0])];
+        let c = super::super::cut_sensitivity(&Data::new(&rows, &[], &[], 100));
+        assert!((c.value.unwrap() - 0.06).abs() < 1e-12, "{}", c.ours);
+        assert_eq!(c.verdict, Verdict::Agrees);
+        assert!(c.ours.contains("2 runs") && c.ours.contains("at 10 µm: -5.5 %"), "{}", c.ours);
+        let big = vec![run([130.0, 100.0, 99.0, 98.0, 97.0])];
+        assert_eq!(super::super::cut_sensitivity(&Data::new(&big, &[], &[], 100)).verdict, Verdict::Disagrees);
+    }
+
     const TIMES_US: [f64; 7] = [0.5, 1.0, 2.0, 3.0, 5.0, 7.5, 10.0];
 
     fn rows(ratios: [f64; 7], fragment: f64, speed: f64, last: &str) -> Vec<JobRow> {
