@@ -154,10 +154,11 @@ fn placed_ejecta_are_counted_exactly() {
     };
     let d = 2.0 * R - 2e-9; // in contact (equilibrium overlap is 0.5 nm)
     let mut k = 0;
-    let mut next_carved = |origin: &mut Vec<f64>| {
+    let mut next_carved = |origin: &mut Vec<(f64, f64)>| {
         let i = removed[k];
         k += 1;
-        origin.push(z_s - bed.pos[i][2]);
+        let (dx, dy) = (bed.pos[i][0] - SIDE / 2.0, bed.pos[i][1] - SIDE / 2.0);
+        origin.push((z_s - bed.pos[i][2], (dx * dx + dy * dy).sqrt()));
         bed.id[i]
     };
     // 10 target monomers at 4–40 µm above z_s with speeds 0.2–20 m/s.
@@ -211,8 +212,17 @@ fn placed_ejecta_are_counted_exactly() {
     // mean and standard error.
     assert_eq!(e.origin_depths_m.len(), 17);
     let n = origin.len() as f64;
-    let mean = origin.iter().sum::<f64>() / n;
-    let se = (origin.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+    let mean = origin.iter().map(|o| o.0).sum::<f64>() / n;
+    let se = (origin.iter().map(|o| (o.0 - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+    // Their lateral distances from the impact axis (the box centre), as a multiset.
+    let sorted = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let (got, want) = (sorted(e.origin_radii_m.clone()), sorted(origin.iter().map(|o| o.1).collect()));
+    assert_eq!(got.len(), 17);
+    assert!(got.iter().zip(&want).all(|(a, b)| (a - b).abs() < 1e-15), "{got:?} vs {want:?}");
+    assert!(got.iter().all(|&r| r <= 6e-6), "carved from within 6 µm of the axis");
     assert!((e.mean_origin_depth_m.unwrap() - mean).abs() < 1e-15, "mean origin depth {:?} vs {mean:e}", e.mean_origin_depth_m);
     assert!((e.origin_depth_stderr_m.unwrap() - se).abs() < 1e-15);
     assert!(e.spectrum_u_j.unwrap() > 0.0);

@@ -35,6 +35,10 @@ pub struct Ejecta {
     /// Depth of origin of every ejected target grain found in the initial snapshot (m), in
     /// ascending id order.
     pub origin_depths_m: Vec<f64>,
+    /// Lateral distance from the impact axis of the initial position of every ejected target
+    /// grain (m), in the order of `origin_depths_m`: where on the surface the ejecta come from
+    /// [P §3.1, Fig. 11: "from the crater side walls and around the crater rim"].
+    pub origin_radii_m: Vec<f64>,
     /// Σ E over the ejecta (J).
     pub total_energy_j: f64,
     /// E_tot used for `energy_fraction` (J).

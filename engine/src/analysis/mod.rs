@@ -318,7 +318,7 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
         new_in_final: final_.id.iter().filter(|id| !index_i.contains_key(id)).count(),
     };
 
-    let ejecta = ejecta_block(initial, primary, opts, &lat, &measured.ejected, &index_i, z_s, measured.cut_z);
+    let ejecta = ejecta_block(initial, primary, opts, &lat, &measured.ejected, &index_i, z_s, measured.cut_z, axis);
     lap("ejecta", &mut timings);
     let (crater, kept) = (measured.crater, measured.kept);
 
@@ -341,7 +341,7 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
                 _ => (final_, "lab"),
             };
             let m = measure(&reference, snap, opts, &mut timings);
-            let e = ejecta_block(initial, snap, opts, &lat, &m.ejected, &index_i, z_s, m.cut_z);
+            let e = ejecta_block(initial, snap, opts, &lat, &m.ejected, &index_i, z_s, m.cut_z, axis);
             FrameValues::new(frame, &m.crater, &e)
         });
         Frames {
@@ -548,6 +548,7 @@ fn ejecta_block(
     index_i: &HashMap<u64, usize>,
     z_s: f64,
     cut_z: f64,
+    axis: [f64; 2],
 ) -> Ejecta {
     let ptype = opts.projectile_type;
     let ke = |v: [f64; 3]| 0.5 * opts.grain_mass_kg * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
@@ -559,11 +560,13 @@ fn ejecta_block(
     let cluster_sizes = clusters::size_histogram(&labels);
     let fit = spectrum::fit_u(&energies);
     // Depth of origin z_s − z(t₀) of the ejected target grains [P §4.2].
-    let origin_depths: Vec<f64> = ejected
+    let origins: Vec<[f64; 3]> = ejected
         .iter()
         .filter(|&&i| final_.kind[i] != ptype)
-        .filter_map(|&i| index_i.get(&final_.id[i]).map(|&j| z_s - initial.pos[j][2]))
+        .filter_map(|&i| index_i.get(&final_.id[i]).map(|&j| initial.pos[j]))
         .collect();
+    let origin_depths: Vec<f64> = origins.iter().map(|p| z_s - p[2]).collect();
+    let origin_radii: Vec<f64> = origins.iter().map(|&p| lat.axis_dist2(p, axis).sqrt()).collect();
     let (mean_depth, depth_se) = ejecta::mean_stderr(&origin_depths);
     let total: f64 = energies.iter().sum();
     let projectile_ke: f64 = (0..initial.len()).filter(|&i| initial.kind[i] == ptype).map(|i| ke(initial.vel[i])).sum();
@@ -585,6 +588,7 @@ fn ejecta_block(
         mean_origin_depth_m: mean_depth,
         origin_depth_stderr_m: depth_se,
         origin_depths_m: origin_depths,
+        origin_radii_m: origin_radii,
         energy_fraction: e_tot.map(|e| total / e),
         total_energy_j: total,
         impact_energy_j: e_tot,

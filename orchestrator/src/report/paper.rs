@@ -1240,16 +1240,7 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
             c.verdict = Verdict::of(m > 0.5);
         }
         out.push(c);
-        out.push(not_measured(
-            row(
-                "32b",
-                "ejecta origin: an annulus around the impact point; the crater walls and rim",
-                &cell_name(50, 150.0),
-                "annulus, walls and rim [P §3.1, Fig. 11]",
-                "Q",
-            ),
-            "needs the initial positions of the ejected grains (in the run directories' dumps, not in the database)",
-        ));
+        out.push(timeline::ejecta_origin(d));
     }
     // 33. Energy spectrum.
     {

@@ -192,6 +192,59 @@ pub(super) fn displacement(d: &Data) -> Comparison {
     }
 }
 
+/// Row 32b: where on the surface the ejecta come from [P §3.1: "Most ejection occurs from the
+/// crater side walls and around the crater rim"; Fig. 11]: the lateral distance ρ of the initial
+/// position of every ejected target grain (`ejecta.origin_radii_m`) in units of its run's crater
+/// radius r, pooled over the exemplary states at 20 µs. Agrees if the origins per unit surface
+/// area are denser in the ring 0.5 r ≤ ρ < 1.5 r (walls and rim) than in the central disk
+/// ρ < 0.5 r: an annulus, not a plume from the centre.
+pub(super) fn ejecta_origin(d: &Data) -> Comparison {
+    let c = row(
+        "32b",
+        "ejecta origin: an annulus around the impact point (origins per area in 0.5–1.5 r vs < 0.5 r)",
+        &cell_name(50, 150.0),
+        "annulus, walls and rim [P §3.1, Fig. 11]",
+        "Q",
+    );
+    let runs = match d.exemplary_at(20e-6) {
+        Ok(r) => r,
+        Err(why) => return Comparison { ours: why, ..c },
+    };
+    let mut scaled: Vec<f64> = Vec::new();
+    let mut used = 0;
+    for x in runs {
+        let (Some(list), Some(r)) = (x.result.pointer("/analysis/ejecta/origin_radii_m").and_then(|v| v.as_array()), x.row.radius_m) else {
+            continue;
+        };
+        if r > 0.0 {
+            used += 1;
+            scaled.extend(list.iter().filter_map(|v| v.as_f64()).map(|rho| rho / r));
+        }
+    }
+    if scaled.len() < 20 {
+        return not_measured(c, "needs ≥ 20 ejected target grains with `ejecta.origin_radii_m` in the 20 µs states (engines before 2026-12-14 do not write it)");
+    }
+    let centre = scaled.iter().filter(|&&q| q < 0.5).count();
+    let ring = scaled.iter().filter(|&&q| (0.5..1.5).contains(&q)).count();
+    // Areas π(1.5² − 0.5²)r² = 2πr² and π(0.5)²r² = πr²/4.
+    let ratio = if centre > 0 { (ring as f64 / 2.0) / (centre as f64 / 0.25) } else { f64::INFINITY };
+    scaled.sort_by(f64::total_cmp);
+    let median = scaled[scaled.len() / 2];
+    Comparison {
+        ours: format!(
+            "{} of {} ejected target grains from the ring, {centre} from the central disk: {} the areal density; median ρ = {} r ({})",
+            ring,
+            scaled.len(),
+            if ratio.is_finite() { format!("{}×", short(ratio, 3)) } else { "none from the centre,".into() },
+            short(median, 2),
+            plural(used, "state")
+        ),
+        verdict: Verdict::of(ratio > 1.0),
+        value: ratio.is_finite().then_some(ratio),
+        ..c
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -318,6 +371,23 @@ mod tests {
         assert!(c.ours.contains("2 runs") && c.ours.contains("at 10 µm: -5.5 %"), "{}", c.ours);
         let big = vec![run([130.0, 100.0, 99.0, 98.0, 97.0])];
         assert_eq!(super::super::cut_sensitivity(&Data::new(&big, &[], &[], 100)).verdict, Verdict::Disagrees);
+    }
+
+    /// Row 32b: origins concentrated in the ring agree, a central plume does not.
+    #[test]
+    fn ejecta_origin_ring_against_centre() {
+        let with = |radii: Vec<f64>| {
+            let mut r = job(400_000, false, "done", json!({"v": 1e-15, "run": {"simulated_s": 20e-6}, "analysis": {"ejecta": {"origin_radii_m": radii}}}));
+            r.radius_m = Some(10e-6);
+            vec![r]
+        };
+        // 40 from ρ = 5–15 µm, 4 from < 5 µm: density ratio (40/2)/(4/0.25) = 1.25.
+        let ring: Vec<f64> = (0..40).map(|k| 5e-6 + k as f64 * 0.25e-6).chain((0..4).map(|k| k as f64 * 1e-6)).collect();
+        let c = ejecta_origin(&Data::new(&with(ring), &[], &[], 100));
+        assert_eq!(c.verdict, Verdict::Agrees, "{}", c.ours);
+        assert!((c.value.unwrap() - 1.25).abs() < 1e-12);
+        let plume: Vec<f64> = (0..30).map(|k| k as f64 * 0.15e-6).collect();
+        assert_eq!(ejecta_origin(&Data::new(&with(plume), &[], &[], 100)).verdict, Verdict::Disagrees);
     }
 
     const TIMES_US: [f64; 7] = [0.5, 1.0, 2.0, 3.0, 5.0, 7.5, 10.0];
