@@ -134,7 +134,9 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         .margin(12)
         .x_label_area_size(42)
         .y_label_area_size(62)
-        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        // A log axis labels powers of its base: of 2 where the data span less than a decade, so
+        // that a narrow axis still carries numbers.
+        .build_cartesian_2d((x0..x1).log_scale().base(log_base(x0, x1)), (y0..y1).log_scale().base(log_base(y0, y1)))
         .map_err(e)?;
     chart
         .configure_mesh()
@@ -200,6 +202,10 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         .draw()
         .map_err(e)?;
     Ok(())
+}
+
+fn log_base(lo: f64, hi: f64) -> f64 {
+    if hi / lo < 10.0 { 2.0 } else { 10.0 }
 }
 
 /// Data range padded for a log axis.
@@ -290,6 +296,55 @@ fn per_v(runs: &[Run], fits: &[FitRow], q: &str, scale: f64, title: &str, y_labe
         series.push(s);
     }
     Panel { title: title.into(), x_label: "N_p".into(), y_label: y_label.into(), series, guides: vec![] }
+}
+
+/// Fig. 1 in numbers: the exemplary impact's crater volume, depth and radius over time
+/// (snapshot runs, [`crate::report::paper::exemplary_timeline`]) relative to their last state, and
+/// the radius of the shell-compaction maximum with its least-squares line from 2 µs on (the
+/// compaction wave, [P §3.1]). Nothing is drawn with fewer than two states.
+pub fn plot_timeline(dir: &Path, points: &[crate::report::paper::TimelinePoint]) -> Result<Vec<PathBuf>, PlotError> {
+    if points.len() < 2 {
+        return Ok(Vec::new());
+    }
+    register_fonts();
+    std::fs::create_dir_all(dir).map_err(|e| PlotError::Io(dir.display().to_string(), e))?;
+    let last = points.last().expect("two points");
+    let mut a = Panel {
+        title: format!("(a) crater growth, relative to t = {:.3} µs", last.t_s * 1e6),
+        x_label: "t (µs)".into(),
+        y_label: "X(t) / X(end)".into(),
+        series: vec![],
+        guides: vec![Guide { label: "X = X(end)".into(), prefactor: 1.0, exponent: 0.0 }],
+    };
+    type Get = fn(&crate::report::paper::TimelinePoint) -> Option<f64>;
+    let quantities: [(&str, Get); 3] = [("V", |p| p.volume_m3), ("d", |p| p.depth_m), ("r", |p| p.radius_m)];
+    for (i, (name, get)) in quantities.into_iter().enumerate() {
+        let mut s = Series::new(name.into(), COLORS[i]);
+        if let Some(end) = get(last).filter(|x| *x > 0.0) {
+            s.points = points.iter().filter_map(|p| Some((p.t_s * 1e6, get(p)? / end))).collect();
+            s.curve = s.points.clone();
+        }
+        a.series.push(s);
+    }
+    let mut b = Panel {
+        title: "(b) radius of the shell-compaction maximum".into(),
+        x_label: "t (µs)".into(),
+        y_label: "r_peak (µm)".into(),
+        series: vec![],
+        guides: vec![],
+    };
+    let mut s = Series::new("maximum of the 5 µm shells".into(), COLORS[3]);
+    s.points = points.iter().filter_map(|p| Some((p.t_s * 1e6, p.shell_peak_m? * 1e6))).collect();
+    let late: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0 >= 1.96).collect();
+    if let Some((slope, _)) = crate::report::paper::slope(&late) {
+        // Slope in µm/µs = m/s; the line through the points' mean, drawn over their range.
+        let (mt, my) = (late.iter().map(|p| p.0).sum::<f64>() / late.len() as f64, late.iter().map(|p| p.1).sum::<f64>() / late.len() as f64);
+        let (lo, hi) = span_raw(&late.iter().map(|p| p.0).collect::<Vec<_>>());
+        s.label = format!("maximum of the 5 µm shells; from 2 µs: {slope:.2} m/s");
+        s.curve = (0..=20).map(|k| lo + (hi - lo) * f64::from(k) / 20.0).map(|t| (t, my + slope * (t - mt))).collect();
+    }
+    b.series.push(s);
+    render(dir, "fig1_timeline", &[a, b])
 }
 
 /// Writes every figure into `dir` (created if missing); returns the files written.
@@ -426,4 +481,30 @@ pub fn plot_all(
     }
     files.extend(render(dir, "fig10_spectra", &[a, b])?);
     Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::paper::TimelinePoint;
+
+    /// The timeline figure: both formats with their labels from three states, nothing from one.
+    #[test]
+    fn timeline_figure_is_drawn_from_two_or_more_states() {
+        let dir = tempfile::tempdir().unwrap();
+        let at = |t_us: f64, f: f64| TimelinePoint {
+            t_s: t_us * 1e-6,
+            volume_m3: Some(f * 1e-15),
+            depth_m: Some(f.sqrt() * 2e-5),
+            radius_m: Some(f.sqrt() * 1.2e-5),
+            shell_peak_m: Some((15.0 + t_us) * 1e-6),
+        };
+        assert!(plot_timeline(dir.path(), &[at(20.0, 1.0)]).unwrap().is_empty());
+        let files = plot_timeline(dir.path(), &[at(2.0, 0.4), at(5.0, 0.9), at(20.0, 1.0)]).unwrap();
+        assert_eq!(files.len(), 2);
+        let svg = std::fs::read_to_string(dir.path().join("fig1_timeline.svg")).unwrap();
+        assert!(svg.contains("crater growth") && svg.contains("from 2 µs: 1.00 m/s"), "the slope of 1 µm per µs");
+        let png = std::fs::read(dir.path().join("fig1_timeline.png")).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    }
 }

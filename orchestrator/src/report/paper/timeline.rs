@@ -16,6 +16,36 @@ fn series<'d>(d: &'d Data) -> Vec<(f64, &'d Done<'d>)> {
     states.into_iter().filter(|x| key(x) == k).map(|x| (x.end_state_s(), x)).collect()
 }
 
+/// One state of the exemplary impact for the timeline figure (Fig. 1 of the paper, in numbers).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimelinePoint {
+    /// Time since launch (s).
+    pub t_s: f64,
+    /// Crater volume (m³).
+    pub volume_m3: Option<f64>,
+    /// Crater depth (m).
+    pub depth_m: Option<f64>,
+    /// Crater radius (m).
+    pub radius_m: Option<f64>,
+    /// Radius of the shell-compaction maximum (m).
+    pub shell_peak_m: Option<f64>,
+}
+
+/// The states of the exemplary impact that has snapshot runs, by time (empty without them).
+pub fn exemplary_timeline(rows: &[crate::store::JobRow]) -> Vec<TimelinePoint> {
+    let d = Data::new(rows, &[], &[], 100);
+    series(&d)
+        .into_iter()
+        .map(|(t, x)| TimelinePoint {
+            t_s: t,
+            volume_m3: x.row.volume_m3,
+            depth_m: x.row.depth_m,
+            radius_m: x.row.radius_m,
+            shell_peak_m: shell_peak_radius_m(x),
+        })
+        .collect()
+}
+
 /// Why a time-resolved row cannot be measured yet, if it cannot.
 fn missing(d: &Data, s: &[(f64, &Done)]) -> Option<String> {
     let pending = d.exemplary_snapshots_pending();
@@ -103,7 +133,7 @@ fn shell_peak_radius_m(x: &Done) -> Option<f64> {
 }
 
 /// Least-squares line y = a + b t: (b, standard error of b); at least three points.
-pub(super) fn slope(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+pub fn slope(points: &[(f64, f64)]) -> Option<(f64, f64)> {
     let n = points.len();
     if n < 3 {
         return None;
