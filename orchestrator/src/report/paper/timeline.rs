@@ -16,6 +16,11 @@ fn series<'d>(d: &'d Data) -> Vec<(f64, &'d Done<'d>)> {
     states.into_iter().filter(|x| key(x) == k).map(|x| (x.end_state_s(), x)).collect()
 }
 
+/// A row about the exemplary impact (N_p = 50, v = 150 m/s).
+fn exemplary_row(id: &str, quantity: &str, paper: &str, rule: &'static str) -> Comparison {
+    row(id, quantity, &cell_name(super::EXEMPLARY.0, super::EXEMPLARY.1), paper, rule)
+}
+
 /// One state of the exemplary impact for the timeline figure (Fig. 1 of the paper, in numbers).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimelinePoint {
@@ -67,13 +72,7 @@ fn volume(x: &Done) -> Option<f64> {
 /// (its volume first reaches 90 % of the 20 µs volume between 3 and 7.5 µs); small changes to
 /// 10 µs and after (every later state within ±10 % of the 20 µs volume).
 pub(super) fn timeline(d: &Data) -> Comparison {
-    let c = row(
-        "7",
-        "timeline",
-        &cell_name(50, 150.0),
-        "projectile destroyed by ~0.5 µs; crater complete at ~5 µs; small changes to 10 µs [P §3.1]",
-        "Q",
-    );
+    let c = exemplary_row("7", "timeline", "projectile destroyed by ~0.5 µs; crater complete at ~5 µs; small changes to 10 µs [P §3.1]", "Q");
     let s = series(d);
     if let Some(why) = missing(d, &s) {
         return if why.starts_with("not yet run") { Comparison { ours: why, ..c } } else { not_measured(c, &why) };
@@ -152,7 +151,7 @@ pub fn slope(points: &[(f64, f64)]) -> Option<(f64, f64)> {
 /// travels outward with a speed of roughly 1–1.25 m/s"]: the slope of its radius against time,
 /// with a Student-t 95 % interval; agrees if that interval overlaps 1–1.25 m/s.
 pub(super) fn wave_speed(d: &Data) -> Comparison {
-    let c = row("12", "compaction-wave speed", &cell_name(50, 150.0), "1–1.25 m/s (strongly subsonic) [P §3.1]", "T");
+    let c = exemplary_row("12", "compaction-wave speed", "1–1.25 m/s (strongly subsonic) [P §3.1]", "T");
     let s = series(d);
     if let Some(why) = missing(d, &s) {
         return if why.starts_with("not yet run") { Comparison { ours: why, ..c } } else { not_measured(c, &why) };
@@ -184,13 +183,7 @@ pub(super) fn wave_speed(d: &Data) -> Comparison {
 /// rest would be a rim's uplift). From the latest state of the exemplary impacts that carries the
 /// pattern: a 20 µs run, else the latest snapshot run (said in the text).
 pub(super) fn displacement(d: &Data) -> Comparison {
-    let c = row(
-        "13",
-        "displacement pattern",
-        &cell_name(50, 150.0),
-        "radial near the crater, purely downward outside it; no rim [P §3.1, Fig. 4]",
-        "Q",
-    );
+    let c = exemplary_row("13", "displacement pattern", "radial near the crater, purely downward outside it; no rim [P §3.1, Fig. 4]", "Q");
     let states = d.exemplary_states();
     if states.is_empty() && d.exemplary_snapshots_pending() == 0 {
         return Comparison { ours: d.not_run(&[super::EXEMPLARY]), ..c };
@@ -229,13 +222,7 @@ pub(super) fn displacement(d: &Data) -> Comparison {
 /// area are denser in the ring 0.5 r ≤ ρ < 1.5 r (walls and rim) than in the central disk
 /// ρ < 0.5 r: an annulus, not a plume from the centre.
 pub(super) fn ejecta_origin(d: &Data) -> Comparison {
-    let c = row(
-        "32b",
-        "ejecta origin: an annulus around the impact point (origins per area in 0.5–1.5 r vs < 0.5 r)",
-        &cell_name(50, 150.0),
-        "annulus, walls and rim [P §3.1, Fig. 11]",
-        "Q",
-    );
+    let c = exemplary_row("32b", "ejecta origin: an annulus around the impact point (origins per area in 0.5–1.5 r vs < 0.5 r)", "annulus, walls and rim [P §3.1, Fig. 11]", "Q");
     let runs = match d.exemplary_at(20e-6) {
         Ok(r) => r,
         Err(why) => return Comparison { ours: why, ..c },
