@@ -108,14 +108,17 @@ struct Runner {
     target_attempts: HashMap<String, i64>,
 }
 
+/// A job in progress lines: cell, impact point, seed and simulated time (which tells a snapshot
+/// run from its grid impact).
 fn label(p: &JobParams) -> String {
     format!(
-        "np={} v={} m/s at ({}, {}) µm seed {}",
+        "np={} v={} m/s at ({}, {}) µm seed {} to {} µs",
         p.np,
         p.v_m_s,
         (p.shift_x_m * 1e6 * 1000.0).round() / 1000.0,
         (p.shift_y_m * 1e6 * 1000.0).round() / 1000.0,
-        p.seed
+        p.seed,
+        (p.steps as f64 * p.dt_s * 1e6 * 1e4).round() / 1e4
     )
 }
 
