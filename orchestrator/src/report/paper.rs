@@ -224,8 +224,17 @@ impl<'a> Data<'a> {
 
     /// Snapshot runs of the exemplary cell not finished yet.
     fn exemplary_snapshots_pending(&self) -> usize {
+        self.exemplary_snapshots_pending_before(f64::INFINITY)
+    }
+
+    /// As [`Self::exemplary_snapshots_pending`], counting only those that end before `t_s`.
+    fn exemplary_snapshots_pending_before(&self, t_s: f64) -> usize {
         let (np, v) = EXEMPLARY;
-        self.rows.iter().filter(|r| r.snapshot && r.state != "done" && r.np == i64::from(np) && same_v(r.v_m_s, v)).count()
+        self.rows
+            .iter()
+            .filter(|r| r.snapshot && r.state != "done" && r.np == i64::from(np) && same_v(r.v_m_s, v))
+            .filter(|r| (r.steps as f64) * r.dt_s < t_s)
+            .count()
     }
 
     /// Finished runs of one cell.

@@ -51,9 +51,14 @@ pub fn exemplary_timeline(rows: &[crate::store::JobRow]) -> Vec<TimelinePoint> {
         .collect()
 }
 
-/// Why a time-resolved row cannot be measured yet, if it cannot.
+/// The paper's time-resolved statements cover its 20 µs runs: the states up to then (longer
+/// snapshot runs, for the run-length check #37, are left out of #7 and #12).
+const PAPER_END_S: f64 = 20.4e-6;
+
+/// Why a time-resolved row cannot be measured yet, if it cannot: no snapshots, snapshots before
+/// 20 µs still pending, or the replayed grid impact not finished.
 fn missing(d: &Data, s: &[(f64, &Done)]) -> Option<String> {
-    let pending = d.exemplary_snapshots_pending();
+    let pending = d.exemplary_snapshots_pending_before(0.98 * 20e-6);
     let has_final = s.iter().any(|(t, x)| !x.row.snapshot && (*t - 20e-6).abs() <= 0.4e-6);
     match (s.iter().filter(|(_, x)| x.row.snapshot).count(), pending, has_final) {
         (0, 0, _) => Some("needs snapshot runs of the exemplary impact (`[[snapshots]]` in the study file)".into()),
@@ -73,7 +78,7 @@ fn volume(x: &Done) -> Option<f64> {
 /// 10 µs and after (every later state within ±10 % of the 20 µs volume).
 pub(super) fn timeline(d: &Data) -> Comparison {
     let c = exemplary_row("7", "timeline", "projectile destroyed by ~0.5 µs; crater complete at ~5 µs; small changes to 10 µs [P §3.1]", "Q");
-    let s = series(d);
+    let s: Vec<_> = series(d).into_iter().filter(|(t, _)| *t <= PAPER_END_S).collect();
     if let Some(why) = missing(d, &s) {
         return if why.starts_with("not yet run") { Comparison { ours: why, ..c } } else { not_measured(c, &why) };
     }
@@ -114,21 +119,28 @@ pub(super) fn timeline(d: &Data) -> Comparison {
 }
 
 /// Radius (m) of the shell-compaction maximum of a state: the vertex of the parabola through the
-/// peak shell and its neighbours (the shells are 5 µm thick, coarser than the motion), the peak
-/// shell's centre at the ends of the profile.
+/// peak shell and its neighbours (the shells are 5 µm thick, coarser than the motion). `None`
+/// when the maximum is in the first or the last shell: the profile (which ends at half the box
+/// side) does not locate it.
 fn shell_peak_radius_m(x: &Done) -> Option<f64> {
+    shell_peak(x).ok()
+}
+
+/// As [`shell_peak_radius_m`], with the reason when there is none: `Err(true)` for a maximum in
+/// the outermost shell, `Err(false)` for no profile or a maximum in the first shell.
+fn shell_peak(x: &Done) -> Result<f64, bool> {
     let shells: Vec<(f64, f64)> = profile(x, "shell_profile").iter().filter_map(|b| Some((0.5 * (b.0 + b.1), compaction(b)?))).collect();
-    let k = (0..shells.len()).max_by(|&a, &b| shells[a].1.total_cmp(&shells[b].1))?;
+    let k = (0..shells.len()).max_by(|&a, &b| shells[a].1.total_cmp(&shells[b].1)).ok_or(false)?;
     if k == 0 || k + 1 == shells.len() {
-        return Some(shells[k].0);
+        return Err(k + 1 == shells.len() && k > 0);
     }
     let ((x0, y0), (x1, y1), (x2, y2)) = (shells[k - 1], shells[k], shells[k + 1]);
     let h = x1 - x0;
     let curvature = y0 - 2.0 * y1 + y2;
     if (x2 - x1 - h).abs() > 1e-9 * h || curvature >= 0.0 {
-        return Some(x1);
+        return Ok(x1);
     }
-    Some(x1 + 0.5 * h * (y0 - y2) / curvature)
+    Ok(x1 + 0.5 * h * (y0 - y2) / curvature)
 }
 
 /// Least-squares line y = a + b t: (b, standard error of b); at least three points.
@@ -152,13 +164,22 @@ pub fn slope(points: &[(f64, f64)]) -> Option<(f64, f64)> {
 /// with a Student-t 95 % interval; agrees if that interval overlaps 1–1.25 m/s.
 pub(super) fn wave_speed(d: &Data) -> Comparison {
     let c = exemplary_row("12", "compaction-wave speed", "1–1.25 m/s (strongly subsonic) [P §3.1]", "T");
-    let s = series(d);
+    let s: Vec<_> = series(d).into_iter().filter(|(t, _)| *t <= PAPER_END_S).collect();
     if let Some(why) = missing(d, &s) {
         return if why.starts_with("not yet run") { Comparison { ours: why, ..c } } else { not_measured(c, &why) };
     }
-    let points: Vec<(f64, f64)> = s.iter().filter(|(t, _)| *t >= 1.96e-6).filter_map(|(t, x)| Some((*t, shell_peak_radius_m(x)?))).collect();
+    let from_2us: Vec<&(f64, &Done)> = s.iter().filter(|(t, _)| *t >= 1.96e-6).collect();
+    let points: Vec<(f64, f64)> = from_2us.iter().filter_map(|(t, x)| Some((*t, shell_peak(x).ok()?))).collect();
+    let at_edge: Vec<String> =
+        from_2us.iter().filter(|(_, x)| shell_peak(x) == Err(true)).map(|(t, _)| format!("{} µs", short(t * 1e6, 3))).collect();
     let Some((b, se)) = slope(&points) else {
-        return not_measured(c, "needs shell profiles at three or more times from 2 µs on");
+        let seen = points.iter().map(|(t, r)| format!("{} µm at {} µs", short(r * 1e6, 3), short(t * 1e6, 3))).collect::<Vec<_>>().join(", ");
+        let edge = if at_edge.is_empty() {
+            String::new()
+        } else {
+            format!("; at {} the maximum is in the outermost shell (the profile ends at half the box side), so its motion is not resolved", at_edge.join(", "))
+        };
+        return not_measured(c, &format!("needs the maximum located at three or more times from 2 µs on (located: {}){edge}", if seen.is_empty() { "none".into() } else { seen }));
     };
     let h = t975(points.len() - 2) * se;
     let track = points.iter().map(|(t, r)| format!("{} µm at {} µs", short(r * 1e6, 3), short(t * 1e6, 3))).collect::<Vec<_>>().join(", ");
@@ -443,6 +464,10 @@ mod tests {
         assert_eq!(judge(&rows(late, 0.2, 1.1, "done")).0.verdict, Verdict::Disagrees, "crater complete at 10 µs");
         let wobbly = [0.05, 0.2, 0.5, 0.95, 0.8, 0.98, 1.01];
         assert_eq!(judge(&rows(wobbly, 0.2, 1.1, "done")).0.verdict, Verdict::Disagrees, "not within ±10 % after t90");
+        // At 5 m/s the maximum leaves the 80 µm profile before 20 µs: that state is not located
+        // (its outermost shell) and drops out of the fit.
+        let (_, beyond) = judge(&rows(GROWTH, 0.2, 5.0, "done"));
+        assert!((beyond.value.unwrap() - 5.0).abs() < 1e-9 && !beyond.ours.contains("at 20 µs"), "{}", beyond.ours);
         let (_, fast) = judge(&rows(GROWTH, 0.2, 3.0, "done"));
         assert_eq!(fast.verdict, Verdict::Disagrees, "{}", fast.ours);
         assert!((fast.value.unwrap() - 3.0).abs() < 1e-9);
@@ -459,6 +484,17 @@ mod tests {
         raised["analysis"]["structure"]["displacement_pattern"]["outside_downward_fraction"] = json!(0.85);
         uplift[0].result_json = Some(raised.to_string());
         assert_eq!(displacement(&Data::new(&uplift, &[], &[], 100)).verdict, Verdict::Disagrees);
+
+        // A pending run-length snapshot (50 µs) does not hold the rows back, nor enter them.
+        let mut long = good.clone();
+        long.push(job(1_000_000, true, "pending", json!({})));
+        let (t, w) = judge(&long);
+        assert_eq!((t.verdict, w.verdict), (Verdict::Agrees, Verdict::Agrees), "{} / {}", t.ours, w.ours);
+        long.pop();
+        long.push(job(1_000_000, true, "done", state(50e-6, 1.5, 0.2, 3.0)));
+        let (t, w) = judge(&long);
+        assert_eq!((t.verdict, w.verdict), (Verdict::Agrees, Verdict::Agrees), "{} / {}", t.ours, w.ours);
+        assert!((w.value.unwrap() - 1.1).abs() < 1e-9 && !t.ours.contains("50 µs"));
 
         let (t, w) = judge(&rows(GROWTH, 0.2, 1.1, "pending"));
         assert_eq!(t.verdict, Verdict::NotMeasured);
