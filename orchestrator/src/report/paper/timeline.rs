@@ -289,18 +289,28 @@ mod tests {
     use crate::store::JobRow;
     use serde_json::json;
 
-    /// A finished job of the exemplary cell: impact 0 (seed 1, centre) run `steps` steps.
+    /// The parameters of impact 0 of the exemplary cell (seed 1, centre) run `steps` steps.
+    fn params_json(steps: i64, extra: &[&str]) -> String {
+        use crate::identity::{JobParams, TargetParams};
+        let target = TargetParams { side_m: 7.07e-5, height_m: 7.07e-5, filling: 0.36, seed: 1, extra_args: vec![] };
+        let extra_args = extra.iter().map(|s| s.to_string()).collect();
+        let p = JobParams { target, np: 50, v_m_s: 150.0, shift_x_m: 0.0, shift_y_m: 0.0, seed: 1, steps: steps as u64, dt_s: 5e-11, extra_args };
+        p.canonical_json(1)
+    }
+
+    /// A job of that impact (the columns from its parameters) with a result.
     fn job(steps: i64, snapshot: bool, state: &str, result: serde_json::Value) -> JobRow {
+        let (np, v_m_s, shift_x_m, shift_y_m, seed, dt_s) = (50, 150.0, 0.0, 0.0, 1, 5e-11);
         JobRow {
             hash: format!("{steps}-{snapshot}"),
-            params_json: String::new(),
-            np: 50,
-            v_m_s: 150.0,
-            shift_x_m: 0.0,
-            shift_y_m: 0.0,
-            seed: 1,
+            params_json: params_json(steps, &[]),
+            np,
+            v_m_s,
+            shift_x_m,
+            shift_y_m,
+            seed,
             steps,
-            dt_s: 5e-11,
+            dt_s,
             state: state.into(),
             attempt: 1,
             failures: 0,
@@ -355,22 +365,9 @@ mod tests {
     /// the shorter snapshots and the fast-mode grid impact (other arguments) do not.
     #[test]
     fn longer_runs_pair_the_long_snapshots() {
-        use crate::identity::{JobParams, TargetParams};
-        let params = |steps: u64, extra: &[&str]| JobParams {
-            target: TargetParams { side_m: 7.07e-5, height_m: 7.07e-5, filling: 0.36, seed: 1, extra_args: vec![] },
-            np: 50,
-            v_m_s: 150.0,
-            shift_x_m: 0.0,
-            shift_y_m: 0.0,
-            seed: 1,
-            steps,
-            dt_s: 5e-11,
-            extra_args: extra.iter().map(|s| s.to_string()).collect(),
-        }
-        .canonical_json(1);
         let at = |steps: i64, snapshot: bool, extra: &[&str], depth: f64, volume: f64, y: f64| {
             let mut r = job(steps, snapshot, "done", json!({"v": volume, "run": {"simulated_s": steps as f64 * 5e-11}}));
-            (r.params_json, r.depth_m, r.radius_m, r.ejecta_yield) = (params(steps as u64, extra), Some(depth), Some(1e-5), Some(y));
+            (r.params_json, r.depth_m, r.radius_m, r.ejecta_yield) = (params_json(steps, extra), Some(depth), Some(1e-5), Some(y));
             r
         };
         let rows = |long_volume: f64| {
