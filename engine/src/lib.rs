@@ -36,6 +36,7 @@ pub mod neighbor;
 pub mod pipeline;
 pub mod scenes;
 pub mod sleep;
+pub mod union_find;
 
 pub use error::{EngineError, ParamError};
 pub use material::{AdhesionPreset, Material};

@@ -300,8 +300,8 @@ fn per_v(runs: &[Run], fits: &[FitRow], q: &str, scale: f64, title: &str, y_labe
 
 /// Fig. 1 in numbers: the exemplary impact's crater volume, depth and radius over time
 /// (snapshot runs, [`crate::report::paper::exemplary_timeline`]) relative to their last state, and
-/// the radius of the shell-compaction maximum with its least-squares line from 2 µs on (the
-/// compaction wave, [P §3.1]). Nothing is drawn with fewer than two states.
+/// the radius of the shell-compaction maximum with its least-squares line from 2 to 20 µs (the
+/// compaction wave, [P §3.1], as report row 12 fits it). Nothing is drawn with fewer than two states.
 pub fn plot_timeline(dir: &Path, points: &[crate::report::paper::TimelinePoint]) -> Result<Vec<PathBuf>, PlotError> {
     if points.len() < 2 {
         return Ok(Vec::new());
@@ -335,7 +335,9 @@ pub fn plot_timeline(dir: &Path, points: &[crate::report::paper::TimelinePoint])
     };
     let mut s = Series::new("maximum of the 5 µm shells".into(), COLORS[3]);
     s.points = points.iter().filter_map(|p| Some((p.t_s * 1e6, p.shell_peak_m? * 1e6))).collect();
-    let late: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0 >= 1.96).collect();
+    // The fit of report row 12: the located maxima from 2 µs to the paper's 20 µs.
+    let end_us = crate::report::paper::PAPER_END_S * 1e6;
+    let late: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0 >= 1.96 && p.0 <= end_us).collect();
     if let Some((slope, _)) = crate::report::paper::slope(&late) {
         // Slope in µm/µs = m/s; the line through the points' mean, drawn over their range.
         let (mt, my) = (late.iter().map(|p| p.0).sum::<f64>() / late.len() as f64, late.iter().map(|p| p.1).sum::<f64>() / late.len() as f64);

@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 
 use super::cells::CellList;
 use super::geometry::Lateral;
+use crate::union_find::UnionFind;
 
 /// Component label (0-based, in order of first appearance) of every grain.
 pub fn labels(lat: Lateral, pos: &[[f64; 3]], radius: &[f64]) -> Vec<usize> {
@@ -14,14 +15,7 @@ pub fn labels(lat: Lateral, pos: &[[f64; 3]], radius: &[f64]) -> Vec<usize> {
     }
     let r_max = radius.iter().copied().fold(0.0, f64::max);
     let cells = CellList::new(lat, pos, 2.0 * r_max);
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn find(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
+    let mut sets = UnionFind::new(n);
     for i in 0..n {
         cells.for_each_near(pos[i], |j| {
             if j <= i {
@@ -30,18 +24,15 @@ pub fn labels(lat: Lateral, pos: &[[f64; 3]], radius: &[f64]) -> Vec<usize> {
             let d = lat.separation(pos[i], pos[j]);
             let reach = radius[i] + radius[j];
             if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= reach * reach {
-                let (a, b) = (find(&mut parent, i), find(&mut parent, j));
-                if a != b {
-                    parent[a.max(b)] = a.min(b);
-                }
+                sets.join(i, j);
             }
         });
     }
     let mut label_of_root = vec![usize::MAX; n];
     let mut next = 0;
-    (0..n)
-        .map(|i| {
-            let r = find(&mut parent, i);
+    sets.roots()
+        .into_iter()
+        .map(|r| {
             if label_of_root[r] == usize::MAX {
                 label_of_root[r] = next;
                 next += 1;

@@ -320,19 +320,9 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
 
     let ejecta = ejecta_block(initial, primary, opts, &lat, &measured.ejected, &index_i, z_s, measured.cut_z, axis);
     lap("ejecta", &mut timings);
-    let (crater, kept) = (measured.crater, measured.kept);
-
-    let mut structure = structure_block(initial, primary, opts, &lat, &target, &kept, &index_i, axis, z_s, z_bottom);
-    structure.displacement_pattern = Some(structure::displacement_pattern(
-        &structure.displacement_slice,
-        [axis[0], axis[1], z_s],
-        &lat,
-        opts.grain_radius_m,
-        crater.depth_m,
-        crater.radius_m,
-        measured.cut_z,
-    ));
+    let structure = structure_block(initial, primary, opts, &lat, &target, &measured, &index_i, axis, z_s, z_bottom);
     lap("structure", &mut timings);
+    let crater = measured.crater;
 
     let frames = drift.map(|(displacement_m, reference_grains)| {
         let other = opts.other_frame.then(|| {
@@ -608,7 +598,7 @@ fn structure_block(
     opts: &AnalysisOptions,
     lat: &Lateral,
     target: &[usize],
-    kept: &[usize],
+    measured: &Measured,
     index_i: &HashMap<u64, usize>,
     axis: [f64; 2],
     z_s: f64,
@@ -618,7 +608,7 @@ fn structure_block(
     let interior = [z_bottom + two_r, z_s - two_r];
     let pick = |s: &Snapshot, idx: &[usize]| -> (Vec<[f64; 3]>, Vec<f64>) { (idx.iter().map(|&i| s.pos[i]).collect(), idx.iter().map(|&i| s.radius[i]).collect()) };
     let (pos_i, rad_i) = pick(initial, target);
-    let (pos_f, rad_f) = pick(final_, kept);
+    let (pos_f, rad_f) = pick(final_, &measured.kept);
     let (coordination_initial, coordination_final) =
         rayon::join(|| structure::coordination(*lat, &pos_i, &rad_i, interior), || structure::coordination(*lat, &pos_f, &rad_f, interior));
 
@@ -676,7 +666,15 @@ fn structure_block(
         column_width_m: opts.column_width_m,
         shell_profile: bins_of(&sh_i, &sh_f, w),
         displacement_slice_grains: slice.len(),
-        displacement_pattern: None,
+        displacement_pattern: structure::displacement_pattern(
+            &slice,
+            [axis[0], axis[1], z_s],
+            lat,
+            opts.grain_radius_m,
+            measured.crater.depth_m,
+            measured.crater.radius_m,
+            measured.cut_z,
+        ),
         displacement_slice: slice,
         slice_thickness_m: opts.slice_thickness_m,
     }

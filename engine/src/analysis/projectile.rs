@@ -16,6 +16,7 @@ use std::collections::HashMap;
 
 use super::geometry::Lateral;
 use crate::io::dump::Snapshot;
+use crate::union_find::UnionFind;
 
 /// See the module comment.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,34 +40,6 @@ pub struct ProjectileFate {
     pub largest_fragment: usize,
 }
 
-/// Union–find over `n` items: (number of components, size of the largest).
-struct Components(Vec<usize>);
-
-impl Components {
-    fn new(n: usize) -> Self {
-        Components((0..n).collect())
-    }
-    fn root(&mut self, mut a: usize) -> usize {
-        while self.0[a] != a {
-            self.0[a] = self.0[self.0[a]];
-            a = self.0[a];
-        }
-        a
-    }
-    fn join(&mut self, a: usize, b: usize) {
-        let (ra, rb) = (self.root(a), self.root(b));
-        self.0[ra.max(rb)] = ra.min(rb);
-    }
-    fn count_and_largest(&mut self) -> (usize, usize) {
-        let n = self.0.len();
-        let mut size = vec![0usize; n];
-        for a in 0..n {
-            size[self.root(a)] += 1;
-        }
-        (size.iter().filter(|&&s| s > 0).count(), size.iter().copied().max().unwrap_or(0))
-    }
-}
-
 fn touching(lat: &Lateral, a: [f64; 3], b: [f64; 3], reach: f64) -> bool {
     let d = lat.separation(a, b);
     d[0] * d[0] + d[1] * d[1] + d[2] * d[2] <= reach * reach
@@ -82,7 +55,7 @@ pub fn fate(initial: &Snapshot, final_: &Snapshot, lat: &Lateral, projectile_typ
     let in_final: HashMap<u64, usize> = final_.id.iter().enumerate().map(|(k, &id)| (id, k)).collect();
     let now: Vec<Option<usize>> = grains.iter().map(|&i| in_final.get(&initial.id[i]).copied()).collect();
     let n = grains.len();
-    let (mut before, mut after) = (Components::new(n), Components::new(n));
+    let (mut before, mut after) = (UnionFind::new(n), UnionFind::new(n));
     let (mut bonds_initial, mut bonds_holding) = (0, 0);
     for a in 0..n {
         for b in a + 1..n {

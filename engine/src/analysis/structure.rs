@@ -158,7 +158,7 @@ pub struct Structure {
     /// Number of grains in the displacement slice.
     pub displacement_slice_grains: usize,
     /// The slice's displacement field in numbers ([`DisplacementPattern`]).
-    pub displacement_pattern: Option<DisplacementPattern>,
+    pub displacement_pattern: DisplacementPattern,
     /// Slice thickness (m).
     pub slice_thickness_m: f64,
 }

@@ -240,22 +240,13 @@ use crate::neighbor::PairList;
 /// (d ≤ 2R).
 pub fn connected_components(pos: &[Vec3], domain: &Domain, grain_radius_m: f64) -> Vec<usize> {
     let list = PairList::within(pos, domain, 2.0 * grain_radius_m * (1.0 + 1e-12));
-    let mut parent: Vec<usize> = (0..pos.len()).collect();
-    fn root(parent: &mut [usize], mut k: usize) -> usize {
-        while parent[k] != k {
-            parent[k] = parent[parent[k]];
-            k = parent[k];
-        }
-        k
-    }
+    let mut sets = crate::union_find::UnionFind::new(pos.len());
     for p in &list.pairs {
         if PairList::separation(pos, p, domain).norm() <= 2.0 * grain_radius_m {
-            let (a, b) = (root(&mut parent, p.i as usize), root(&mut parent, p.j as usize));
-            let (lo, hi) = (a.min(b), a.max(b));
-            parent[hi] = lo;
+            sets.join(p.i as usize, p.j as usize);
         }
     }
-    (0..pos.len()).map(|k| root(&mut parent, k)).collect()
+    sets.roots()
 }
 
 fn measure(material: &Material, spec: &TargetSpec, domain: &Domain, grains: &Grains, placed: usize) -> TargetStats {

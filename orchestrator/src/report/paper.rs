@@ -14,7 +14,7 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 
 mod timeline;
-pub use timeline::{TimelinePoint, exemplary_timeline, slope};
+pub use timeline::{PAPER_END_S, TimelinePoint, exemplary_timeline, slope};
 
 /// A verdict of one comparison.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -53,18 +53,21 @@ pub fn exemplary_timeline(rows: &[crate::store::JobRow]) -> Vec<TimelinePoint> {
 
 /// The paper's time-resolved statements cover its 20 µs runs: the states up to then (longer
 /// snapshot runs, for the run-length check #37, are left out of #7 and #12).
-const PAPER_END_S: f64 = 20.4e-6;
+pub const PAPER_END_S: f64 = 20.4e-6;
 
-/// Why a time-resolved row cannot be measured yet, if it cannot: no snapshots, snapshots before
-/// 20 µs still pending, or the replayed grid impact not finished.
-fn missing(d: &Data, s: &[(f64, &Done)]) -> Option<String> {
+/// The states up to the paper's 20 µs of the impact with snapshots, or row `c` saying why they
+/// cannot be used yet: no snapshots ("not measured yet"), snapshots before 20 µs still pending or
+/// the replayed grid impact not finished ("not yet run").
+fn states_until_20us<'d>(d: &'d Data, c: &Comparison) -> Result<Vec<(f64, &'d Done<'d>)>, Box<Comparison>> {
+    let s: Vec<_> = series(d).into_iter().filter(|(t, _)| *t <= PAPER_END_S).collect();
     let pending = d.exemplary_snapshots_pending_before(0.98 * 20e-6);
     let has_final = s.iter().any(|(t, x)| !x.row.snapshot && (*t - 20e-6).abs() <= 0.4e-6);
+    let not_yet = |why: String| Err(Box::new(Comparison { ours: why, ..c.clone() }));
     match (s.iter().filter(|(_, x)| x.row.snapshot).count(), pending, has_final) {
-        (0, 0, _) => Some("needs snapshot runs of the exemplary impact (`[[snapshots]]` in the study file)".into()),
-        (_, p, _) if p > 0 => Some(format!("not yet run ({} of the exemplary impact pending)", plural(p, "snapshot run"))),
-        (_, _, false) => Some("not yet run (the replayed grid impact has not finished)".into()),
-        _ => None,
+        (0, 0, _) => Err(Box::new(not_measured(c.clone(), "needs snapshot runs of the exemplary impact (`[[snapshots]]` in the study file)"))),
+        (_, p, _) if p > 0 => not_yet(format!("not yet run ({} of the exemplary impact pending)", plural(p, "snapshot run"))),
+        (_, _, false) => not_yet("not yet run (the replayed grid impact has not finished)".into()),
+        _ => Ok(s),
     }
 }
 
@@ -78,10 +81,10 @@ fn volume(x: &Done) -> Option<f64> {
 /// 10 µs and after (every later state within ±10 % of the 20 µs volume).
 pub(super) fn timeline(d: &Data) -> Comparison {
     let c = exemplary_row("7", "timeline", "projectile destroyed by ~0.5 µs; crater complete at ~5 µs; small changes to 10 µs [P §3.1]", "Q");
-    let s: Vec<_> = series(d).into_iter().filter(|(t, _)| *t <= PAPER_END_S).collect();
-    if let Some(why) = missing(d, &s) {
-        return if why.starts_with("not yet run") { Comparison { ours: why, ..c } } else { not_measured(c, &why) };
-    }
+    let s = match states_until_20us(d, &c) {
+        Ok(s) => s,
+        Err(row) => return *row,
+    };
     let Some(v20) = s.iter().rev().find(|(_, x)| !x.row.snapshot).and_then(|(_, x)| volume(x)).filter(|v| *v > 0.0) else {
         return not_measured(c, "the 20 µs state has no crater volume");
     };
@@ -164,10 +167,10 @@ pub fn slope(points: &[(f64, f64)]) -> Option<(f64, f64)> {
 /// with a Student-t 95 % interval; agrees if that interval overlaps 1–1.25 m/s.
 pub(super) fn wave_speed(d: &Data) -> Comparison {
     let c = exemplary_row("12", "compaction-wave speed", "1–1.25 m/s (strongly subsonic) [P §3.1]", "T");
-    let s: Vec<_> = series(d).into_iter().filter(|(t, _)| *t <= PAPER_END_S).collect();
-    if let Some(why) = missing(d, &s) {
-        return if why.starts_with("not yet run") { Comparison { ours: why, ..c } } else { not_measured(c, &why) };
-    }
+    let s = match states_until_20us(d, &c) {
+        Ok(s) => s,
+        Err(row) => return *row,
+    };
     let from_2us: Vec<&(f64, &Done)> = s.iter().filter(|(t, _)| *t >= 1.96e-6).collect();
     let points: Vec<(f64, f64)> = from_2us.iter().filter_map(|(t, x)| Some((*t, shell_peak(x).ok()?))).collect();
     let at_edge: Vec<String> =
