@@ -376,6 +376,23 @@ fn structure_profiles_and_displacement_field() {
     }
 }
 
+/// On a box narrower than the bed is deep, the shells reach past half the box side (to L/√2 or
+/// the floor), and the truncated ones are per the volume they sample: bulk density still (per
+/// nominal half-shell they would read low by their sampled fraction).
+#[test]
+fn shells_past_half_the_box_side_sample_the_cell() {
+    let side = 24e-6;
+    let bed = cut_above(&random_bed(&BedSpec::silica(side, Z_CUT + 4e-6, 3)).expect("bed"), Z_CUT);
+    let s = analyze(&bed, &bed, &AnalysisOptions::default()).unwrap().structure;
+    let truncated: Vec<_> = s.shell_profile.iter().filter(|b| b.sampled_fraction < 0.99).collect();
+    assert!(s.shell_profile.last().unwrap().hi_m > side / 2.0 && !truncated.is_empty(), "{:?}", s.shell_profile);
+    for b in &truncated {
+        assert!(b.sampled_fraction > 0.3, "{b:?}");
+        assert!((b.relative_initial - 1.0).abs() < 0.10, "truncated shell {b:?}");
+    }
+    assert!(s.shell_profile.iter().all(|b| b.sampled_fraction > 0.0 && b.sampled_fraction <= 1.0));
+}
+
 #[test]
 fn json_keys_match_result_json() {
     let bed = cut_bed(11);

@@ -322,6 +322,43 @@ fn the_skins_change_the_cost_not_the_run() {
     assert!(10 * builds(d) < 6 * builds(c), "builds: adaptive {}, classic {}", builds(d), builds(c));
 }
 
+/// `impact reanalyze` on a finished run: with this engine it reproduces the stored crater,
+/// ejecta and analysis exactly (only `run.reanalysis` is added), it restores an analysis that
+/// was altered, and a directory without a result is refused with exit 2, nothing written.
+#[test]
+fn reanalysis_reproduces_the_runs_analysis() {
+    let dir = target_file().parent().unwrap().join("reanalyze");
+    let out = Command::new(impact_bin()).args(run_args(&dir)).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let read = || -> serde_json::Value { serde_json::from_slice(&std::fs::read(dir.join("result.json")).unwrap()).unwrap() };
+    let reanalyze = |d: &Path| Command::new(impact_bin()).arg("reanalyze").arg("--run").arg(d).output().unwrap();
+    let original = read();
+    let without_marker = |mut v: serde_json::Value| {
+        v["run"].as_object_mut().unwrap().remove("reanalysis").expect("run.reanalysis");
+        v
+    };
+    let out = reanalyze(&dir);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("analysis unchanged"), "{}", String::from_utf8_lossy(&out.stdout));
+    assert_eq!(without_marker(read()), original);
+    // An older analysis (a key missing, a number off) is replaced by this engine's.
+    let mut altered = original.clone();
+    altered["crater"]["volume_m3"] = serde_json::json!(0.0);
+    altered["analysis"]["structure"].as_object_mut().unwrap().remove("shell_profile");
+    std::fs::write(dir.join("result.json"), serde_json::to_vec(&altered).unwrap()).unwrap();
+    let out = reanalyze(&dir);
+    assert!(String::from_utf8_lossy(&out.stdout).contains("crater, analysis changed"), "{}", String::from_utf8_lossy(&out.stdout));
+    assert_eq!(without_marker(read()), original);
+    // Not a finished run.
+    let empty = dir.parent().unwrap().join("reanalyze-empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = reanalyze(&empty);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("result.json") && err.trim().lines().count() == 1, "{err}");
+    assert_eq!(std::fs::read_dir(&empty).unwrap().count(), 0);
+}
+
 /// A corrupted checkpoint is detected (CRC) and refused: with every checkpoint damaged, the
 /// resume fails with exit 2 and a one-line message naming the problem.
 #[test]

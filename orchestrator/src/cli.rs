@@ -36,6 +36,10 @@ pub enum Command {
     /// the paper beside ours with a verdict, the fits, Table 1, U, the two-grain collisions
     /// (run with `impact collide` and stored when missing), the model choices, the figures.
     Report(ReportArgs),
+    /// Analyse the finished runs of a sweep again with the given engine (`impact reanalyze` on
+    /// each run directory, then the stored result replaced), without running any trajectory:
+    /// for observables the engine learnt after the runs finished.
+    Reanalyze(ReanalyzeArgs),
     /// Validate a study file and list its jobs with their identities, without running anything.
     Plan(PlanArgs),
     /// Internal: run one task of a run directory (used by the backends; not for users).
@@ -237,6 +241,29 @@ pub struct ReportArgs {
     /// Do not draw the figures into DIR/figures/.
     #[arg(long)]
     pub no_plot: bool,
+}
+
+/// `sweep reanalyze`.
+#[derive(Debug, Args)]
+pub struct ReanalyzeArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub db: DbArgs,
+    /// The engine binary [default: $SWEEP_IMPACT_BIN, else `impact` next to `sweep`].
+    #[arg(long)]
+    pub impact_bin: Option<PathBuf>,
+    /// Directory of the run directories [default: runs/ beside the database].
+    #[arg(long)]
+    pub runs: Option<PathBuf>,
+    /// Only the jobs with this projectile size.
+    #[arg(long)]
+    pub np: Option<i64>,
+    /// Only the jobs at this speed (m/s).
+    #[arg(long)]
+    pub v: Option<f64>,
+    /// Only the snapshot runs.
+    #[arg(long)]
+    pub snapshots: bool,
 }
 
 /// `sweep plan`.

@@ -10,6 +10,7 @@ mod commands;
 mod config;
 mod engine;
 mod progress;
+mod reanalyze_command;
 mod report_command;
 mod runner;
 mod worker;
@@ -29,7 +30,7 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-            eprintln!("sweep: a subcommand is required (run, status, fit, results, plot, report, plan); see `sweep --help`");
+            eprintln!("sweep: a subcommand is required (run, status, fit, results, plot, report, reanalyze, plan); see `sweep --help`");
             return ExitCode::from(2);
         }
         Err(e) => {
@@ -58,6 +59,7 @@ fn main() -> ExitCode {
             Command::Results(a) => commands::results(a).await,
             Command::Plot(a) => commands::plot(a).await,
             Command::Report(a) => report_command::run(a).await,
+            Command::Reanalyze(a) => reanalyze_command::run(a).await,
             Command::Plan(a) => commands::plan(a).await,
             Command::Worker(_) => unreachable!("handled above"),
         }

@@ -110,7 +110,7 @@ struct Runner {
 
 /// A job in progress lines: cell, impact point, seed and simulated time (which tells a snapshot
 /// run from its grid impact).
-fn label(p: &JobParams) -> String {
+pub(crate) fn label(p: &JobParams) -> String {
     format!(
         "np={} v={} m/s at ({}, {}) µm seed {} to {} µs",
         p.np,

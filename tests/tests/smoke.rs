@@ -133,4 +133,31 @@ fn the_smoke_sweep_runs_with_the_real_engine() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let status = json(&output(s(&["status", "--json"]), Duration::from_secs(60)));
     assert_eq!(status["attempts"].as_i64(), Some(attempts), "nothing ran again: {status}");
+
+    // `sweep reanalyze` (here of the N_p = 5 runs) re-runs the engine's analysis on the kept
+    // dumps: with the engine that ran them it reproduces every stored result exactly, and the
+    // stored rows are replaced (the marker `run.reanalysis` and the ingestion count show it).
+    let before = rows.clone();
+    let mut re = s(&["reanalyze", "--np", "5"]);
+    re.arg("--impact-bin").arg(&impact);
+    let out = output(re, Duration::from_secs(600));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "sweep reanalyze failed ({}):\n{stderr}", out.status);
+    let fives = before.iter().filter(|r| r["np"].as_f64() == Some(5.0)).count();
+    assert!(fives >= 1 && stderr.contains(&format!("reanalysed {fives} of {fives} runs (0 changed")), "{stderr}");
+    let after = json(&output(s(&["results", "--format", "json"]), Duration::from_secs(60)));
+    for (b, a) in before.iter().zip(after.as_array().unwrap()) {
+        let mut result = a["result"].clone();
+        let marker = result["run"].as_object_mut().unwrap().remove("reanalysis");
+        assert_eq!(marker.is_some(), b["np"].as_f64() == Some(5.0), "{}", a["result"]["run"]);
+        assert_eq!(result, b["result"], "the reanalysed result differs");
+        let (ni, na) = (b["observables"]["ingestions"].as_f64().unwrap(), a["observables"]["ingestions"].as_f64().unwrap());
+        assert_eq!(na - ni, if marker.is_some() { 1.0 } else { 0.0 });
+    }
+    // Bad input: a directory of run directories that is not there.
+    let mut bad = s(&["reanalyze", "--runs", "/nonexistent/runs"]);
+    bad.arg("--impact-bin").arg(&impact);
+    let out = output(bad, Duration::from_secs(60));
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(String::from_utf8_lossy(&out.stderr).trim().lines().count(), 1);
 }

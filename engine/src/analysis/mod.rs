@@ -623,11 +623,21 @@ fn structure_block(
     let col_i = structure::column_filling(lat, &pos_i, &rad_i, axis, z_s, half, bin, bins);
     let col_f = structure::column_filling(lat, &pos_f, &rad_f, axis, z_s, half, bin, bins);
     let w = opts.shell_width_m;
-    let shells = (((0.5 * lat.len[0].min(lat.len[1])).min(z_s - z_bottom) / w).floor().max(0.0)) as usize;
+    // Shells out to the corner of the periodic cell (L/√2) or the bed's floor, whichever is
+    // nearer: beyond half the box side a shell samples only its part inside the cell (the same
+    // region before and after, so compaction ratios stay exact), which is what lets the
+    // compaction maximum of a paper-size impact be followed past 35 µm [P §3.1, row 12].
+    let depth = z_s - z_bottom;
+    let shells = (((std::f64::consts::FRAC_1_SQRT_2 * lat.len[0].min(lat.len[1])).min(depth) / w).floor().max(0.0)) as usize;
     let centre = [axis[0], axis[1], z_s];
-    let sh_i = structure::shell_filling(lat, &pos_i, &rad_i, centre, w, shells);
-    let sh_f = structure::shell_filling(lat, &pos_f, &rad_f, centre, w, shells);
-    let bins_of = |fi: &[f64], ff: &[f64], width: f64| -> Vec<structure::ProfileBin> {
+    let sh_i = structure::shell_filling(lat, &pos_i, &rad_i, centre, w, shells, depth);
+    let sh_f = structure::shell_filling(lat, &pos_f, &rad_f, centre, w, shells, depth);
+    let (shell_i, shell_f): (Vec<f64>, Vec<f64>) = (sh_i.iter().map(|s| s.0).collect(), sh_f.iter().map(|s| s.0).collect());
+    // A column bin samples the part of its slab above the floor, and of its square the part
+    // inside the box (a column wider than the box).
+    let area_fraction = (2.0 * half).min(lat.len[0]) * (2.0 * half).min(lat.len[1]) / (4.0 * half * half);
+    let column_sampled = |k: usize| ((depth - k as f64 * bin) / bin).clamp(0.0, 1.0) * area_fraction;
+    let bins_of = |fi: &[f64], ff: &[f64], sampled: &dyn Fn(usize) -> f64, width: f64| -> Vec<structure::ProfileBin> {
         fi.iter()
             .zip(ff)
             .enumerate()
@@ -638,6 +648,7 @@ fn structure_block(
                 filling_final: b,
                 relative_initial: a / reference,
                 relative_final: b / reference,
+                sampled_fraction: sampled(k),
             })
             .collect()
     };
@@ -662,9 +673,9 @@ fn structure_block(
         coordination_initial,
         coordination_final,
         reference_filling: reference,
-        column_profile: bins_of(&col_i, &col_f, bin),
+        column_profile: bins_of(&col_i, &col_f, &column_sampled, bin),
         column_width_m: opts.column_width_m,
-        shell_profile: bins_of(&sh_i, &sh_f, w),
+        shell_profile: bins_of(&shell_i, &shell_f, &|k| sh_i[k].1, w),
         displacement_slice_grains: slice.len(),
         displacement_pattern: structure::displacement_pattern(
             &slice,

@@ -47,6 +47,10 @@ pub struct ProfileBin {
     pub relative_initial: f64,
     /// filling_final / reference filling.
     pub relative_final: f64,
+    /// Fraction of the bin's nominal volume (half-shell, or column slab) that lies in the sampled
+    /// bed: below 1 for shells reaching beyond half the box side or below the bed's floor, and for
+    /// a column bin reaching below the floor. The fillings are per sampled volume.
+    pub sampled_fraction: f64,
 }
 
 /// Displacement x(t_end) − x(t₀) of one target grain (minimum image in x, y).
@@ -231,8 +235,12 @@ pub fn column_filling(lat: &Lateral, pos: &[[f64; 3]], radius: &[f64], axis: [f6
 }
 
 /// Grain volume fraction (by centre) in shells of `width_m` around `centre`, lower half-space
-/// z ≤ centre z only; `shells` shells.
-pub fn shell_filling(lat: &Lateral, pos: &[[f64; 3]], radius: &[f64], centre: [f64; 3], width_m: f64, shells: usize) -> Vec<f64> {
+/// z ≤ centre z only; `shells` shells. A grain counts at its minimum-image distance, so a shell
+/// reaching beyond half the box side samples only its part inside the periodic cell around the
+/// centre, and below `depth_m` under the centre nothing (the bed's floor): each shell's filling
+/// is per the volume it samples, [`half_shell_volume_in_cell`]. Returns (filling, sampled
+/// fraction of the half-shell) per shell.
+pub fn shell_filling(lat: &Lateral, pos: &[[f64; 3]], radius: &[f64], centre: [f64; 3], width_m: f64, shells: usize, depth_m: f64) -> Vec<(f64, f64)> {
     let mut vol = vec![0.0; shells];
     for (p, &r) in pos.iter().zip(radius) {
         if p[2] > centre[2] {
@@ -244,12 +252,51 @@ pub fn shell_filling(lat: &Lateral, pos: &[[f64; 3]], radius: &[f64], centre: [f
             vol[k] += 4.0 / 3.0 * PI * r * r * r;
         }
     }
+    let (half_x, half_y) = (0.5 * lat.len[0], 0.5 * lat.len[1]);
     (0..shells)
         .map(|k| {
-            let shell = 2.0 / 3.0 * PI * width_m.powi(3) * (((k + 1) as f64).powi(3) - (k as f64).powi(3));
-            vol[k] / shell
+            let (lo, hi) = (k as f64 * width_m, (k + 1) as f64 * width_m);
+            let nominal = 2.0 / 3.0 * PI * width_m.powi(3) * (((k + 1) as f64).powi(3) - (k as f64).powi(3));
+            let inside = hi <= half_x.min(half_y).min(depth_m);
+            let sampled = if inside { nominal } else { half_shell_volume_in_cell(lo, hi, half_x, half_y, depth_m) };
+            (if sampled > 0.0 { vol[k] / sampled } else { f64::NAN }, sampled / nominal)
         })
         .collect()
+}
+
+/// Volume (m³) of the lower half-shell lo ≤ |x − c| < hi, z ≤ c_z, that lies within
+/// |x − c_x| ≤ `half_x`, |y − c_y| ≤ `half_y` (the points whose minimum image about c is in the
+/// shell) and above c_z − `depth_m`.
+///
+/// A shell inside all three bounds is the half-shell, (2π/3)(hi³ − lo³), evaluated as such.
+/// Otherwise: V = ∫ρ² dρ ∫dμ f(ρ√(1−μ²)) over μ = cos θ ∈ [max(−1, −depth/ρ), 0], where f(s) is
+/// the fraction of the circle of radius s inside the rectangle, exact: 1 − (2/π)[acos(a/s) +
+/// acos(b/s)] (each term only when s exceeds that half-width; the two cut arcs cannot overlap
+/// while s² ≤ a² + b², and beyond that the circle misses the rectangle). The two outer integrals
+/// by the midpoint rule (64 × 256 points; tested against the box volume to 1e-4).
+pub fn half_shell_volume_in_cell(lo: f64, hi: f64, half_x: f64, half_y: f64, depth_m: f64) -> f64 {
+    if hi <= half_x.min(half_y).min(depth_m) {
+        return 2.0 / 3.0 * PI * (hi.powi(3) - lo.powi(3));
+    }
+    let circle_inside = |s: f64| -> f64 {
+        if s * s >= half_x * half_x + half_y * half_y {
+            return 0.0;
+        }
+        let cut = |h: f64| if s > h { (h / s).acos() } else { 0.0 };
+        1.0 - 2.0 / PI * (cut(half_x) + cut(half_y))
+    };
+    const N_RHO: usize = 64;
+    const N_MU: usize = 256;
+    let d_rho = (hi - lo) / N_RHO as f64;
+    let mut total = 0.0;
+    for i in 0..N_RHO {
+        let rho = lo + (i as f64 + 0.5) * d_rho;
+        let mu_min = (-depth_m / rho).max(-1.0);
+        let d_mu = -mu_min / N_MU as f64;
+        let ring: f64 = (0..N_MU).map(|j| circle_inside(rho * (1.0 - (mu_min + (j as f64 + 0.5) * d_mu).powi(2)).sqrt())).sum();
+        total += rho * rho * d_rho * ring * d_mu;
+    }
+    2.0 * PI * total
 }
 
 /// Writes the plot files of an analysis into `dir` (created if missing), each atomically:
@@ -261,9 +308,10 @@ pub fn write_structure_files(dir: &Path, a: &Analysis) -> Result<(), EngineError
     let s = &a.structure;
     let profile = |name: &str, lo: &str, hi: &str, bins: &[ProfileBin]| {
         write_atomic(&dir.join(name), |w| {
-            writeln!(w, "{lo},{hi},filling_initial,filling_final,relative_initial,relative_final")?;
+            writeln!(w, "{lo},{hi},filling_initial,filling_final,relative_initial,relative_final,sampled_fraction")?;
             for b in bins {
-                writeln!(w, "{:e},{:e},{:e},{:e},{:e},{:e}", b.lo_m, b.hi_m, b.filling_initial, b.filling_final, b.relative_initial, b.relative_final)?;
+                let (i, f) = (b.filling_initial, b.filling_final);
+                writeln!(w, "{:e},{:e},{i:e},{f:e},{:e},{:e},{:e}", b.lo_m, b.hi_m, b.relative_initial, b.relative_final, b.sampled_fraction)?;
             }
             Ok(())
         })
@@ -301,6 +349,20 @@ pub fn write_structure_files(dir: &Path, a: &Analysis) -> Result<(), EngineError
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Shells of every radius out to beyond the box's corner tile the sampled box exactly
+    /// (4 a b depth); a shell wholly below the floor but within a wide box is the analytic band
+    /// π depth (hi² − lo²); a shell inside every bound is the half-shell.
+    #[test]
+    fn half_shells_in_the_cell_tile_the_box() {
+        let (a, b, depth) = (3.0, 2.0, 4.0);
+        let total: f64 = (0..60).map(|k| half_shell_volume_in_cell(0.1 * k as f64, 0.1 * (k + 1) as f64, a, b, depth)).sum();
+        assert!((total / (4.0 * a * b * depth) - 1.0).abs() < 1e-4, "tiled volume {total} vs {}", 4.0 * a * b * depth);
+        let band = half_shell_volume_in_cell(5.0, 6.0, 1e3, 1e3, 4.0);
+        assert!((band / (PI * 4.0 * (36.0 - 25.0)) - 1.0).abs() < 1e-4, "band {band}");
+        let inner = half_shell_volume_in_cell(1.0, 1.5, a, b, depth);
+        assert_eq!(inner, 2.0 / 3.0 * PI * (1.5f64.powi(3) - 1.0));
+    }
 
     /// A field that is radial within the crater depth of O and downward beyond the crater radius
     /// gives cosine 1 and downward fraction 1; tangential motion near O and upward motion outside

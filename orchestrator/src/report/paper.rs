@@ -479,6 +479,21 @@ fn column_compaction(d: &Done) -> Option<(f64, f64, f64)> {
     Some((peak, width, deepest))
 }
 
+/// Counting noise of the column peak of [`column_compaction`]: one standard deviation of
+/// F/I − 1 in the peak bin from the grains it holds before (N_i) and after (N_f), (1 + c)·√(1/N_i
+/// + 1/N_f), with N = filling × column area × bin height / grain volume (Poisson counts: the
+/// bins of a 10 µm column 1 µm high hold about twenty grains). (σ, N_i).
+fn column_peak_noise(d: &Done) -> Option<(f64, f64)> {
+    let bins = profile(d, "column_profile");
+    let floor = d.row.depth_m.unwrap_or(0.0);
+    let width = d.result.pointer("/analysis/structure/column_width_m").and_then(Value::as_f64)?;
+    let b = bins.iter().filter(|b| b.0 >= floor && b.2 > 0.0).max_by(|a, b| (a.3 / a.2).total_cmp(&(b.3 / b.2)))?;
+    let grain = 4.0 / 3.0 * std::f64::consts::PI * GRAIN_RADIUS_M.powi(3);
+    let count = |filling: f64| filling * width * width * (b.1 - b.0) / grain;
+    let (n_i, n_f) = (count(b.2), count(b.3));
+    (n_i > 0.0 && n_f > 0.0).then(|| (b.3 / b.2 * (1.0 / n_i + 1.0 / n_f).sqrt(), n_i))
+}
+
 /// Peak compaction over the shells of a run.
 fn shell_peak(d: &Done) -> Option<f64> {
     profile(d, "shell_profile").iter().filter_map(compaction).max_by(f64::total_cmp)
@@ -706,6 +721,16 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
         Unit::Percent,
         |x| column_compaction(x).map(|c| c.0),
     ));
+    // The peak of one 1 µm bin carries the counting noise of its ~20 grains: said beside it.
+    if let (Some(c9), Ok(runs)) = (out.last_mut(), d.exemplary_at(2e-6)) {
+        if let Some((sigma, n)) = runs.iter().find_map(|x| column_peak_noise(x)) {
+            c9.ours.push_str(&format!(
+                "; counting noise of the peak bin ±{} points (1σ; {} grains in it before), and the highest of the column's bins is biased up by it",
+                short(sigma * 100.0, 2),
+                short(n, 2)
+            ));
+        }
+    }
     out.push(d.exemplary_profile(
         row(
             "9b",
@@ -1359,7 +1384,8 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
 /// agrees if that mean is at most twice the paper's 5 %.
 fn cut_sensitivity(d: &Data) -> Comparison {
     let c = row("39", "yield-cutoff sensitivity (ejection height 3 µm or 5–10 µm instead of 3.5 µm)", "all", "≤ 5 % [P §4.1]", "F");
-    let mut changes: Vec<(f64, f64)> = Vec::new();
+    let mut changes: Vec<f64> = Vec::new();
+    let mut per_cut: std::collections::BTreeMap<i64, Vec<f64>> = std::collections::BTreeMap::new();
     for x in &d.done {
         let Some(list) = x.result.pointer("/analysis/ejecta/yield_by_cut").and_then(Value::as_array) else { continue };
         let by: Vec<(f64, f64)> = list.iter().filter_map(|e| Some((e.get("cut_m")?.as_f64()?, e.get("yield")?.as_f64()?))).collect();
@@ -1368,19 +1394,28 @@ fn cut_sensitivity(d: &Data) -> Comparison {
             continue;
         }
         let worst = by.iter().map(|(_, y)| (y / y0 - 1.0).abs()).fold(0.0, f64::max);
-        let at_10 = by.iter().find(|(c, _)| (c - 10e-6).abs() < 1e-12).map_or(f64::NAN, |(_, y)| y / y0 - 1.0);
-        changes.push((worst, at_10));
+        changes.push(worst);
+        for &(c, y) in by.iter().filter(|(c, _)| (c - 3.5e-6).abs() >= 1e-12) {
+            per_cut.entry((c * 1e9).round() as i64).or_default().push(y / y0 - 1.0);
+        }
     }
-    let Some(e) = Estimate::of(&changes.iter().map(|c| c.0).collect::<Vec<_>>()) else {
+    let Some(e) = Estimate::of(&changes) else {
         return not_measured(c, "no finished run with Y ≥ 20 carries `ejecta.yield_by_cut` (engines before 2026-12-14 do not write it)");
     };
-    let at_10 = Estimate::of(&changes.iter().map(|c| c.1).collect::<Vec<_>>());
+    // The mean signed change at each other height: which way the count moves, and where.
+    let by_cut = per_cut
+        .iter()
+        .filter_map(|(nm, v)| {
+            let m = Estimate::of(v)?.mean * 100.0;
+            Some(format!("{} µm {}{} %", short(*nm as f64 * 1e-3, 2), if m >= 0.0 { "+" } else { "" }, short(m, 2)))
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
     Comparison {
         ours: format!(
-            "{} (mean over {} of the largest change per run; at 10 µm: {}){}",
+            "{} (mean over {} of the largest change per run; mean change at {by_cut}){}",
             show(&e, Unit::Percent),
             plural(e.n, "run"),
-            at_10.map_or("—".into(), |a| format!("{} %", short(a.mean * 100.0, 2))),
             if e.n < 5 { "; few runs so far" } else { "" }
         ),
         verdict: Verdict::of(e.mean <= 0.10),

@@ -337,6 +337,38 @@ impl Store {
         Ok(())
     }
 
+    /// Replaces the stored result of a done job by a reanalysis of the same run (`sweep
+    /// reanalyze`); false when the job has no stored result.
+    pub async fn replace_result(&self, job: &str, obs: &Observables, result_json: &str) -> Result<bool, StoreError> {
+        let done = sqlx::query(include_str!("../../queries/replace_result.sql"))
+            .bind(job)
+            .bind(now_ms())
+            .bind(obs.impact_energy_j)
+            .bind(obs.volume_m3)
+            .bind(obs.depth_m)
+            .bind(obs.radius_m)
+            .bind(obs.aspect_ratio)
+            .bind(obs.ellipsoid_volume_m3)
+            .bind(obs.ejecta_yield)
+            .bind(obs.from_projectile)
+            .bind(obs.from_target)
+            .bind(obs.spectrum_u_j)
+            .bind(obs.mean_origin_depth_m)
+            .bind(obs.energy_fraction)
+            .bind(obs.target_grains)
+            .bind(obs.target_filling_factor)
+            .bind(obs.target_mean_coordination)
+            .bind(obs.surface_z_m)
+            .bind(obs.steps)
+            .bind(obs.wall_s)
+            .bind(obs.particle_steps_per_s)
+            .bind(obs.engine_version.as_deref())
+            .bind(result_json)
+            .execute(&self.pool)
+            .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
     /// Puts a job back to pending; `count_failure` charges it to the retry budget.
     pub async fn requeue_job(&self, job: &str, count_failure: bool, error: Option<&str>) -> Result<(), StoreError> {
         sqlx::query(include_str!("../../queries/job_requeue.sql"))

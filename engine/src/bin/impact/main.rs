@@ -6,6 +6,7 @@
 mod analyze;
 mod collide;
 mod progress;
+mod reanalyze;
 mod run;
 mod target;
 
@@ -29,6 +30,9 @@ enum Command {
     Run(run::RunArgs),
     /// Crater and ejecta observables from an initial and a final snapshot.
     Analyze(analyze::AnalyzeArgs),
+    /// Analyse a finished run directory again with this engine (result.json rewritten in place;
+    /// the trajectory is not run again).
+    Reanalyze(reanalyze::ReanalyzeArgs),
     /// Engine and results-compatibility versions (used by the orchestrator's caches).
     Version {
         /// Print JSON.
@@ -52,6 +56,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Analyze(args) => analyze::run(args),
+        Command::Reanalyze(args) => reanalyze::run(args),
         Command::Collide(args) => collide::run(args),
         Command::Target(args) => target::run(args),
         Command::Run(args) => {

@@ -367,7 +367,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 }
 
 /// The analysis of physics.md §9 on the run's initial and final snapshots.
-fn analyze_run_dir(dir: &Path, impact_xy: [f64; 2], impact_energy_j: f64) -> anyhow::Result<serde_json::Value> {
+pub(crate) fn analyze_run_dir(dir: &Path, impact_xy: [f64; 2], impact_energy_j: f64) -> anyhow::Result<serde_json::Value> {
     let initial = read_dump(&dir.join("initial.dump"))?;
     let final_ = read_dump(&dir.join("final.dump"))?;
     let opts = analysis_options(impact_xy, impact_energy_j);

@@ -123,8 +123,9 @@ pub(super) fn timeline(d: &Data) -> Comparison {
 
 /// Radius (m) of the shell-compaction maximum of a state: the vertex of the parabola through the
 /// peak shell and its neighbours (the shells are 5 µm thick, coarser than the motion). `None`
-/// when the maximum is in the first or the last shell: the profile (which ends at half the box
-/// side) does not locate it.
+/// when the maximum is in the first or the last shell: the profile (which ends at the periodic
+/// cell's corner, L/√2, or the bed's floor; engines before 2026-12-14 stopped at half the box
+/// side: `sweep reanalyze` extends their profiles) does not locate it.
 fn shell_peak_radius_m(x: &Done) -> Option<f64> {
     shell_peak(x).ok()
 }
@@ -162,6 +163,19 @@ pub fn slope(points: &[(f64, f64)]) -> Option<(f64, f64)> {
     Some((b, (rss / (n - 2) as f64 / stt).sqrt()))
 }
 
+/// Whether the located maximum (time-ordered (t, r) points) comes to rest: from the earliest
+/// time after which every radius is within 1 µm of the last one, on at least three states, having
+/// moved before. (that time, the last radius, the mean speed until then).
+fn stopping(points: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
+    let &(_, r_end) = points.last()?;
+    let k = points.iter().rposition(|(_, r)| (r - r_end).abs() > 1e-6)? + 1;
+    if points.len() - k < 3 {
+        return None;
+    }
+    let ((t0, r0), (ts, rs)) = (points[0], points[k]);
+    Some((ts, r_end, (rs - r0) / (ts - t0)))
+}
+
 /// Row 12: the speed of the shell-compaction maximum from 2 µs on [P §3.1: "This density maximum
 /// travels outward with a speed of roughly 1–1.25 m/s"]: the slope of its radius against time,
 /// with a Student-t 95 % interval; agrees if that interval overlaps 1–1.25 m/s.
@@ -180,15 +194,33 @@ pub(super) fn wave_speed(d: &Data) -> Comparison {
         let edge = if at_edge.is_empty() {
             String::new()
         } else {
-            format!("; at {} the maximum is in the outermost shell (the profile ends at half the box side), so its motion is not resolved", at_edge.join(", "))
+            format!("; at {} the maximum is in the outermost shell (the end of the profile), so its motion is not resolved", at_edge.join(", "))
         };
         return not_measured(c, &format!("needs the maximum located at three or more times from 2 µs on (located: {}){edge}", if seen.is_empty() { "none".into() } else { seen }));
     };
     let h = t975(points.len() - 2) * se;
     let track = points.iter().map(|(t, r)| format!("{} µm at {} µs", short(r * 1e6, 3), short(t * 1e6, 3))).collect::<Vec<_>>().join(", ");
+    let half_side = from_2us.iter().find_map(|(_, x)| x.result.pointer("/target/side_m").and_then(serde_json::Value::as_f64)).map(|s| 0.5 * s);
+    let stop = match stopping(&points) {
+        None => String::new(),
+        Some((t_stop, r_end, early)) => {
+            let images = match half_side {
+                Some(h) if (r_end - h).abs() < 5e-6 => {
+                    format!(" — half the box side is {} µm, where the impact's compaction front meets those of its periodic images: the box, not the bed, may stop it", short(h * 1e6, 3))
+                }
+                _ => String::new(),
+            };
+            format!(
+                "; it moves out at {} m/s until {} µs, then stays within 1 µm of {} µm{images}",
+                sig(early, 2),
+                short(t_stop * 1e6, 3),
+                short(r_end * 1e6, 3)
+            )
+        }
+    };
     Comparison {
         ours: format!(
-            "{} m/s, 95 % interval [{}, {}] (maximum at {track}; 1 impact)",
+            "{} m/s, 95 % interval [{}, {}] (maximum at {track}; 1 impact){stop}",
             sig(b, 3),
             sig(b - h, 3),
             sig(b + h, 3)
@@ -350,7 +382,11 @@ mod tests {
     /// projectile's bonds holding, shell compaction a parabola 0.25 − 1e9 (r − r_peak)² peaking at
     /// r_peak = 15 µm + speed × (t − 2 µs).
     fn state(t_s: f64, ratio: f64, fragment: f64, speed_m_s: f64) -> serde_json::Value {
-        let peak = 15e-6 + speed_m_s * (t_s - 2e-6);
+        state_peaked(t_s, ratio, fragment, 15e-6 + speed_m_s * (t_s - 2e-6))
+    }
+
+    /// As [`state`], with the compaction maximum at `peak` (m), on a 70.7 µm target.
+    fn state_peaked(t_s: f64, ratio: f64, fragment: f64, peak: f64) -> serde_json::Value {
         let shells: Vec<_> = (0..16)
             .map(|k| {
                 let (lo, hi) = (k as f64 * 5e-6, (k + 1) as f64 * 5e-6);
@@ -359,7 +395,7 @@ mod tests {
             })
             .collect();
         let pattern = json!({"near_median_cos_radial": 0.8, "outside_downward_fraction": 0.95 - t_s * 1e3, "near_moved": 300, "outside_moved": 900});
-        json!({"v": ratio * 1e-15, "run": {"simulated_s": t_s},
+        json!({"v": ratio * 1e-15, "run": {"simulated_s": t_s}, "target": {"side_m": 70.7e-6},
                "analysis": {"structure": {"shell_profile": shells, "displacement_pattern": pattern},
                             "projectile": {"holding_fraction": fragment, "largest_fragment": 7, "largest_initial": 40}}})
     }
@@ -392,6 +428,47 @@ mod tests {
         assert_eq!(super::super::longer_runs(&Data::new(&grown, &[], &[], 100))[1].verdict, Verdict::Disagrees, "V +5 % > 2 × 2 %");
     }
 
+    /// Row 12 when the maximum comes to rest (here at 33 µm from 5 µs on, near half the 70.7 µm
+    /// box side): the fit's verdict stands, and the text gives the speed until it stopped.
+    #[test]
+    fn a_maximum_that_stops_is_described() {
+        let peak = |t_us: f64| (15.0 + 6.0 * (t_us - 2.0)).min(33.0) * 1e-6;
+        let mut rows = vec![job(400_000, false, "done", state_peaked(20e-6, 1.0, 0.2, peak(20.0)))];
+        for (&t, &r) in TIMES_US.iter().zip(&GROWTH) {
+            rows.push(job((t * 2e4) as i64, true, "done", state_peaked(t * 1e-6, r, 0.2, peak(t))));
+        }
+        let w = wave_speed(&Data::new(&rows, &[], &[], 100));
+        assert!(w.ours.contains("it moves out at 6.0 m/s until 5 µs, then stays within 1 µm of 33 µm — half the box side is 35.4 µm"), "{}", w.ours);
+        assert_eq!(stopping(&[(2e-6, 15e-6), (3e-6, 21e-6), (5e-6, 33e-6), (7.5e-6, 33.5e-6)]), None, "two states at rest are not enough");
+        assert_eq!(stopping(&[(2e-6, 15e-6), (3e-6, 15.5e-6), (5e-6, 15.2e-6)]), None, "never moved");
+    }
+
+    /// Row 9a's counting noise: a 10 µm column of 1 µm bins at φ 0.36 holds 19.6 grains per bin;
+    /// the peak bin below the crater floor (×1.5) has σ = 1.5·√(1/19.6 + 1/29.4) = 0.4375; bins
+    /// above the floor do not count.
+    #[test]
+    fn column_peak_counting_noise() {
+        let bins: Vec<_> = (0..30)
+            .map(|k| {
+                let ratio = match k {
+                    5 => 3.0,
+                    20 => 1.5,
+                    _ => 1.0 + 0.01 * k as f64 / 30.0,
+                };
+                json!({"lo_m": k as f64 * 1e-6, "hi_m": (k + 1) as f64 * 1e-6, "filling_initial": 0.36, "filling_final": 0.36 * ratio})
+            })
+            .collect();
+        let mut r = job(400_000, false, "done", json!({"analysis": {"structure": {"column_profile": bins, "column_width_m": 10e-6}}}));
+        r.depth_m = Some(10e-6);
+        let rows = [r];
+        let d = Data::new(&rows, &[], &[], 100);
+        let (sigma, n) = super::super::column_peak_noise(&d.done[0]).unwrap();
+        let grain = 4.0 / 3.0 * std::f64::consts::PI * 0.76e-6f64.powi(3);
+        let n_i = 0.36 * 1e-16 / grain;
+        assert!((n - n_i).abs() < 1e-9 && (n - 19.58).abs() < 0.01, "{n}");
+        assert!((sigma - 1.5 * (1.0 / n_i + 1.0 / (1.5 * n_i)).sqrt()).abs() < 1e-12 && (sigma - 0.4375).abs() < 1e-3, "{sigma}");
+    }
+
     /// Row 39: the mean over runs with Y ≥ 20 of the largest relative change of Y with the cut.
     #[test]
     fn cut_sensitivity_from_yields_by_cut() {
@@ -406,7 +483,10 @@ mod tests {
         let c = super::super::cut_sensitivity(&Data::new(&rows, &[], &[], 100));
         assert!((c.value.unwrap() - 0.06).abs() < 1e-12, "{}", c.ours);
         assert_eq!(c.verdict, Verdict::Agrees);
-        assert!(c.ours.contains("2 runs") && c.ours.contains("at 10 µm: -5.5 %"), "{}", c.ours);
+        // The mean signed change per height: 3 µm +3.25 %, 5 µm −1.5 %, 7 µm −3.5 %, 10 µm −5.5 %.
+        for part in ["2 runs", "3 µm +3.", "5 µm -1.5 %", "7 µm -3.5 %", "10 µm -5.5 %"] {
+            assert!(c.ours.contains(part), "{part}: {}", c.ours);
+        }
         let big = vec![run([130.0, 100.0, 99.0, 98.0, 97.0])];
         assert_eq!(super::super::cut_sensitivity(&Data::new(&big, &[], &[], 100)).verdict, Verdict::Disagrees);
     }
