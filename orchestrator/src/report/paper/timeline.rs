@@ -200,24 +200,24 @@ pub(super) fn wave_speed(d: &Data) -> Comparison {
     };
     let h = t975(points.len() - 2) * se;
     let track = points.iter().map(|(t, r)| format!("{} µm at {} µs", short(r * 1e6, 3), short(t * 1e6, 3))).collect::<Vec<_>>().join(", ");
-    let half_side = from_2us.iter().find_map(|(_, x)| x.result.pointer("/target/side_m").and_then(serde_json::Value::as_f64)).map(|s| 0.5 * s);
-    let stop = match stopping(&points) {
-        None => String::new(),
-        Some((t_stop, r_end, early)) => {
-            let images = match half_side {
-                Some(h) if (r_end - h).abs() < 5e-6 => {
-                    format!(" — half the box side is {} µm, where the impact's compaction front meets those of its periodic images: the box, not the bed, may stop it", short(h * 1e6, 3))
-                }
-                _ => String::new(),
-            };
-            format!(
-                "; it moves out at {} m/s until {} µs, then stays within 1 µm of {} µm{images}",
-                sig(early, 2),
-                short(t_stop * 1e6, 3),
-                short(r_end * 1e6, 3)
-            )
-        }
-    };
+    // A maximum that comes to rest is said as such: the fit's slope then averages a motion and a
+    // standstill.
+    // With the crater's volume then, against the 20 µs state's (the maximum rides the growing
+    // crater's wall: results/analysis/directional-compaction-2026-12-14.txt).
+    let v20 = s.iter().rev().find(|(_, x)| !x.row.snapshot).and_then(|(_, x)| volume(x)).filter(|v| *v > 0.0);
+    let stop = stopping(&points).map_or(String::new(), |(t_stop, r_end, early)| {
+        let v_then = s.iter().find(|(t, _)| (*t - t_stop).abs() <= 0.01 * t_stop).and_then(|(_, x)| volume(x));
+        let crater = match (v_then, v20) {
+            (Some(v), Some(v20)) => format!(" (when the crater has {} % of its 20 µs volume)", short(v / v20 * 100.0, 2)),
+            _ => String::new(),
+        };
+        format!(
+            "; it moves out at {} m/s until {} µs{crater}, then stays within 1 µm of {} µm",
+            sig(early, 2),
+            short(t_stop * 1e6, 3),
+            short(r_end * 1e6, 3)
+        )
+    });
     Comparison {
         ours: format!(
             "{} m/s, 95 % interval [{}, {}] (maximum at {track}; 1 impact){stop}",
@@ -385,7 +385,7 @@ mod tests {
         state_peaked(t_s, ratio, fragment, 15e-6 + speed_m_s * (t_s - 2e-6))
     }
 
-    /// As [`state`], with the compaction maximum at `peak` (m), on a 70.7 µm target.
+    /// As [`state`], with the compaction maximum at `peak` (m).
     fn state_peaked(t_s: f64, ratio: f64, fragment: f64, peak: f64) -> serde_json::Value {
         let shells: Vec<_> = (0..16)
             .map(|k| {
@@ -395,7 +395,7 @@ mod tests {
             })
             .collect();
         let pattern = json!({"near_median_cos_radial": 0.8, "outside_downward_fraction": 0.95 - t_s * 1e3, "near_moved": 300, "outside_moved": 900});
-        json!({"v": ratio * 1e-15, "run": {"simulated_s": t_s}, "target": {"side_m": 70.7e-6},
+        json!({"v": ratio * 1e-15, "run": {"simulated_s": t_s},
                "analysis": {"structure": {"shell_profile": shells, "displacement_pattern": pattern},
                             "projectile": {"holding_fraction": fragment, "largest_fragment": 7, "largest_initial": 40}}})
     }
@@ -428,8 +428,8 @@ mod tests {
         assert_eq!(super::super::longer_runs(&Data::new(&grown, &[], &[], 100))[1].verdict, Verdict::Disagrees, "V +5 % > 2 × 2 %");
     }
 
-    /// Row 12 when the maximum comes to rest (here at 33 µm from 5 µs on, near half the 70.7 µm
-    /// box side): the fit's verdict stands, and the text gives the speed until it stopped.
+    /// Row 12 when the maximum comes to rest (here at 33 µm from 5 µs on): the fit's verdict
+    /// stands, and the text gives the speed until it stopped.
     #[test]
     fn a_maximum_that_stops_is_described() {
         let peak = |t_us: f64| (15.0 + 6.0 * (t_us - 2.0)).min(33.0) * 1e-6;
@@ -438,7 +438,7 @@ mod tests {
             rows.push(job((t * 2e4) as i64, true, "done", state_peaked(t * 1e-6, r, 0.2, peak(t))));
         }
         let w = wave_speed(&Data::new(&rows, &[], &[], 100));
-        assert!(w.ours.contains("it moves out at 6.0 m/s until 5 µs, then stays within 1 µm of 33 µm — half the box side is 35.4 µm"), "{}", w.ours);
+        assert!(w.ours.ends_with("; it moves out at 6.0 m/s until 5 µs (when the crater has 93 % of its 20 µs volume), then stays within 1 µm of 33 µm"), "{}", w.ours);
         assert_eq!(stopping(&[(2e-6, 15e-6), (3e-6, 21e-6), (5e-6, 33e-6), (7.5e-6, 33.5e-6)]), None, "two states at rest are not enough");
         assert_eq!(stopping(&[(2e-6, 15e-6), (3e-6, 15.5e-6), (5e-6, 15.2e-6)]), None, "never moved");
     }
