@@ -80,6 +80,11 @@ pub struct RunArgs {
     /// Give failed jobs a fresh retry budget.
     #[arg(long)]
     pub retry_failed: bool,
+    /// Run a sweep that has finished jobs of another engine compat version with this engine: its
+    /// jobs (new identities) start over; the finished ones stay in the database, unlinked.
+    /// Without it such a run is refused.
+    #[arg(long)]
+    pub new_compat: bool,
     /// Directory for the figures [default: plots/<name>/ next to the database].
     #[arg(long)]
     pub plots: Option<PathBuf>,

@@ -31,6 +31,8 @@ pub struct RunConfig {
     pub impact_bin: PathBuf,
     /// Reset failed jobs first.
     pub retry_failed: bool,
+    /// Allow re-pointing a sweep with finished jobs of another compat version.
+    pub new_compat: bool,
     /// Fit at the end.
     pub fit: bool,
     /// Plot at the end, into this directory.
@@ -137,6 +139,7 @@ impl RunConfig {
             threads_per_job,
             impact_bin,
             retry_failed: args.retry_failed,
+            new_compat: args.new_compat,
             fit: !args.no_fit,
             plots_dir,
         })

@@ -18,6 +18,7 @@ use crate::config::RunConfig;
 use crate::engine::{self, Engine};
 use crate::progress::{Progress, human};
 use anyhow::Context;
+use orchestrator::InputError;
 use orchestrator::identity::{JobParams, TargetParams, parse_target_json};
 use orchestrator::ingest::parse_result;
 use orchestrator::procs;
@@ -148,6 +149,30 @@ fn first_missing(dir: &Path) -> Option<PathBuf> {
     missing
 }
 
+/// Refuses (bad input) to run a sweep whose finished jobs are of another compat version than
+/// `engine`'s, unless `--new-compat`: the job identities include the compat version, so the
+/// sweep would start over and its report would lose every finished result.
+async fn check_compat(store: &Store, name: &str, cfg: &RunConfig, engine: &Engine) -> anyhow::Result<()> {
+    let Some(old) = store.sweep_by_name(name).await? else { return Ok(()) };
+    if old.compat_version == i64::from(engine.compat_version) || cfg.new_compat {
+        return Ok(());
+    }
+    let done = store.status(old.id).await?.done;
+    if done == 0 {
+        return Ok(());
+    }
+    Err(InputError::Engine(format!(
+        "sweep {name} in {} has {done} finished jobs of engine compat {} (engine {}); {} is compat {}: its jobs would start over. Resume with an engine of compat {}, use another --db, or pass --new-compat",
+        cfg.db_path.display(),
+        old.compat_version,
+        old.engine_version,
+        engine.bin.display(),
+        engine.compat_version,
+        old.compat_version
+    ))
+    .into())
+}
+
 /// Runs a study to completion (or until interrupted); returns the exit status.
 pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
     let engine = engine::probe(&cfg.impact_bin).await?;
@@ -193,6 +218,11 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
     };
     for d in [cfg.runs_dir(), cfg.targets_dir()] {
         std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
+    }
+    // A sweep's results are of one engine compat version: another would silently start it over.
+    if let Err(e) = check_compat(&store, &spec.name, &cfg, &engine).await {
+        store.close().await;
+        return Err(e);
     }
     let spec_sha: String = Sha256::digest(spec.source_text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
     let sweep_id = store

@@ -430,3 +430,27 @@ fn done_jobs_are_never_run_again_in_this_sweep_or_another() {
     assert_ne!(h1, h2);
     assert_eq!(plan_hashes(&study2), h2, "stable across invocations");
 }
+
+/// A sweep with finished jobs is not silently started over by an engine of another compat
+/// version: refused (exit 2, one line naming both versions, nothing changed) unless
+/// `--new-compat`, which then runs the new identities.
+#[test]
+fn another_compat_version_does_not_silently_restart_a_sweep() {
+    let mut study = Study::new(&spec_text("d", &[25.0, 50.0], &[5], 100, 50, ""));
+    assert!(study.run(&[]).status.success());
+    assert_eq!(study.ledger().events("start").len(), 2);
+    study.set("FAKE_IMPACT_COMPAT", "2");
+    let out = study.run(&[]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    let err = stderr(&out);
+    assert!(err.trim().lines().count() == 1 && err.contains("2 finished jobs of engine compat 1") && err.contains("--new-compat"), "{err}");
+    let s = study.status();
+    assert_eq!((s["total"].as_i64(), s["done"].as_i64()), (Some(2), Some(2)), "the sweep still holds its results: {s}");
+    assert_eq!(study.ledger().events("start").len(), 2, "nothing ran");
+    let out = study.run(&["--new-compat"]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert_eq!(study.ledger().events("start").len(), 4, "the compat-2 identities ran");
+    // Back with the compat-1 engine: the compat-2 results are finished jobs of another version.
+    study.unset("FAKE_IMPACT_COMPAT");
+    assert_eq!(study.run(&[]).status.code(), Some(2));
+}
