@@ -5,6 +5,35 @@ use crate::identity::{JobParams, parse_job_json};
 use crate::ingest::Observables;
 use crate::now_ms;
 
+/// `sql` with a result bound as insert_result.sql and replace_result.sql take it: ?1 the job, ?2
+/// the time (ms), ?3–?22 the observables in the order of the `results` columns, ?23 result.json.
+fn result_query<'q>(sql: &'q str, job: &'q str, now: i64, obs: &'q Observables, result_json: &'q str) -> sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments<'q>> {
+    sqlx::query(sql)
+        .bind(job)
+        .bind(now)
+        .bind(obs.impact_energy_j)
+        .bind(obs.volume_m3)
+        .bind(obs.depth_m)
+        .bind(obs.radius_m)
+        .bind(obs.aspect_ratio)
+        .bind(obs.ellipsoid_volume_m3)
+        .bind(obs.ejecta_yield)
+        .bind(obs.from_projectile)
+        .bind(obs.from_target)
+        .bind(obs.spectrum_u_j)
+        .bind(obs.mean_origin_depth_m)
+        .bind(obs.energy_fraction)
+        .bind(obs.target_grains)
+        .bind(obs.target_filling_factor)
+        .bind(obs.target_mean_coordination)
+        .bind(obs.surface_z_m)
+        .bind(obs.steps)
+        .bind(obs.wall_s)
+        .bind(obs.particle_steps_per_s)
+        .bind(obs.engine_version.as_deref())
+        .bind(result_json)
+}
+
 /// The orchestrator instance that holds claims: host, pid and start time (a restarted
 /// orchestrator with a reused pid is still another owner).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -297,32 +326,7 @@ impl Store {
     ) -> Result<(), StoreError> {
         let now = now_ms();
         let mut tx = self.pool.begin().await?;
-        sqlx::query(include_str!("../../queries/insert_result.sql"))
-            .bind(job)
-            .bind(now)
-            .bind(obs.impact_energy_j)
-            .bind(obs.volume_m3)
-            .bind(obs.depth_m)
-            .bind(obs.radius_m)
-            .bind(obs.aspect_ratio)
-            .bind(obs.ellipsoid_volume_m3)
-            .bind(obs.ejecta_yield)
-            .bind(obs.from_projectile)
-            .bind(obs.from_target)
-            .bind(obs.spectrum_u_j)
-            .bind(obs.mean_origin_depth_m)
-            .bind(obs.energy_fraction)
-            .bind(obs.target_grains)
-            .bind(obs.target_filling_factor)
-            .bind(obs.target_mean_coordination)
-            .bind(obs.surface_z_m)
-            .bind(obs.steps)
-            .bind(obs.wall_s)
-            .bind(obs.particle_steps_per_s)
-            .bind(obs.engine_version.as_deref())
-            .bind(result_json)
-            .execute(&mut *tx)
-            .await?;
+        result_query(include_str!("../../queries/insert_result.sql"), job, now, obs, result_json).execute(&mut *tx).await?;
         sqlx::query(include_str!("../../queries/job_done.sql")).bind(job).bind(now).execute(&mut *tx).await?;
         sqlx::query(include_str!("../../queries/finish_attempt.sql"))
             .bind(job)
@@ -340,32 +344,7 @@ impl Store {
     /// Replaces the stored result of a done job by a reanalysis of the same run (`sweep
     /// reanalyze`); false when the job has no stored result.
     pub async fn replace_result(&self, job: &str, obs: &Observables, result_json: &str) -> Result<bool, StoreError> {
-        let done = sqlx::query(include_str!("../../queries/replace_result.sql"))
-            .bind(job)
-            .bind(now_ms())
-            .bind(obs.impact_energy_j)
-            .bind(obs.volume_m3)
-            .bind(obs.depth_m)
-            .bind(obs.radius_m)
-            .bind(obs.aspect_ratio)
-            .bind(obs.ellipsoid_volume_m3)
-            .bind(obs.ejecta_yield)
-            .bind(obs.from_projectile)
-            .bind(obs.from_target)
-            .bind(obs.spectrum_u_j)
-            .bind(obs.mean_origin_depth_m)
-            .bind(obs.energy_fraction)
-            .bind(obs.target_grains)
-            .bind(obs.target_filling_factor)
-            .bind(obs.target_mean_coordination)
-            .bind(obs.surface_z_m)
-            .bind(obs.steps)
-            .bind(obs.wall_s)
-            .bind(obs.particle_steps_per_s)
-            .bind(obs.engine_version.as_deref())
-            .bind(result_json)
-            .execute(&self.pool)
-            .await?;
+        let done = result_query(include_str!("../../queries/replace_result.sql"), job, now_ms(), obs, result_json).execute(&self.pool).await?;
         Ok(done.rows_affected() == 1)
     }
 
