@@ -625,8 +625,8 @@ fn structure_block(
     let w = opts.shell_width_m;
     // Shells out to the corner of the periodic cell (L/√2) or the bed's floor, whichever is
     // nearer: beyond half the box side a shell samples only its part inside the cell (the same
-    // region before and after, so compaction ratios stay exact), which is what lets the
-    // compaction maximum of a paper-size impact be followed past 35 µm [P §3.1, row 12].
+    // region before and after, so compaction ratios stay exact): the compaction of a paper-size
+    // impact can be followed past 35 µm [P §3.1, Fig. 3b; physics.md §10 #12].
     let depth = z_s - z_bottom;
     let shells = (((std::f64::consts::FRAC_1_SQRT_2 * lat.len[0].min(lat.len[1])).min(depth) / w).floor().max(0.0)) as usize;
     let centre = [axis[0], axis[1], z_s];
