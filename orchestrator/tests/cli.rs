@@ -454,3 +454,40 @@ fn another_compat_version_does_not_silently_restart_a_sweep() {
     study.unset("FAKE_IMPACT_COMPAT");
     assert_eq!(study.run(&[]).status.code(), Some(2));
 }
+
+/// `sweep reanalyze`: each finished job's run directory analysed again by the engine and its
+/// stored result replaced (the new numbers, `run.reanalysis`, one more ingestion); a job without
+/// its run directory is skipped and said; `--np`/`--v` choose one cell.
+#[test]
+fn reanalysis_replaces_the_stored_results() {
+    let mut study = Study::new(&spec_text("r", &[25.0, 50.0, 100.0], &[5], 100, 50, ""));
+    assert!(study.run(&[]).status.success());
+    let db = study.db.display().to_string();
+    let rows = |study: &Study| -> Vec<Value> {
+        let out = output(study.sweep(&["results", "--db", &db, "--format", "json"]), Duration::from_secs(30));
+        serde_json::from_slice::<Value>(&out.stdout).unwrap().as_array().unwrap().clone()
+    };
+    let before = rows(&study);
+    let gone = before.iter().find(|r| r["v_m_s"] == 100.0).unwrap()["job"].as_str().unwrap().to_string();
+    std::fs::remove_dir_all(study.db.parent().unwrap().join("runs").join(&gone)).unwrap();
+    study.set("FAKE_IMPACT_REANALYSIS_SCALE", "2");
+    let out = output(study.sweep(&["reanalyze", "--db", &db]), Duration::from_secs(60));
+    let err = stderr(&out);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("no run directory") && err.contains("reanalysed 2 of 3 runs (2 changed, 1 without a run directory, 0 failed)"), "{err}");
+    let after = rows(&study);
+    for (b, a) in before.iter().zip(&after) {
+        let replaced = b["job"].as_str() != Some(gone.as_str());
+        let (vb, va) = (b["observables"]["volume_m3"].as_f64().unwrap(), a["observables"]["volume_m3"].as_f64().unwrap());
+        assert_eq!(va, if replaced { 2.0 * vb } else { vb }, "{}", a["job"]);
+        assert_eq!(a["result"]["run"]["reanalysis"].is_object(), replaced);
+        let n = |r: &Value| r["observables"]["ingestions"].as_f64().unwrap();
+        assert_eq!(n(a) - n(b), if replaced { 1.0 } else { 0.0 });
+    }
+    // One cell only.
+    let out = output(study.sweep(&["reanalyze", "--db", &db, "--np", "5", "--v", "50"]), Duration::from_secs(60));
+    assert!(stderr(&out).contains("reanalysed 1 of 1 runs"), "{}", stderr(&out));
+    let v50 = rows(&study).into_iter().find(|r| r["v_m_s"] == 50.0).unwrap();
+    let b50 = before.iter().find(|r| r["v_m_s"] == 50.0).unwrap();
+    assert_eq!(v50["observables"]["volume_m3"].as_f64().unwrap(), 4.0 * b50["observables"]["volume_m3"].as_f64().unwrap());
+}

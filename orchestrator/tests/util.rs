@@ -86,6 +86,7 @@ impl Study {
             "FAKE_IMPACT_CRASH_ONCE_NP",
             "FAKE_IMPACT_COMPAT",
             "FAKE_IMPACT_NOISE",
+            "FAKE_IMPACT_REANALYSIS_SCALE",
         ] {
             c.env_remove(k);
         }

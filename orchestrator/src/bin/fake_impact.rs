@@ -1,7 +1,8 @@
 //! `fake-impact`: a test double of the engine's `impact` binary, for the orchestrator's tests.
 //!
 //! It speaks the engine contract (interfaces.md) — `version --json`, `target … --out F --json`,
-//! `run … --out DIR [--resume]`, `collide --v V [--adhesion eq2|dmt-reduced] [--dt DT] --json`
+//! `run … --out DIR [--resume]`, `collide --v V [--adhesion eq2|dmt-reduced] [--dt DT] --json`,
+//! `reanalyze --run DIR`
 //! with exit statuses 0 / 1 / 2 / 75 — but simulates nothing: a run
 //! sleeps through its steps, writes a checkpoint (`DIR/checkpoint.json`, the step reached) every
 //! `--checkpoint-every` steps and on SIGTERM/SIGUSR1/SIGINT (then exits 75), continues from it
@@ -319,6 +320,28 @@ fn collide(args: &[String]) -> Result<(), Fail> {
     Ok(())
 }
 
+/// `reanalyze --run DIR`: the engine contract of `impact reanalyze` (result.json rewritten with
+/// `run.reanalysis`; exit 2 without a result). The fake's analysis never changes, so it says
+/// "analysis unchanged", or with `FAKE_IMPACT_REANALYSIS_SCALE` = s multiplies the crater volume
+/// by s and says "crater, analysis changed".
+fn reanalyze(args: &[String]) -> Result<(), Fail> {
+    let (kv, _) = parse(args);
+    let dir = PathBuf::from(kv.get("--run").ok_or_else(|| Fail(2, "--run DIR is required".into()))?);
+    let path = dir.join("result.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| Fail(2, format!("--run {}: cannot read result.json ({e}): not a finished run", dir.display())))?;
+    let mut v: serde_json::Value = serde_json::from_str(&text).map_err(|e| Fail(2, format!("{}: not JSON ({e})", path.display())))?;
+    let scale: Option<f64> = std::env::var("FAKE_IMPACT_REANALYSIS_SCALE").ok().and_then(|s| s.parse().ok());
+    if let Some(s) = scale {
+        let volume = v["crater"]["volume_m3"].as_f64().unwrap_or(0.0);
+        v["crater"]["volume_m3"] = serde_json::json!(volume * s);
+    }
+    v["run"]["reanalysis"] = serde_json::json!({"engine_version": "fake-0.1.0"});
+    std::fs::write(&path, serde_json::to_vec_pretty(&v).expect("JSON")).map_err(|e| Fail(1, format!("{}: {e}", path.display())))?;
+    ledger(&format!("reanalyze {}", dir.display()));
+    println!("fake-impact: reanalyzed {}: {}", dir.display(), if scale.is_some() { "crater, analysis changed" } else { "analysis unchanged" });
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.first().map(String::as_str) {
@@ -330,6 +353,7 @@ fn main() -> ExitCode {
         Some("target") => target(&args[1..]),
         Some("run") => run(&args[1..]),
         Some("collide") => collide(&args[1..]),
+        Some("reanalyze") => reanalyze(&args[1..]),
         other => Err(Fail(2, format!("unknown subcommand {other:?}"))),
     };
     match result {
