@@ -1378,6 +1378,19 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
     out
 }
 
+/// (largest |Y(c)/Y(3.5 µm) − 1| over the heights of `ejecta.yield_by_cut`, the (height, Y)
+/// pairs, Y(3.5 µm)) of a run with Y(3.5 µm) ≥ 20.
+fn cut_changes(x: &Done) -> Option<(f64, Vec<(f64, f64)>, f64)> {
+    let list = x.result.pointer("/analysis/ejecta/yield_by_cut").and_then(Value::as_array)?;
+    let by: Vec<(f64, f64)> = list.iter().filter_map(|e| Some((e.get("cut_m")?.as_f64()?, e.get("yield")?.as_f64()?))).collect();
+    let &(_, y0) = by.iter().find(|(c, _)| (c - 3.5e-6).abs() < 1e-12)?;
+    if y0 < 20.0 {
+        return None;
+    }
+    let worst = by.iter().map(|(_, y)| (y / y0 - 1.0).abs()).fold(0.0, f64::max);
+    Some((worst, by, y0))
+}
+
 /// Row 39: how much the yield changes when the ejection height moves from 3.5 µm to 3 µm or to
 /// 5, 7 or 10 µm (`ejecta.yield_by_cut`): per run the largest |Y(c)/Y(3.5 µm) − 1|, then the
 /// mean over the runs with Y ≥ 20 (fewer ejecta make a relative change meaningless). Rule F:
@@ -1387,18 +1400,27 @@ fn cut_sensitivity(d: &Data) -> Comparison {
     let mut changes: Vec<f64> = Vec::new();
     let mut per_cut: std::collections::BTreeMap<i64, Vec<f64>> = std::collections::BTreeMap::new();
     for x in &d.done {
-        let Some(list) = x.result.pointer("/analysis/ejecta/yield_by_cut").and_then(Value::as_array) else { continue };
-        let by: Vec<(f64, f64)> = list.iter().filter_map(|e| Some((e.get("cut_m")?.as_f64()?, e.get("yield")?.as_f64()?))).collect();
-        let Some(&(_, y0)) = by.iter().find(|(c, _)| (c - 3.5e-6).abs() < 1e-12) else { continue };
-        if y0 < 20.0 {
-            continue;
-        }
-        let worst = by.iter().map(|(_, y)| (y / y0 - 1.0).abs()).fold(0.0, f64::max);
+        let Some((worst, by, y0)) = cut_changes(x) else { continue };
         changes.push(worst);
         for &(c, y) in by.iter().filter(|(c, _)| (c - 3.5e-6).abs() >= 1e-12) {
             per_cut.entry((c * 1e9).round() as i64).or_default().push(y / y0 - 1.0);
         }
     }
+    // The same measure on the exemplary impact at 20 µs and on its longest run (a snapshot run
+    // beyond 20 µs): whether the sensitivity is the slow ejecta still rising at 20 µs.
+    let states = d.exemplary_states();
+    let at = |pick: &dyn Fn(f64) -> bool| {
+        states.iter().rev().filter(|x| pick(x.end_state_s())).find_map(|x| Some((x.end_state_s(), cut_changes(x)?.0)))
+    };
+    let later = match (at(&|t| (t - 20e-6).abs() <= 0.4e-6), at(&|t| t > 30e-6)) {
+        (Some((_, w20)), Some((t, wl))) => format!(
+            "; the exemplary impact run on to {} µs: largest change {} % there against {} % at 20 µs",
+            short(t * 1e6, 3),
+            short(wl * 100.0, 2),
+            short(w20 * 100.0, 2)
+        ),
+        _ => String::new(),
+    };
     let Some(e) = Estimate::of(&changes) else {
         return not_measured(c, "no finished run with Y ≥ 20 carries `ejecta.yield_by_cut` (engines before 2026-12-14 do not write it)");
     };
@@ -1413,7 +1435,7 @@ fn cut_sensitivity(d: &Data) -> Comparison {
         .join(", ");
     Comparison {
         ours: format!(
-            "{} (mean over {} of the largest change per run; mean change at {by_cut}){}",
+            "{} (mean over {} of the largest change per run; mean change at {by_cut}){}{later}",
             show(&e, Unit::Percent),
             plural(e.n, "run"),
             if e.n < 5 { "; few runs so far" } else { "" }

@@ -489,6 +489,14 @@ mod tests {
         }
         let big = vec![run([130.0, 100.0, 99.0, 98.0, 97.0])];
         assert_eq!(super::super::cut_sensitivity(&Data::new(&big, &[], &[], 100)).verdict, Verdict::Disagrees);
+        // A snapshot run of the exemplary impact to 50 µs (not a grid run: it does not enter the
+        // mean) is compared with the 20 µs state: 2 % there against 8 % at 20 µs.
+        let mut long = rows.clone();
+        let cuts: Vec<_> = [3.0e-6, 3.5e-6, 5e-6, 7e-6, 10e-6].iter().zip([204.0, 200.0, 199.0, 198.0, 196.0]).map(|(c, y)| json!({"cut_m": c, "yield": y})).collect();
+        long.push(job(1_000_000, true, "done", json!({"v": 1e-15, "run": {"simulated_s": 50e-6}, "analysis": {"ejecta": {"yield_by_cut": cuts}}})));
+        let c = super::super::cut_sensitivity(&Data::new(&long, &[], &[], 100));
+        assert!((c.value.unwrap() - 0.06).abs() < 1e-12, "{}", c.ours);
+        assert!(c.ours.ends_with("; the exemplary impact run on to 50 µs: largest change 2 % there against 8 % at 20 µs"), "{}", c.ours);
     }
 
     /// Row 32b: origins concentrated in the ring agree, a central plume does not.
