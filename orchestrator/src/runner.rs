@@ -216,13 +216,13 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
             return Err(e.into());
         }
     };
-    for d in [cfg.runs_dir(), cfg.targets_dir()] {
-        std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
-    }
     // A sweep's results are of one engine compat version: another would silently start it over.
     if let Err(e) = check_compat(&store, &spec.name, &cfg, &engine).await {
         store.close().await;
         return Err(e);
+    }
+    for d in [cfg.runs_dir(), cfg.targets_dir()] {
+        std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
     }
     let spec_sha: String = Sha256::digest(spec.source_text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
     let sweep_id = store

@@ -630,9 +630,9 @@ fn structure_block(
     let depth = z_s - z_bottom;
     let shells = (((std::f64::consts::FRAC_1_SQRT_2 * lat.len[0].min(lat.len[1])).min(depth) / w).floor().max(0.0)) as usize;
     let centre = [axis[0], axis[1], z_s];
-    let sh_i = structure::shell_filling(lat, &pos_i, &rad_i, centre, w, shells, depth);
-    let sh_f = structure::shell_filling(lat, &pos_f, &rad_f, centre, w, shells, depth);
-    let (shell_i, shell_f): (Vec<f64>, Vec<f64>) = (sh_i.iter().map(|s| s.0).collect(), sh_f.iter().map(|s| s.0).collect());
+    let (sampled_m3, shell_sampled): (Vec<f64>, Vec<f64>) = structure::shell_volumes(lat, w, shells, depth).into_iter().unzip();
+    let shell_i = structure::shell_filling(lat, &pos_i, &rad_i, centre, w, &sampled_m3);
+    let shell_f = structure::shell_filling(lat, &pos_f, &rad_f, centre, w, &sampled_m3);
     // A column bin samples the part of its slab above the floor, and of its square the part
     // inside the box (a column wider than the box).
     let area_fraction = (2.0 * half).min(lat.len[0]) * (2.0 * half).min(lat.len[1]) / (4.0 * half * half);
@@ -675,7 +675,7 @@ fn structure_block(
         reference_filling: reference,
         column_profile: bins_of(&col_i, &col_f, &column_sampled, bin),
         column_width_m: opts.column_width_m,
-        shell_profile: bins_of(&shell_i, &shell_f, &|k| sh_i[k].1, w),
+        shell_profile: bins_of(&shell_i, &shell_f, &|k| shell_sampled[k], w),
         displacement_slice_grains: slice.len(),
         displacement_pattern: structure::displacement_pattern(
             &slice,

@@ -234,24 +234,29 @@ pub fn column_filling(lat: &Lateral, pos: &[[f64; 3]], radius: &[f64], axis: [f6
     vol.iter().map(|v| v / (area * bin_m)).collect()
 }
 
-/// Grain volume fraction (by centre) in shells of `width_m` around `centre`, lower half-space
-/// z ≤ centre z only; `shells` shells. A grain counts at its minimum-image distance, so a shell
-/// reaching beyond half the box side samples only its part inside the periodic cell around the
-/// centre, and below `depth_m` under the centre nothing (the bed's floor): each shell's filling
-/// is per the volume it samples, [`half_shell_volume_in_cell`]. Returns (filling, sampled
-/// fraction of the half-shell) per shell.
-pub fn shell_filling(lat: &Lateral, pos: &[[f64; 3]], radius: &[f64], centre: [f64; 3], width_m: f64, shells: usize, depth_m: f64) -> Vec<(f64, f64)> {
-    let mut vol = vec![0.0; shells];
+/// Grain volume fraction (by centre) in the shells of `width_m` around `centre`, lower
+/// half-space z ≤ centre z only, one per entry of `sampled_m3`: the volume each shell samples
+/// ([`shell_volumes`]). A grain counts at its minimum-image distance.
+pub fn shell_filling(lat: &Lateral, pos: &[[f64; 3]], radius: &[f64], centre: [f64; 3], width_m: f64, sampled_m3: &[f64]) -> Vec<f64> {
+    let mut vol = vec![0.0; sampled_m3.len()];
     for (p, &r) in pos.iter().zip(radius) {
         if p[2] > centre[2] {
             continue;
         }
         let d = lat.separation(*p, centre);
         let k = ((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() / width_m) as usize;
-        if k < shells {
+        if k < vol.len() {
             vol[k] += 4.0 / 3.0 * PI * r * r * r;
         }
     }
+    vol.iter().zip(sampled_m3).map(|(v, s)| if *s > 0.0 { v / s } else { f64::NAN }).collect()
+}
+
+/// (sampled volume (m³), sampled fraction of the half-shell) of each of `shells` shells of
+/// `width_m`: a shell reaching beyond half the box side samples only its part inside the periodic
+/// cell around the centre, and nothing below `depth_m` under it (the bed's floor),
+/// [`half_shell_volume_in_cell`]. The geometry of the profile, the same before and after.
+pub fn shell_volumes(lat: &Lateral, width_m: f64, shells: usize, depth_m: f64) -> Vec<(f64, f64)> {
     let (half_x, half_y) = (0.5 * lat.len[0], 0.5 * lat.len[1]);
     (0..shells)
         .map(|k| {
@@ -259,7 +264,7 @@ pub fn shell_filling(lat: &Lateral, pos: &[[f64; 3]], radius: &[f64], centre: [f
             let nominal = 2.0 / 3.0 * PI * width_m.powi(3) * (((k + 1) as f64).powi(3) - (k as f64).powi(3));
             let inside = hi <= half_x.min(half_y).min(depth_m);
             let sampled = if inside { nominal } else { half_shell_volume_in_cell(lo, hi, half_x, half_y, depth_m) };
-            (if sampled > 0.0 { vol[k] / sampled } else { f64::NAN }, sampled / nominal)
+            (sampled, sampled / nominal)
         })
         .collect()
 }

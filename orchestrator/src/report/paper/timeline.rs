@@ -75,6 +75,12 @@ fn volume(x: &Done) -> Option<f64> {
     x.row.volume_m3.filter(|v| v.is_finite())
 }
 
+/// The crater volume of the replayed grid impact's 20 µs state (the reference of the
+/// time-resolved rows), if positive.
+fn final_volume(s: &[(f64, &Done)]) -> Option<f64> {
+    s.iter().rev().find(|(_, x)| !x.row.snapshot).and_then(|(_, x)| volume(x)).filter(|v| *v > 0.0)
+}
+
 /// Row 7: the projectile is destroyed by ~0.5 µs (at most half of its original contacts hold,
 /// [`engine::analysis::projectile`]); the crater is complete at ~5 µs
 /// (its volume first reaches 90 % of the 20 µs volume between 3 and 7.5 µs); small changes to
@@ -85,7 +91,7 @@ pub(super) fn timeline(d: &Data) -> Comparison {
         Ok(s) => s,
         Err(row) => return *row,
     };
-    let Some(v20) = s.iter().rev().find(|(_, x)| !x.row.snapshot).and_then(|(_, x)| volume(x)).filter(|v| *v > 0.0) else {
+    let Some(v20) = final_volume(&s) else {
         return not_measured(c, "the 20 µs state has no crater volume");
     };
     let at_half = s.iter().find(|(t, _)| (*t - 0.5e-6).abs() <= 0.01e-6).map(|(_, x)| &x.result);
@@ -185,10 +191,9 @@ pub(super) fn wave_speed(d: &Data) -> Comparison {
         Ok(s) => s,
         Err(row) => return *row,
     };
-    let from_2us: Vec<&(f64, &Done)> = s.iter().filter(|(t, _)| *t >= 1.96e-6).collect();
-    let points: Vec<(f64, f64)> = from_2us.iter().filter_map(|(t, x)| Some((*t, shell_peak(x).ok()?))).collect();
-    let at_edge: Vec<String> =
-        from_2us.iter().filter(|(_, x)| shell_peak(x) == Err(true)).map(|(t, _)| format!("{} µs", short(t * 1e6, 3))).collect();
+    let peaks: Vec<(f64, Result<f64, bool>)> = s.iter().filter(|(t, _)| *t >= 1.96e-6).map(|(t, x)| (*t, shell_peak(x))).collect();
+    let points: Vec<(f64, f64)> = peaks.iter().filter_map(|(t, p)| Some((*t, p.ok()?))).collect();
+    let at_edge: Vec<String> = peaks.iter().filter(|(_, p)| *p == Err(true)).map(|(t, _)| format!("{} µs", short(t * 1e6, 3))).collect();
     let Some((b, se)) = slope(&points) else {
         let seen = points.iter().map(|(t, r)| format!("{} µm at {} µs", short(r * 1e6, 3), short(t * 1e6, 3))).collect::<Vec<_>>().join(", ");
         let edge = if at_edge.is_empty() {
@@ -204,7 +209,7 @@ pub(super) fn wave_speed(d: &Data) -> Comparison {
     // standstill.
     // With the crater's volume then, against the 20 µs state's (the maximum rides the growing
     // crater's wall: results/analysis/directional-compaction-2026-12-14.txt).
-    let v20 = s.iter().rev().find(|(_, x)| !x.row.snapshot).and_then(|(_, x)| volume(x)).filter(|v| *v > 0.0);
+    let v20 = final_volume(&s);
     let stop = stopping(&points).map_or(String::new(), |(t_stop, r_end, early)| {
         let v_then = s.iter().find(|(t, _)| (*t - t_stop).abs() <= 0.01 * t_stop).and_then(|(_, x)| volume(x));
         let crater = match (v_then, v20) {
