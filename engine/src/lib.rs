@@ -46,4 +46,7 @@ pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// Results compatibility version: bump whenever a change can alter simulated trajectories or
 /// observables. Job and target caches are keyed by it, so old results are never reused wrongly.
-pub const COMPAT_VERSION: u32 = 1;
+/// 1: the engine of the paper grid's first runs (results/paper, 2026-12-13/14). 2 (2026-12-14):
+/// the contact kernel with fused multiply-adds and one division per projection and cap (×1.1
+/// per step; the same law to round-off: results/bench/kernel-diet-2026-12-14).
+pub const COMPAT_VERSION: u32 = 2;

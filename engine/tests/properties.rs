@@ -125,8 +125,12 @@ proptest! {
             }
         }
 
-        // Yield limits, from the loads and (exactly) from the stored springs.
-        let a = m.contact_radius_m(overlap);
+        // Yield limits, from the loads and (exactly) from the stored springs, at the contact radius
+        // the kernel used. That a is this test's √(R_red δ) up to the round-off of δ = 2R − d,
+        // which a tiny overlap magnifies by 2R/δ (one ulp of d² in the kernel's fused |r|²).
+        let a = h.contact_radius_m;
+        let a_here = m.contact_radius_m(overlap);
+        prop_assert!((a / a_here - 1.0).abs() <= 1e-15 * (1.0 + 2.0 * R / overlap), "a {a} vs √(R_red δ) {a_here}");
         let (f_slide, d_r, d_t) = (m.sliding_yield_force_n(a), m.rolling_yield_torque_n_m(), m.twisting_yield_torque_n_m(a));
         let half_diff = (load.torque_i - load.torque_j) * 0.5; // n × q + M_t n
         let m_t = half_diff.dot(&n);

@@ -6,15 +6,16 @@
 //! (forming, breaking, not touching) goes through the scalar [`ContactLaw::evaluate`]. With the
 //! energy ledger the lanes also return the per-contact energy terms of `evaluate::<true>`.
 //!
-//! The lane body performs the same IEEE operations in the same order as `evaluate` (the same
-//! nalgebra calls; every `if` there is a select here), so a batch gives bit for bit the result
-//! of the scalar kernel, on any instruction set: SSE2, AVX2 and AVX-512 differ only in how many
-//! lanes one instruction carries (Rust never fuses a multiply and an add on its own). Tested
-//! against `evaluate` in `tests`.
+//! The lane body *is* the scalar kernel: [`ContactLaw::steady`], written without branches and
+//! inlined into the lane loop, so a batch gives bit for bit the result of `evaluate` on any
+//! instruction set: SSE2, AVX2 and AVX-512 differ only in how many lanes one instruction carries,
+//! and the kernel's fused multiply-adds are explicit (`mul_add`, exactly rounded everywhere; Rust
+//! never fuses on its own). Tested against `evaluate` in `tests`.
 
 use super::Vec3;
 use super::history::ContactHistory;
-use super::law::{ContactLaw, LeverArm, PairEnergy};
+use super::geometry::PairKinematics;
+use super::law::{ContactLaw, PairEnergy};
 
 /// Lanes per batch: one AVX-512 register of f64, two of AVX2.
 pub const LANES: usize = 8;
@@ -129,56 +130,15 @@ fn put(a: &mut [[f64; LANES]; 3], l: usize, v: Vec3) {
     a[2][l] = v.z;
 }
 
-#[inline(always)]
-fn select(c: bool, a: Vec3, b: Vec3) -> Vec3 {
-    Vec3::new(if c { a.x } else { b.x }, if c { a.y } else { b.y }, if c { a.z } else { b.z })
-}
-
-/// [`super::history::project_onto_tangent_plane`] without branches.
-#[inline(always)]
-fn project(spring: Vec3, n: &Vec3) -> Vec3 {
-    let along = spring.dot(n);
-    let old_sq = spring.norm_squared();
-    let c_sq = along * along / old_sq;
-    let taylor = 1.0 + c_sq * (0.5 + 0.375 * c_sq);
-    let exact = (1.0 - c_sq).sqrt().recip();
-    let scale = if c_sq < 1e-6 { taylor } else { exact };
-    let projected = (spring - n * along) * scale;
-    select(along == 0.0, spring, select(c_sq >= 1.0, Vec3::zeros(), projected))
-}
-
-/// [`super::sliding::cap_vector`] without branches: (capped spring, yielded). Its dissipation
-/// term is not used by `evaluate` (the ledger takes [`step_energy`]'s), so it is not computed.
-#[inline(always)]
-fn cap(spring: Vec3, k: f64, limit: f64) -> (Vec3, bool) {
-    let s_sq = spring.norm_squared();
-    let s_max = limit / k;
-    let capped = spring * (s_max / s_sq.sqrt());
-    let yielded = s_sq > s_max * s_max;
-    (select(yielded, capped, spring), yielded)
-}
-
-/// [`super::law::spring_step_energy`] without branches.
-#[inline(always)]
-fn step_energy(k_old: f64, k_new: f64, s_old: Vec3, s_trial: Vec3, s_new: Vec3, yielded: bool) -> (f64, f64) {
-    let work = 0.5 * (k_new - k_old) * s_old.dot(&s_trial);
-    let trial_sq = s_trial.norm_squared();
-    let ratio = (s_new.norm_squared() / trial_sq).sqrt();
-    let lambda = if trial_sq > 0.0 { ratio } else { 1.0 };
-    let lost = 0.5 * k_new * (1.0 - lambda) * s_trial.dot(&(s_old + s_trial * lambda));
-    let dissipation = if lambda < 1.0 { lost } else { 0.0 };
-    (work, if yielded { dissipation } else { 0.0 })
-}
-
 /// [`ContactLaw::batch_lanes`] compiled for AVX-512F, AVX2 and the baseline; the fastest the
 /// processor has is chosen at run time (all give the same bits: see the module comment).
-#[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
+#[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2+fma"))]
 fn lanes_dispatched(law: &ContactLaw, b: &mut ContactBatch, dt_s: f64) {
     law.batch_lanes::<false>(b, dt_s)
 }
 
 /// As [`lanes_dispatched`], with the energy terms of the ledger.
-#[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2"))]
+#[multiversion::multiversion(targets("x86_64+avx512f", "x86_64+avx2+fma"))]
 fn lanes_dispatched_energy(law: &ContactLaw, b: &mut ContactBatch, dt_s: f64) {
     law.batch_lanes::<true>(b, dt_s)
 }
@@ -191,108 +151,32 @@ impl ContactLaw {
         if TRACK_ENERGY { lanes_dispatched_energy(self, b, dt_s) } else { lanes_dispatched(self, b, dt_s) }
     }
 
-    /// The lane loop; every line mirrors `PairKinematics::new` and `evaluate` (physics.md §2–§3,
-    /// [P Eqs. 1–5]; see those for the physics of each step).
+    /// The lane loop: per lane [`PairKinematics::of`] and [`ContactLaw::steady`], the scalar
+    /// kernel itself (inlined, branch-free, so the lanes run in SIMD registers).
     #[inline(always)]
     pub(crate) fn batch_lanes<const TRACK_ENERGY: bool>(&self, b: &mut ContactBatch, dt_s: f64) {
-        let contact_distance = 2.0 * self.grain_radius_m;
-        let half_distance = self.sliding_lever_arm == LeverArm::HalfDistance;
-        let yielding = self.sliding.yielding;
         for l in 0..LANES {
-            let r_ij = get(&b.r, l);
-            let v_ij = get(&b.v, l);
-            let (omega_i, omega_j) = (get(&b.omega_i, l), get(&b.omega_j, l));
-            // Geometry (PairKinematics::new).
-            let d = r_ij.norm_squared().sqrt();
-            let n = r_ij / d;
-            let overlap_m = contact_distance - d;
-            let lever_m = if half_distance { 0.5 * d } else { self.grain_radius_m };
-            let v_n = v_ij.dot(&n);
-            let u = v_ij - (omega_i + omega_j).cross(&n) * lever_m;
-            let slip_m_s = u - n * u.dot(&n);
-            let rel_spin = omega_i - omega_j;
-            let rolling_m_s = rel_spin.cross(&n) * (0.5 * self.grain_radius_m);
-            let twist_rate_rad_s = rel_spin.dot(&n);
-            let approach_rate_m_s = -v_n;
-            // Normal: Hertz, damping, adhesion [P Eqs. 1–2].
-            let sqrt_overlap = overlap_m.sqrt();
-            let elastic_n = self.normal.force_n(overlap_m, sqrt_overlap);
-            let damping_n = self.damping.force_n(sqrt_overlap, approach_rate_m_s);
-            let repulsion_n = self.damping.repulsion_n(elastic_n, damping_n);
-            let mut force_i = n * (repulsion_n - self.adhesion.force_n);
-            let a = self.sqrt_reduced_radius * sqrt_overlap;
-            let damping_force = repulsion_n - elastic_n;
-            let a_prev = b.radius[l];
+            let k = PairKinematics::of(get(&b.r, l), get(&b.v, l), get(&b.omega_i, l), get(&b.omega_j, l), self.grain_radius_m, self.sliding_lever_arm);
+            let mut h = b.history(l);
+            let mut e = PairEnergy::default();
+            let load = self.steady::<TRACK_ENERGY>(&k, dt_s, &mut h, &mut e);
+            put(&mut b.slide, l, h.slide_m);
+            put(&mut b.roll, l, h.roll_m);
+            b.twist[l] = h.twist_rad;
+            b.radius[l] = h.contact_radius_m;
+            b.damping[l] = h.damping_force_n;
+            put(&mut b.force_i, l, load.force_i);
+            put(&mut b.torque_i, l, load.torque_i);
+            put(&mut b.torque_j, l, load.torque_j);
             if TRACK_ENERGY {
-                b.energy.normal_potential_j[l] =
-                    self.normal.energy_j(overlap_m, sqrt_overlap) + self.adhesion.energy_j(overlap_m);
-                b.energy.damping_work_j[l] = 0.5 * (b.damping[l] + damping_force) * approach_rate_m_s * dt_s;
+                b.energy.normal_potential_j[l] = e.normal_potential_j;
+                b.energy.spring_potential_j[l] = e.spring_potential_j;
+                b.energy.damping_work_j[l] = e.damping_work_j;
+                b.energy.stiffness_work_j[l] = e.stiffness_work_j;
+                for m in 0..3 {
+                    b.energy.yield_dissipation_j[m][l] = e.yield_dissipation_j[m];
+                }
             }
-            b.damping[l] = damping_force;
-            b.radius[l] = a;
-            // Tangential springs: rotate into the tangent plane, integrate, cap [P Eqs. 3–5].
-            let slide_old = project(get(&b.slide, l), &n);
-            let roll_old = project(get(&b.roll, l), &n);
-            let twist_old = b.twist[l];
-            let mut slide = slide_old;
-            slide += slip_m_s * dt_s;
-            let k_slide = self.sliding.stiffness_per_radius_pa * a;
-            let mut slide_yielded = false;
-            if yielding {
-                (slide, slide_yielded) = cap(slide, k_slide, self.sliding.yield_per_area_pa * a * a);
-            }
-            let slide_load = -slide * k_slide;
-            let mut roll = roll_old;
-            roll += rolling_m_s * dt_s;
-            let mut roll_yielded = false;
-            if self.rolling.yielding {
-                (roll, roll_yielded) = cap(roll, self.rolling.stiffness_n, self.rolling.yield_torque_n_m);
-            }
-            let roll_load = -roll * self.rolling.stiffness_n;
-            let mut twist = twist_old + twist_rate_rad_s * dt_s;
-            let a3 = a * a * a;
-            let k_twist = self.twisting.stiffness_per_volume_pa * a3;
-            let limit = self.twisting.yield_per_volume_pa * a3;
-            let mut twist_yielded = false;
-            if self.twisting.yielding {
-                let capped = (limit / k_twist).copysign(twist);
-                twist_yielded = k_twist * twist.abs() > limit;
-                twist = if twist_yielded { capped } else { twist };
-            }
-            let twist_load = -k_twist * twist;
-            if TRACK_ENERGY {
-                let k_slide_of = |a: f64| self.sliding.stiffness_per_radius_pa * a;
-                let k_twist_of = |a: f64| self.twisting.stiffness_per_volume_pa * a * a * a;
-                let k_roll = self.rolling.stiffness_n * self.rolling.inv_reduced_radius_m;
-                let (s_work, s_lost) =
-                    step_energy(k_slide_of(a_prev), k_slide_of(a), slide_old, slide_old + slip_m_s * dt_s, slide, slide_yielded);
-                let (_, r_lost) = step_energy(k_roll, k_roll, roll_old, roll_old + rolling_m_s * dt_s, roll, roll_yielded);
-                let (t_work, t_lost) = step_energy(
-                    k_twist_of(a_prev),
-                    k_twist_of(a),
-                    Vec3::new(twist_old, 0.0, 0.0),
-                    Vec3::new(twist_old + twist_rate_rad_s * dt_s, 0.0, 0.0),
-                    Vec3::new(twist, 0.0, 0.0),
-                    twist_yielded,
-                );
-                b.energy.stiffness_work_j[l] = s_work + t_work;
-                b.energy.yield_dissipation_j[0][l] = s_lost;
-                b.energy.yield_dissipation_j[1][l] = r_lost;
-                b.energy.yield_dissipation_j[2][l] = t_lost;
-                let h = ContactHistory { slide_m: slide, roll_m: roll, twist_rad: twist, contact_radius_m: a, damping_force_n: damping_force };
-                b.energy.spring_potential_j[l] = self.spring_energy_j(&h, a);
-            }
-            // Assembly.
-            let sliding_torque = -n.cross(&slide_load) * lever_m;
-            let rolling_torque = n.cross(&roll_load);
-            let twisting_torque = n * twist_load;
-            force_i += slide_load;
-            put(&mut b.slide, l, slide);
-            put(&mut b.roll, l, roll);
-            b.twist[l] = twist;
-            put(&mut b.force_i, l, force_i);
-            put(&mut b.torque_i, l, sliding_torque + rolling_torque + twisting_torque);
-            put(&mut b.torque_j, l, sliding_torque - rolling_torque - twisting_torque);
         }
     }
 }
@@ -300,7 +184,7 @@ impl ContactLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::contact::{ContactHistory, ContactOptions, PairEnergy};
+    use crate::contact::{ContactHistory, ContactOptions, LeverArm, PairEnergy};
     use crate::material::Material;
     use rand::{Rng, SeedableRng};
 

@@ -1,6 +1,6 @@
 //! Shared kinematics of one grain pair, computed once per pair and step (physics.md §2–§3).
 
-use super::Vec3;
+use super::{Vec3, faxpy, fcross, fdot};
 use super::law::LeverArm;
 
 /// Geometry and relative motion of a touching pair (i, j) of equal spheres.
@@ -43,30 +43,32 @@ impl PairKinematics {
         lever_arm: LeverArm,
     ) -> Option<Self> {
         let contact_distance = 2.0 * grain_radius_m;
-        let d_sq = r_ij.norm_squared();
-        if d_sq >= contact_distance * contact_distance {
+        if fdot(&r_ij, &r_ij) >= contact_distance * contact_distance {
             return None;
         }
-        let d = d_sq.sqrt();
-        let n = r_ij / d;
-        let overlap_m = contact_distance - d;
-        let lever_m = match lever_arm {
-            LeverArm::HalfDistance => 0.5 * d,
-            LeverArm::GrainRadius => grain_radius_m,
-        };
-        let v_n = v_ij.dot(&n);
-        let u = v_ij - (omega_i + omega_j).cross(&n) * lever_m;
-        let slip_m_s = u - n * u.dot(&n);
+        Some(Self::of(r_ij, v_ij, omega_i, omega_j, grain_radius_m, lever_arm))
+    }
+
+    /// As [`Self::new`] for a pair known to touch (no test, no branch: the SIMD batch).
+    #[inline(always)]
+    pub fn of(r_ij: Vec3, v_ij: Vec3, omega_i: Vec3, omega_j: Vec3, grain_radius_m: f64, lever_arm: LeverArm) -> Self {
+        let d = fdot(&r_ij, &r_ij).sqrt();
+        // One division (1/d), not one per component.
+        let n = r_ij * (1.0 / d);
+        let overlap_m = 2.0 * grain_radius_m - d;
+        let lever_m = if lever_arm == LeverArm::HalfDistance { 0.5 * d } else { grain_radius_m };
+        let u = faxpy(&fcross(&(omega_i + omega_j), &n), -lever_m, &v_ij);
+        let slip_m_s = faxpy(&n, -fdot(&u, &n), &u);
         let rel_spin = omega_i - omega_j;
-        Some(Self {
+        Self {
             n,
             overlap_m,
-            approach_rate_m_s: -v_n,
+            approach_rate_m_s: -fdot(&v_ij, &n),
             slip_m_s,
-            rolling_m_s: rel_spin.cross(&n) * (0.5 * grain_radius_m),
-            twist_rate_rad_s: rel_spin.dot(&n),
+            rolling_m_s: fcross(&rel_spin, &n) * (0.5 * grain_radius_m),
+            twist_rate_rad_s: fdot(&rel_spin, &n),
             lever_m,
-        })
+        }
     }
 }
 

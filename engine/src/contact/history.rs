@@ -1,6 +1,6 @@
 //! Per-contact history: the three spring–slider displacements of physics.md §3 and §5.
 
-use super::Vec3;
+use super::{Vec3, faxpy, fdot, select};
 use serde::{Deserialize, Serialize};
 
 /// Spring state of one contact (i, j). All zero when the contact forms (δ becomes > 0), erased
@@ -37,22 +37,24 @@ impl ContactHistory {
 /// LAMMPS `gran/hertz/history`): remove the component along the new normal and rescale to the old
 /// length, so that a rotating contact carries its spring along without creating or losing energy
 /// (physics.md §3, update step 1).
-#[inline]
+///
+/// Without branches (the SIMD batch runs it), with one division and one square root: the rescale
+/// 1/√(1 − c²), c² = (s·n)²/|s|², is written √(1 + t) with t = (s·n)²/(|s|² − (s·n)²) = c²/(1 −
+/// c²). The normal turns by ~ΩΔt per step, so c² is tiny (≲ 1e-8) almost always: below 1e-6 (the
+/// test made without dividing) the series 1 + t/2 − t²/8 replaces the root, exact to double
+/// precision there.
+#[inline(always)]
 pub fn project_onto_tangent_plane(spring: Vec3, n: &Vec3) -> Vec3 {
-    let along = spring.dot(n);
-    if along == 0.0 {
-        return spring;
-    }
-    let old_sq = spring.norm_squared();
-    // |s − (s·n)n|² = |s|² − (s·n)² for a unit n; the rescale is 1/√(1 − c²), c² = (s·n)²/|s|².
-    // The normal rotates by ~ΩΔt per step, so c² is tiny (≲ 1e-8) almost always: there the
-    // series 1 + c²/2 + 3c⁴/8 is exact to double precision and saves a square root and a division.
-    let c_sq = along * along / old_sq;
-    if c_sq >= 1.0 {
-        return Vec3::zeros();
-    }
-    let scale = if c_sq < 1e-6 { 1.0 + c_sq * (0.5 + 0.375 * c_sq) } else { (1.0 - c_sq).sqrt().recip() };
-    (spring - n * along) * scale
+    let along = fdot(&spring, n);
+    let old_sq = fdot(&spring, &spring);
+    let along_sq = along * along;
+    let perp_sq = (-along).mul_add(along, old_sq);
+    let t = along_sq / perp_sq;
+    let taylor = t.mul_add((-0.125f64).mul_add(t, 0.5), 1.0);
+    let exact = (1.0 + t).sqrt();
+    let scale = if along_sq < 1e-6 * old_sq { taylor } else { exact };
+    let projected = faxpy(n, -along, &spring) * scale;
+    select(along == 0.0, spring, select(perp_sq <= 0.0, Vec3::zeros(), projected))
 }
 
 #[cfg(test)]

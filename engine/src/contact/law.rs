@@ -11,7 +11,7 @@ use super::normal::HertzElastic;
 use super::rolling::RollingSpring;
 use super::sliding::MindlinSliding;
 use super::twisting::TwistingSpring;
-use super::Vec3;
+use super::{Vec3, faxpy, fcross, fdot};
 use crate::error::ParamError;
 use crate::material::Material;
 
@@ -229,38 +229,59 @@ impl ContactLaw {
             // The contact broke during the last drift: correct the adhesive impulse.
             return self.crossing_impulse(r_ij, v_ij, dt_s, false).map(|f| PairLoad { force_i: f, ..PairLoad::default() });
         };
-        // Normal: f_rep = k_H √δ (δ + A δ̇) [P Eq. 1]; F_n = (f_rep − f_adh) n [P Eq. 2].
-        let sqrt_overlap = k.overlap_m.sqrt();
-        let elastic_n = self.normal.force_n(k.overlap_m, sqrt_overlap);
-        let damping_n = self.damping.force_n(sqrt_overlap, k.approach_rate_m_s);
-        let repulsion_n = self.damping.repulsion_n(elastic_n, damping_n);
-        let mut load = PairLoad { force_i: k.n * (repulsion_n - self.adhesion.force_n), ..PairLoad::default() };
-        let a = self.sqrt_reduced_radius * sqrt_overlap;
-        if history.contact_radius_m == 0.0 {
+        let forming = history.contact_radius_m == 0.0;
+        let mut load = if self.tangential { self.steady::<TRACK_ENERGY>(&k, dt_s, history, energy) } else { self.normal_only::<TRACK_ENERGY>(&k, dt_s, history, energy) };
+        if forming {
             // A contact that formed during the last drift: correct the adhesive impulse.
             if let Some(f) = self.crossing_impulse(r_ij, v_ij, dt_s, true) {
                 load.force_i += f;
             }
         }
+        Some(load)
+    }
+
+    /// The normal loads [P Eqs. 1–2] of a touching pair: f_rep = k_H √δ (δ + A δ̇), F_n = (f_rep −
+    /// f_adh) n, with the damping force and contact radius a = √(R_red δ) ([P §2.2]) recorded in
+    /// `history`. (F_n along n, f_rep, f_rep − elastic part, a.)
+    #[inline(always)]
+    fn normal_step<const TRACK_ENERGY: bool>(&self, k: &PairKinematics, dt_s: f64, history: &mut ContactHistory, energy: &mut PairEnergy) -> f64 {
+        let sqrt_overlap = k.overlap_m.sqrt();
+        let elastic_n = self.normal.force_n(k.overlap_m, sqrt_overlap);
+        let damping_n = self.damping.force_n(sqrt_overlap, k.approach_rate_m_s);
+        let repulsion_n = self.damping.repulsion_n(elastic_n, damping_n);
         // The non-conservative part of f_rep (with the clamp, whatever it removed).
         let damping_force = repulsion_n - elastic_n;
         if TRACK_ENERGY {
-            energy.normal_potential_j =
-                self.normal.energy_j(k.overlap_m, sqrt_overlap) + self.adhesion.energy_j(k.overlap_m);
+            energy.normal_potential_j = self.normal.energy_j(k.overlap_m, sqrt_overlap) + self.adhesion.energy_j(k.overlap_m);
             energy.damping_work_j = 0.5 * (history.damping_force_n + damping_force) * k.approach_rate_m_s * dt_s;
         }
         history.damping_force_n = damping_force;
-        if !self.tangential {
-            history.contact_radius_m = a;
-            return Some(load);
-        }
-        // Tangential springs: frame correction, integration, yield (physics.md §3, steps 1–5).
-        // Contact radius a = √(R_red δ) ([P §2.2]).
+        history.contact_radius_m = self.sqrt_reduced_radius * sqrt_overlap;
+        repulsion_n - self.adhesion.force_n
+    }
+
+    /// The purely normal model (`normal_only`): [`Self::normal_step`] alone.
+    #[inline(always)]
+    fn normal_only<const TRACK_ENERGY: bool>(&self, k: &PairKinematics, dt_s: f64, history: &mut ContactHistory, energy: &mut PairEnergy) -> PairLoad {
+        let force_n = self.normal_step::<TRACK_ENERGY>(k, dt_s, history, energy);
+        PairLoad { force_i: k.n * force_n, ..PairLoad::default() }
+    }
+
+    /// The whole law for a touching pair, given its last history (zeros for a contact that formed
+    /// during the last drift): normal [P Eqs. 1–2], then the tangential springs rotated into the
+    /// tangent plane, integrated and capped (physics.md §3, steps 1–5; [P Eqs. 3–5]), then the
+    /// loads on both grains. Without branches: this one source is the scalar kernel and, lane by
+    /// lane, the SIMD batch ([`super::batch`]), so both give the same bits by construction.
+    #[inline(always)]
+    pub(crate) fn steady<const TRACK_ENERGY: bool>(&self, k: &PairKinematics, dt_s: f64, history: &mut ContactHistory, energy: &mut PairEnergy) -> PairLoad {
         let a_prev = history.contact_radius_m;
-        history.contact_radius_m = a;
-        history.slide_m = project_onto_tangent_plane(history.slide_m, &k.n);
-        history.roll_m = project_onto_tangent_plane(history.roll_m, &k.n);
-        let (slide_old, roll_old, twist_old) = (history.slide_m, history.roll_m, history.twist_rad);
+        let force_n = self.normal_step::<TRACK_ENERGY>(k, dt_s, history, energy);
+        let a = history.contact_radius_m;
+        let slide_old = project_onto_tangent_plane(history.slide_m, &k.n);
+        let roll_old = project_onto_tangent_plane(history.roll_m, &k.n);
+        let twist_old = history.twist_rad;
+        history.slide_m = slide_old;
+        history.roll_m = roll_old;
         let slide = self.sliding.update(&mut history.slide_m, &k.slip_m_s, dt_s, a);
         let roll = self.rolling.update(&mut history.roll_m, &k.rolling_m_s, dt_s);
         let twist = self.twisting.update(&mut history.twist_rad, k.twist_rate_rad_s, dt_s, a);
@@ -268,30 +289,20 @@ impl ContactLaw {
             let k_slide = |a: f64| self.sliding.stiffness_per_radius_pa * a;
             let k_twist = |a: f64| self.twisting.stiffness_per_volume_pa * a * a * a;
             let k_roll = self.rolling.stiffness_n * self.rolling.inv_reduced_radius_m;
-            let s = spring_step_energy(k_slide(a_prev), k_slide(a), slide_old, slide_old + k.slip_m_s * dt_s, history.slide_m, slide.yielded);
-            let r = spring_step_energy(k_roll, k_roll, roll_old, roll_old + k.rolling_m_s * dt_s, history.roll_m, roll.yielded);
-            let t = spring_step_energy(
-                k_twist(a_prev),
-                k_twist(a),
-                Vec3::new(twist_old, 0.0, 0.0),
-                Vec3::new(twist_old + k.twist_rate_rad_s * dt_s, 0.0, 0.0),
-                Vec3::new(history.twist_rad, 0.0, 0.0),
-                twist.yielded,
-            );
+            let s = spring_step_energy(k_slide(a_prev), k_slide(a), slide_old, faxpy(&k.slip_m_s, dt_s, &slide_old), slide.lambda, slide.yielded);
+            let r = spring_step_energy(k_roll, k_roll, roll_old, faxpy(&k.rolling_m_s, dt_s, &roll_old), roll.lambda, roll.yielded);
+            let t = twist_step_energy(k_twist(a_prev), k_twist(a), twist_old, k.twist_rate_rad_s.mul_add(dt_s, twist_old), twist.lambda, twist.yielded);
             energy.stiffness_work_j = s.0 + t.0;
             energy.yield_dissipation_j = [s.1, r.1, t.1];
-        }
-
-        let sliding_torque = -k.n.cross(&slide.load) * k.lever_m;
-        let rolling_torque = k.n.cross(&roll.load);
-        let twisting_torque = k.n * twist.load;
-        load.force_i += slide.load;
-        load.torque_i = sliding_torque + rolling_torque + twisting_torque;
-        load.torque_j = sliding_torque - rolling_torque - twisting_torque;
-        if TRACK_ENERGY {
             energy.spring_potential_j = self.spring_energy_j(history, a);
         }
-        Some(load)
+        let sliding_torque = fcross(&k.n, &slide.load) * (-k.lever_m);
+        let rolling_torque = fcross(&k.n, &roll.load);
+        PairLoad {
+            force_i: faxpy(&k.n, force_n, &slide.load),
+            torque_i: faxpy(&k.n, twist.load, &(sliding_torque + rolling_torque)),
+            torque_j: faxpy(&k.n, -twist.load, &(sliding_torque - rolling_torque)),
+        }
     }
 }
 
@@ -305,19 +316,21 @@ impl ContactLaw {
 /// W − D with W = ½(k₁ − k₀) s₀·s_t (the stiffness change) and D = ½k₁(1 − λ) s_t·(s₀ + λ s_t)
 /// (yielding; → ½k(1 − λ²)|s_t|² for small steps). The continuous forms ½Δk|s|² and
 /// ½k(|s_t|² − |s₁|²) differ from these by O(Δt²) per step — a first-order error in the budget.
-/// `k` here is the energy stiffness (for rolling k_r/R_red); scalars ride in the x component.
-/// `yielded` says whether the cap acted (s₁ ≠ s_t); without it λ = 1 exactly and D = 0, so the
-/// square root and division are skipped (same result, bit for bit).
-#[inline]
-pub fn spring_step_energy(k_old: f64, k_new: f64, s_old: Vec3, s_trial: Vec3, s_new: Vec3, yielded: bool) -> (f64, f64) {
-    let work = 0.5 * (k_new - k_old) * s_old.dot(&s_trial);
-    if !yielded {
-        return (work, 0.0);
-    }
-    let trial_sq = s_trial.norm_squared();
-    let lambda = if trial_sq > 0.0 { (s_new.norm_squared() / trial_sq).sqrt() } else { 1.0 };
-    let dissipation = if lambda < 1.0 { 0.5 * k_new * (1.0 - lambda) * s_trial.dot(&(s_old + s_trial * lambda)) } else { 0.0 };
-    (work, dissipation)
+/// `k` here is the energy stiffness (for rolling k_r/R_red). λ is the cap's own ratio
+/// ([`super::sliding::SpringStep::lambda`]), `yielded` whether it acted; without it D = 0.
+#[inline(always)]
+pub fn spring_step_energy(k_old: f64, k_new: f64, s_old: Vec3, s_trial: Vec3, lambda: f64, yielded: bool) -> (f64, f64) {
+    let work = 0.5 * (k_new - k_old) * fdot(&s_old, &s_trial);
+    let lost = 0.5 * k_new * (1.0 - lambda) * fdot(&s_trial, &faxpy(&s_trial, lambda, &s_old));
+    (work, if yielded && lambda < 1.0 { lost } else { 0.0 })
+}
+
+/// [`spring_step_energy`] of the scalar twisting spring.
+#[inline(always)]
+pub fn twist_step_energy(k_old: f64, k_new: f64, s_old: f64, s_trial: f64, lambda: f64, yielded: bool) -> (f64, f64) {
+    let work = 0.5 * (k_new - k_old) * (s_old * s_trial);
+    let lost = 0.5 * k_new * (1.0 - lambda) * (s_trial * s_trial.mul_add(lambda, s_old));
+    (work, if yielded && lambda < 1.0 { lost } else { 0.0 })
 }
 
 impl ContactLaw {

@@ -35,3 +35,32 @@ pub use law::{ContactLaw, ContactOptions, LeverArm, PairEnergy, PairLoad};
 
 /// 3-vector of f64 used throughout the contact kernels.
 pub type Vec3 = nalgebra::Vector3<f64>;
+
+// Fused multiply-adds: one rounding per a·b + c. The kernels use them for their dot and cross
+// products and axpy updates, in one fixed form, so the scalar and the SIMD batch paths (the same
+// source, [`law::ContactLaw::steady`]) give the same bits on every instruction set (an FMA is
+// exactly rounded: hardware or libm, the same result).
+
+/// a·b, fused.
+#[inline(always)]
+pub(crate) fn fdot(a: &Vec3, b: &Vec3) -> f64 {
+    a.z.mul_add(b.z, a.y.mul_add(b.y, a.x * b.x))
+}
+
+/// a × b, fused.
+#[inline(always)]
+pub(crate) fn fcross(a: &Vec3, b: &Vec3) -> Vec3 {
+    Vec3::new(a.y.mul_add(b.z, -(a.z * b.y)), a.z.mul_add(b.x, -(a.x * b.z)), a.x.mul_add(b.y, -(a.y * b.x)))
+}
+
+/// x s + y, fused.
+#[inline(always)]
+pub(crate) fn faxpy(x: &Vec3, s: f64, y: &Vec3) -> Vec3 {
+    Vec3::new(x.x.mul_add(s, y.x), x.y.mul_add(s, y.y), x.z.mul_add(s, y.z))
+}
+
+/// `a` where `c`, else `b`, per component (a select, not a branch: the batch stays vectorised).
+#[inline(always)]
+pub(crate) fn select(c: bool, a: Vec3, b: Vec3) -> Vec3 {
+    Vec3::new(if c { a.x } else { b.x }, if c { a.y } else { b.y }, if c { a.z } else { b.z })
+}

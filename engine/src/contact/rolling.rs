@@ -1,6 +1,6 @@
 //! Rolling: a spring on the rolling displacement that yields at D_r = 2 f_adh ξ_yield ([P Eq. 4]).
 
-use super::Vec3;
+use super::{Vec3, faxpy};
 use super::sliding::{SpringStep, cap_vector};
 
 /// Rolling spring–slider (physics.md §3). The rolling displacement ρ integrates
@@ -24,15 +24,15 @@ pub struct RollingSpring {
 
 impl RollingSpring {
     /// Integrates ρ += w Δt and caps |q| at D_r; returns q (N m).
-    #[inline]
+    #[inline(always)]
     pub fn update(&self, spring_m: &mut Vec3, rolling_m_s: &Vec3, dt_s: f64) -> SpringStep<Vec3> {
-        *spring_m += rolling_m_s * dt_s;
-        let (yield_dissipation_j, yielded) = if self.yielding {
+        *spring_m = faxpy(rolling_m_s, dt_s, spring_m);
+        let (yield_dissipation_j, yielded, lambda) = if self.yielding {
             cap_vector(spring_m, self.stiffness_n, self.yield_torque_n_m, self.inv_reduced_radius_m)
         } else {
-            (0.0, false)
+            (0.0, false, 1.0)
         };
-        SpringStep { load: -*spring_m * self.stiffness_n, yield_dissipation_j, yielded }
+        SpringStep { load: -*spring_m * self.stiffness_n, yield_dissipation_j, yielded, lambda }
     }
 
     /// Stored energy ½ (k_r/R_red) |ρ|² (J).

@@ -1,6 +1,6 @@
 //! Sliding: a Mindlin tangential spring that yields at the sliding limit of [P Eq. 3].
 
-use super::Vec3;
+use super::{Vec3, faxpy, fdot};
 
 /// Tangential spring–slider (physics.md §3, recommended model).
 ///
@@ -28,19 +28,21 @@ pub struct SpringStep<T> {
     pub yield_dissipation_j: f64,
     /// True when the spring was truncated (the contact slips, rolls or twists plastically).
     pub yielded: bool,
+    /// |spring after| / |spring before the cap|: below 1 exactly when `yielded`, else 1.
+    pub lambda: f64,
 }
 
 impl MindlinSliding {
     /// Integrates s += u_t Δt, then applies the yield cap (physics.md §3, steps 2–4). The spring
     /// `s` has already been rotated into the current tangent plane. Returns F_s = −k_s s, the
     /// force on i.
-    #[inline]
+    #[inline(always)]
     pub fn update(&self, spring_m: &mut Vec3, slip_m_s: &Vec3, dt_s: f64, contact_radius_m: f64) -> SpringStep<Vec3> {
-        *spring_m += slip_m_s * dt_s;
+        *spring_m = faxpy(slip_m_s, dt_s, spring_m);
         let k = self.stiffness_per_radius_pa * contact_radius_m;
         let limit = self.yield_per_area_pa * contact_radius_m * contact_radius_m;
-        let (yield_dissipation_j, yielded) = if self.yielding { cap_vector(spring_m, k, limit, 1.0) } else { (0.0, false) };
-        SpringStep { load: -*spring_m * k, yield_dissipation_j, yielded }
+        let (yield_dissipation_j, yielded, lambda) = if self.yielding { cap_vector(spring_m, k, limit, 1.0) } else { (0.0, false, 1.0) };
+        SpringStep { load: -*spring_m * k, yield_dissipation_j, yielded, lambda }
     }
 
     /// Stored energy ½ k_s |s|² (J).
@@ -50,19 +52,19 @@ impl MindlinSliding {
     }
 }
 
-/// Truncates a vector spring so that |k s| ≤ limit; returns (dissipated energy, yielded).
+/// Truncates a vector spring so that |k s| ≤ limit; returns (dissipated energy, yielded, λ).
 /// `compliance` converts ½k|s|² into the stored energy (1 for forces; 1/R_red for rolling).
-#[inline]
-pub(crate) fn cap_vector(spring: &mut Vec3, k: f64, limit: f64, compliance: f64) -> (f64, bool) {
-    let s_sq = spring.norm_squared();
-    let s_max = limit / k;
-    if s_sq > s_max * s_max {
-        let dissipated = 0.5 * k * compliance * (s_sq - s_max * s_max);
-        *spring *= s_max / s_sq.sqrt();
-        (dissipated, true)
-    } else {
-        (0.0, false)
-    }
+#[inline(always)]
+pub(crate) fn cap_vector(spring: &mut Vec3, k: f64, limit: f64, compliance: f64) -> (f64, bool, f64) {
+    // Without branches and with one division and one root (the SIMD batch runs it): the test
+    // k|s| > limit, and λ = limit/(k|s|) = |s_max|/|s|.
+    let ks = k * fdot(spring, spring).sqrt();
+    let yielded = ks > limit;
+    let lambda = if yielded { limit / ks } else { 1.0 };
+    // ½ k c (|s|² − s_max²) = ½ k c |s|² (1 − λ²).
+    let dissipated = if yielded { 0.5 * k * compliance * fdot(spring, spring) * (1.0 - lambda * lambda) } else { 0.0 };
+    *spring *= lambda;
+    (dissipated, yielded, lambda)
 }
 
 #[cfg(test)]

@@ -16,22 +16,27 @@ pub struct TwistingSpring {
 }
 
 impl TwistingSpring {
+    /// The critical angle D_t/k_tw (rad): a³ cancels, 1/(16π) for the paper's law.
+    #[inline(always)]
+    pub fn critical_angle_rad(&self) -> f64 {
+        self.yield_per_volume_pa / self.stiffness_per_volume_pa
+    }
+}
+
+impl TwistingSpring {
     /// Integrates θ += Ω_t Δt and caps |M_t| at D_t; returns M_t (N m), the torque on i about n.
-    #[inline]
+    #[inline(always)]
     pub fn update(&self, angle_rad: &mut f64, twist_rate_rad_s: f64, dt_s: f64, contact_radius_m: f64) -> SpringStep<f64> {
-        *angle_rad += twist_rate_rad_s * dt_s;
-        let a3 = contact_radius_m * contact_radius_m * contact_radius_m;
-        let k = self.stiffness_per_volume_pa * a3;
-        let limit = self.yield_per_volume_pa * a3;
-        let mut step = SpringStep { load: 0.0, yield_dissipation_j: 0.0, yielded: false };
-        if self.yielding && k * angle_rad.abs() > limit {
-            let capped = (limit / k).copysign(*angle_rad);
-            step.yield_dissipation_j = 0.5 * k * (*angle_rad * *angle_rad - capped * capped);
-            step.yielded = true;
-            *angle_rad = capped;
-        }
-        step.load = -k * *angle_rad;
-        step
+        *angle_rad = twist_rate_rad_s.mul_add(dt_s, *angle_rad);
+        let k = self.stiffness_per_volume_pa * contact_radius_m * contact_radius_m * contact_radius_m;
+        // k|θ| > D_t ⇔ |θ| > D_t/k_tw (without branches: the SIMD batch runs it).
+        let critical = self.critical_angle_rad();
+        let yielded = self.yielding && angle_rad.abs() > critical;
+        let capped = if yielded { critical.copysign(*angle_rad) } else { *angle_rad };
+        let lambda = if yielded { critical / angle_rad.abs() } else { 1.0 };
+        let yield_dissipation_j = if yielded { 0.5 * k * (*angle_rad * *angle_rad - capped * capped) } else { 0.0 };
+        *angle_rad = capped;
+        SpringStep { load: -k * capped, yield_dissipation_j, yielded, lambda }
     }
 
     /// Stored energy ½ k_tw θ² (J).
