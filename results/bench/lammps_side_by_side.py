@@ -11,11 +11,16 @@ LAMMPS model (the closest it has, physics.md §3 "cross-check"): `dmt` normal wi
 `rolling sds`, `twisting marshall`, `fix nve/sphere`, the same skin. Its yield caps are
 Coulomb-like, so trajectories differ in detail; the work per step is comparable.
 
+With `--bench-scene` the scene is instead bench-step's (issue 2's benchmark: a loose, unrelaxed
+packing at φ 0.36 in the 70.7 µm box hit by 50 grains at 150 m/s), written by `bench-step
+--write-dump`, and the engine side is `bench-step --threads 1` on that scene (no energy ledger:
+like LAMMPS, the model alone), alternating with LAMMPS in the same run.
+
 Usage (from the repository root, after `cargo build --release`):
     python3 -m venv /tmp/lmp && /tmp/lmp/bin/pip install "lammps==2025.7.22.4.0" mpich
     LD_LIBRARY_PATH=/tmp/lmp/lib /tmp/lmp/bin/python results/bench/lammps_side_by_side.py \
         [--side 70.7e-6] [--steps 500] [--repeat 3] [--target results/cache/paper-target-seed1.dump]
-        [--classic-skins]
+        [--classic-skins] [--bench-scene [--bench-step target/release/bench-step]]
 """
 import argparse
 import json
@@ -105,6 +110,33 @@ def run_engine(impact, target, out, steps, extra=()):
         return json.load(f)["run"]["particle_steps_per_s"]
 
 
+def run_bench_step(bench_step, steps, dump=None):
+    """bench-step's 1-thread median rate (one run) on its own scene; optionally writes the scene."""
+    cmd = [bench_step, "--threads", "1", "--steps", str(steps), "--repeat", "1"]
+    if dump:
+        cmd += ["--write-dump", dump]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    row = next(l for l in out.splitlines() if l.split() and l.split()[0] == "1")
+    return float(row.split()[1])
+
+
+def bench_scene(args):
+    work = tempfile.mkdtemp(prefix="side-by-side-bench-")
+    dump = os.path.join(work, "bench.dump")
+    data = os.path.join(work, "data.lmp")
+    ours, theirs = [], []
+    for k in range(args.repeat):
+        ours.append(run_bench_step(args.bench_step, args.steps, dump if k == 0 else None))
+        if k == 0:
+            bounds, rows = read_dump(dump)
+            write_data(data, bounds, rows)
+        rate, n = run_lammps(data, args.steps)
+        theirs.append(rate)
+        print("repeat %d: bench-step %.3e, LAMMPS %.3e particle-steps/s (%d grains)" % (k, ours[-1], rate, n), flush=True)
+    o, t = statistics.median(ours), statistics.median(theirs)
+    print("median: bench-step %.3e, LAMMPS %.3e particle-steps/s on one core; ratio bench-step/LAMMPS %.2f" % (o, t, o / t))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--side", type=float, default=70.7e-6)
@@ -115,7 +147,12 @@ def main():
     ap.add_argument("--classic-skins", action="store_true",
                     help="also measure `impact run --classic-skins` in each repeat (the same trajectory with "
                          "the classic uniform skin; a second ratio)")
+    ap.add_argument("--bench-scene", action="store_true",
+                    help="run both on bench-step's scene (issue 2's benchmark) instead of an impact on --target")
+    ap.add_argument("--bench-step", default="target/release/bench-step")
     args = ap.parse_args()
+    if args.bench_scene:
+        return bench_scene(args)
     work = tempfile.mkdtemp(prefix="side-by-side-")
     target = args.target or os.path.join(work, "target.dump")
     if not args.target:

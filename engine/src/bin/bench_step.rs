@@ -6,12 +6,15 @@
 //!
 //!     cargo run --release -p engine --bin bench-step -- [--side 70.7e-6] [--steps 1000] [--repeat 3]
 //!         [--skin 7.6e-8] [--candidate-skin 3.8e-7] [--settings JSON] [--ledger] [--threads 1,2]
+//!         [--write-dump PATH]
 //!
 //! `--settings` overrides fields of the step settings (`engine::pipeline::StepSettings`), e.g.
 //! `--settings '{"skin_reach_steps": 0, "candidate_reach_steps": 0}'` for the classic uniform skins.
 //! `--threads` picks the pool sizes to measure (default 1 and 2). Every run also prints a
 //! digest of its final state (positions, velocities, spins): equal digests mean bit-identical
 //! trajectories, so a kernel change can be checked against the previous binary.
+//! `--write-dump PATH` also writes the scene's initial state as a LAMMPS text dump, so that
+//! `results/bench/lammps_side_by_side.py --bench-scene` can run LAMMPS on this very scene.
 
 use std::time::Instant;
 
@@ -123,6 +126,10 @@ fn main() {
     let candidate = arg("--candidate-skin", StepSettings::default().candidate_skin_m.max(skin));
     let settings = settings(skin, candidate);
     let template = scene(side, settings);
+    if let Some(path) = std::env::args().collect::<Vec<_>>().windows(2).find(|w| w[0] == "--write-dump").map(|w| w[1].clone()) {
+        let snapshot = engine::scenes::snapshot::to_snapshot(&template.grains, &template.domain, template.material.grain_radius_m, 0);
+        engine::io::dump::write_dump(std::path::Path::new(&path), &snapshot).expect("--write-dump: writing the dump");
+    }
     let per_grain = template.heap_bytes() as f64 / template.grains.len() as f64;
     println!("# bench-step: {} grains (side {:.1} µm, φ 0.36, N_p 50 at 150 m/s), {steps} steps of 50 ps, full model, settings {}", template.grains.len(), side * 1e6, serde_json::to_string(&settings).unwrap());
     println!("# simulation state: {:.1} MB on the heap, {per_grain:.0} bytes per grain ({} listed pairs, {} candidates)", template.heap_bytes() as f64 / 1e6, template.pairs.len(), template.pairs.candidates.len());
@@ -160,5 +167,9 @@ fn main() {
     if let [one, two, ..] = medians[..] {
         println!("# speed-up {} threads / {} thread: {:.2}", thread_counts[1], thread_counts[0], two / one);
     }
-    println!("# LAMMPS pair_style granular reference (issue 2): 4.6e6 particle-steps/s on one core; ratio 1-thread / LAMMPS: {:.2}", medians[0] / 4.6e6);
+    println!(
+        "# LAMMPS pair_style granular reference (issue 2's nominal figure): 4.6e6 particle-steps/s on one core; ratio 1-thread / 4.6e6: {:.2} \
+         (measured side by side on this scene: results/bench/lammps_side_by_side.py --bench-scene)",
+        medians[0] / 4.6e6
+    );
 }
