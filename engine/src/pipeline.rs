@@ -397,8 +397,10 @@ impl Simulation {
                 // One flat loop over the block's pairs (rows are 0–6 pairs long: a loop per row
                 // mispredicts its exit about once per grain). The i side is summed into the
                 // block's own force slots in row order, exactly as a per-row sum would be.
-                f.fill(Vec3::zeros());
-                t.fill(Vec3::zeros());
+                // Zeroed as plain f64 memory: a memset, where filling with Vec3::zeros() compiled
+                // to one scalar store per component (~3 % of a step, perf 2026-12-14).
+                bytemuck::cast_slice_mut::<Vec3, f64>(f).fill(0.0);
+                bytemuck::cast_slice_mut::<Vec3, f64>(t).fill(0.0);
                 let contact_sq = law.contact_distance_sq_m2();
                 // Steady contacts (touching now and at the last evaluation) go through the SIMD
                 // batch kernel, bit-identical to `evaluate` (contact::batch); the batch is flushed
