@@ -120,21 +120,31 @@ def run_bench_step(bench_step, steps, dump=None):
     return float(row.split()[1])
 
 
+def alternate(label, repeat, steps, work, run_ours):
+    """Alternates our run and LAMMPS `repeat` times: `run_ours(k)` returns our particle-steps/s and
+    the initial-state dump LAMMPS starts from. Prints every pair and the medians' ratio."""
+    ours, theirs = [], []
+    data, converted = os.path.join(work, "data.lmp"), None
+    for k in range(repeat):
+        rate, dump = run_ours(k)
+        ours.append(rate)
+        if dump != converted:
+            bounds, rows = read_dump(dump)
+            write_data(data, bounds, rows)
+            converted = dump
+        rate, n = run_lammps(data, steps)
+        theirs.append(rate)
+        print("repeat %d: %s %.3e, LAMMPS %.3e particle-steps/s (%d grains)" % (k, label, ours[-1], rate, n), flush=True)
+    o, t = statistics.median(ours), statistics.median(theirs)
+    print("median: %s %.3e, LAMMPS %.3e particle-steps/s on one core; ratio %s/LAMMPS %.2f" % (label, o, t, label, o / t))
+    return t
+
+
 def bench_scene(args):
     work = tempfile.mkdtemp(prefix="side-by-side-bench-")
     dump = os.path.join(work, "bench.dump")
-    data = os.path.join(work, "data.lmp")
-    ours, theirs = [], []
-    for k in range(args.repeat):
-        ours.append(run_bench_step(args.bench_step, args.steps, dump if k == 0 else None))
-        if k == 0:
-            bounds, rows = read_dump(dump)
-            write_data(data, bounds, rows)
-        rate, n = run_lammps(data, args.steps)
-        theirs.append(rate)
-        print("repeat %d: bench-step %.3e, LAMMPS %.3e particle-steps/s (%d grains)" % (k, ours[-1], rate, n), flush=True)
-    o, t = statistics.median(ours), statistics.median(theirs)
-    print("median: bench-step %.3e, LAMMPS %.3e particle-steps/s on one core; ratio bench-step/LAMMPS %.2f" % (o, t, o / t))
+    alternate("bench-step", args.repeat, args.steps, work,
+              lambda k: (run_bench_step(args.bench_step, args.steps, dump if k == 0 else None), dump))
 
 
 def main():
@@ -158,21 +168,17 @@ def main():
     if not args.target:
         subprocess.run([args.impact, "target", "--side", repr(args.side), "--seed", "1", "--out", target],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    ours, theirs, classic = [], [], []
-    for k in range(args.repeat):
+    classic = []
+
+    def run_ours(k):
         out = os.path.join(work, "run%d" % k)
-        ours.append(run_engine(args.impact, target, out, args.steps))
+        rate = run_engine(args.impact, target, out, args.steps)
         if args.classic_skins:
             classic.append(run_engine(args.impact, target, out + "-classic", args.steps, ["--classic-skins"]))
             print("repeat %d: impact --classic-skins %.3e particle-steps/s" % (k, classic[-1]), flush=True)
-        bounds, rows = read_dump(os.path.join(out, "initial.dump"))
-        data = os.path.join(work, "data.lmp")
-        write_data(data, bounds, rows)
-        rate, n = run_lammps(data, args.steps)
-        theirs.append(rate)
-        print("repeat %d: impact %.3e, LAMMPS %.3e particle-steps/s (%d grains)" % (k, ours[-1], rate, n), flush=True)
-    o, t = statistics.median(ours), statistics.median(theirs)
-    print("median: impact %.3e, LAMMPS %.3e particle-steps/s on one core; ratio impact/LAMMPS %.2f" % (o, t, o / t))
+        return rate, os.path.join(out, "initial.dump")
+
+    t = alternate("impact", args.repeat, args.steps, work, run_ours)
     if classic:
         c = statistics.median(classic)
         print("median: impact --classic-skins %.3e particle-steps/s; ratio impact/LAMMPS %.2f" % (c, c / t))
