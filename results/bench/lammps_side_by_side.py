@@ -137,6 +137,9 @@ def alternate(label, repeat, steps, work, run_ours):
         print("repeat %d: %s %.3e, LAMMPS %.3e particle-steps/s (%d grains)" % (k, label, ours[-1], rate, n), flush=True)
     o, t = statistics.median(ours), statistics.median(theirs)
     print("median: %s %.3e, LAMMPS %.3e particle-steps/s on one core; ratio %s/LAMMPS %.2f" % (label, o, t, label, o / t))
+    paired = sorted(a / b for a, b in zip(ours, theirs))
+    print("ratio of each repeat (ours / the LAMMPS run right after it): %s; median %.2f"
+          % (" ".join("%.2f" % r for r in paired), statistics.median(paired)))
     return t
 
 

@@ -17,8 +17,12 @@ use super::history::ContactHistory;
 use super::geometry::PairKinematics;
 use super::law::{ContactLaw, PairEnergy};
 
-/// Lanes per batch: one AVX-512 register of f64, two of AVX2.
-pub const LANES: usize = 8;
+/// Lanes per batch: two AVX-512 registers of f64 (four of AVX2), so that two independent streams
+/// of the kernel's long dependency chains (square roots, divisions, the caps) are in flight at
+/// once. Measured against 8 lanes on bench-step (results/bench/lanes-2026-12-14.log, alternating,
+/// bit-identical): ×1.04 (median of 8 rounds; 1.00–1.07), unchanged with the energy ledger
+/// (median of 4 rounds ×1.00); 32 lanes gave no more (×1.06, ×1.02).
+pub const LANES: usize = 16;
 
 /// Inputs, spring state and outputs of [`LANES`] contacts, one array per component.
 #[derive(Clone, Debug, Default)]
