@@ -26,18 +26,22 @@ use engine::scenes::placement::Placement;
 use engine::scenes::projectile::{ProjectileSpec, cut_projectile, launch};
 use engine::scenes::target::sort_by_cells;
 
-fn arg(name: &str, default: f64) -> f64 {
+/// The value after `name` on the command line, if given.
+fn arg_text(name: &str) -> Option<String> {
     let args: Vec<String> = std::env::args().collect();
-    args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).map(|v| v.parse().expect("number")).unwrap_or(default)
+    args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned()
+}
+
+fn arg(name: &str, default: f64) -> f64 {
+    arg_text(name).map(|v| v.parse().expect("number")).unwrap_or(default)
 }
 
 /// The step settings: the defaults with `--skin`, `--candidate-skin` and the fields of
 /// `--settings JSON`.
 fn settings(skin_m: f64, candidate_skin_m: f64) -> StepSettings {
     let mut json = serde_json::to_value(StepSettings { skin_m, candidate_skin_m, ..StepSettings::default() }).unwrap();
-    let args: Vec<String> = std::env::args().collect();
-    if let Some(extra) = args.windows(2).find(|w| w[0] == "--settings").map(|w| &w[1]) {
-        let extra: serde_json::Value = serde_json::from_str(extra).expect("--settings: a JSON object");
+    if let Some(extra) = arg_text("--settings") {
+        let extra: serde_json::Value = serde_json::from_str(&extra).expect("--settings: a JSON object");
         for (k, v) in extra.as_object().expect("--settings: a JSON object") {
             json[k] = v.clone();
         }
@@ -126,7 +130,7 @@ fn main() {
     let candidate = arg("--candidate-skin", StepSettings::default().candidate_skin_m.max(skin));
     let settings = settings(skin, candidate);
     let template = scene(side, settings);
-    if let Some(path) = std::env::args().collect::<Vec<_>>().windows(2).find(|w| w[0] == "--write-dump").map(|w| w[1].clone()) {
+    if let Some(path) = arg_text("--write-dump") {
         let snapshot = engine::scenes::snapshot::to_snapshot(&template.grains, &template.domain, template.material.grain_radius_m, 0);
         engine::io::dump::write_dump(std::path::Path::new(&path), &snapshot).expect("--write-dump: writing the dump");
     }
@@ -135,11 +139,8 @@ fn main() {
     println!("# simulation state: {:.1} MB on the heap, {per_grain:.0} bytes per grain ({} listed pairs, {} candidates)", template.heap_bytes() as f64 / 1e6, template.pairs.len(), template.pairs.candidates.len());
     println!("# scene built in {:.1} s; {} threads available", t0.elapsed().as_secs_f64(), std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     println!("threads  median_particle_steps_per_s  wall_s  builds  neighbor%  pair%  gather%  integrate%  (all runs)");
-    let thread_counts: Vec<usize> = std::env::args()
-        .collect::<Vec<_>>()
-        .windows(2)
-        .find(|w| w[0] == "--threads")
-        .map(|w| w[1].split(',').map(|t| t.parse().expect("--threads: a list like 1,2")).collect())
+    let thread_counts: Vec<usize> = arg_text("--threads")
+        .map(|list| list.split(',').map(|t| t.parse().expect("--threads: a list like 1,2")).collect())
         .unwrap_or(vec![1, 2]);
     let mut medians = Vec::new();
     for &threads in &thread_counts {

@@ -58,11 +58,12 @@ impl MindlinSliding {
 pub(crate) fn cap_vector(spring: &mut Vec3, k: f64, limit: f64, compliance: f64) -> (f64, bool, f64) {
     // Without branches and with one division and one root (the SIMD batch runs it): the test
     // k|s| > limit, and λ = limit/(k|s|) = |s_max|/|s|.
-    let ks = k * fdot(spring, spring).sqrt();
+    let s_sq = fdot(spring, spring);
+    let ks = k * s_sq.sqrt();
     let yielded = ks > limit;
     let lambda = if yielded { limit / ks } else { 1.0 };
     // ½ k c (|s|² − s_max²) = ½ k c |s|² (1 − λ²).
-    let dissipated = if yielded { 0.5 * k * compliance * fdot(spring, spring) * (1.0 - lambda * lambda) } else { 0.0 };
+    let dissipated = if yielded { 0.5 * k * compliance * s_sq * (1.0 - lambda * lambda) } else { 0.0 };
     *spring *= lambda;
     (dissipated, yielded, lambda)
 }

@@ -21,9 +21,7 @@ impl TwistingSpring {
     pub fn critical_angle_rad(&self) -> f64 {
         self.yield_per_volume_pa / self.stiffness_per_volume_pa
     }
-}
 
-impl TwistingSpring {
     /// Integrates θ += Ω_t Δt and caps |M_t| at D_t; returns M_t (N m), the torque on i about n.
     #[inline(always)]
     pub fn update(&self, angle_rad: &mut f64, twist_rate_rad_s: f64, dt_s: f64, contact_radius_m: f64) -> SpringStep<f64> {
