@@ -40,6 +40,14 @@ pub enum Command {
     /// each run directory, then the stored result replaced), without running any trajectory:
     /// for observables the engine learnt after the runs finished.
     Reanalyze(ReanalyzeArgs),
+    /// Write a sweep's archive (JSON Lines, a few kB per finished impact): the study, its targets,
+    /// every job of the grid and each finished job's whole result.json. Commit or copy it: the
+    /// database and run directories live on one machine, the archive outlives it.
+    Export(ExportArgs),
+    /// Rebuild a sweep in a database from its archive (`sweep export`, or archive.jsonl of `sweep
+    /// report`): finished jobs done with their stored results, the others pending. `sweep report`
+    /// regenerates the same report from it; `sweep run` goes on with the jobs that are left.
+    Import(ImportArgs),
     /// Validate a study file and list its jobs with their identities, without running anything.
     Plan(PlanArgs),
     /// Internal: run one task of a run directory (used by the backends; not for users).
@@ -143,6 +151,27 @@ impl SlurmArgs {
             None
         }
     }
+}
+
+/// `sweep export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub db: DbArgs,
+    /// The archive file to write (replaced atomically), or `-` for stdout.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `sweep import`.
+#[derive(Debug, Args)]
+pub struct ImportArgs {
+    /// The archive (from `sweep export`, or archive.jsonl of a report directory).
+    pub archive: PathBuf,
+    /// Database file, created if missing [default: results/<name>.sqlite, as `sweep run`].
+    #[arg(long)]
+    pub db: Option<PathBuf>,
 }
 
 /// Selects a database and a sweep in it.

@@ -62,7 +62,8 @@ fn fold(x: f64) -> f64 {
     if x == 0.0 { 0.0 } else { x }
 }
 
-fn sha256_hex(bytes: &[u8]) -> String {
+/// Lower-case hex SHA-256 of `bytes` (the identities, and the spec digest of a sweep).
+pub fn sha256_hex(bytes: &[u8]) -> String {
     let digest = Sha256::digest(bytes);
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }

@@ -20,6 +20,7 @@
 //! Units are SI everywhere and carried in names (`v_m_s`, `dt_s`, `volume_m3`).
 #![warn(missing_docs)]
 
+pub mod archive;
 pub mod error;
 pub mod fit;
 pub mod identity;

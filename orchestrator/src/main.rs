@@ -4,6 +4,7 @@
 //! 1 jobs failed or a failure while running; 75 interrupted (SIGINT/SIGTERM), resumable by
 //! running the same command again.
 
+mod archive_command;
 mod backend;
 mod cli;
 mod commands;
@@ -30,7 +31,7 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-            eprintln!("sweep: a subcommand is required (run, status, fit, results, plot, report, reanalyze, plan); see `sweep --help`");
+            eprintln!("sweep: a subcommand is required (run, status, fit, results, plot, report, reanalyze, export, import, plan); see `sweep --help`");
             return ExitCode::from(2);
         }
         Err(e) => {
@@ -60,6 +61,8 @@ fn main() -> ExitCode {
             Command::Plot(a) => commands::plot(a).await,
             Command::Report(a) => report_command::run(a).await,
             Command::Reanalyze(a) => reanalyze_command::run(a).await,
+            Command::Export(a) => archive_command::export(a).await,
+            Command::Import(a) => archive_command::import(a).await,
             Command::Plan(a) => commands::plan(a).await,
             Command::Worker(_) => unreachable!("handled above"),
         }

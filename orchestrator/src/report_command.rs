@@ -1,6 +1,6 @@
-//! `sweep report [--db PATH] [--sweep NAME] --out DIR`: REPORT.md, the CSV exports and the
-//! figures of a study, regenerated from its database (the library's [`orchestrator::report`]
-//! makes the text). Bad input (a missing database, `--out` that is a file, an engine given but
+//! `sweep report [--db PATH] [--sweep NAME] --out DIR`: REPORT.md, the CSV exports, the
+//! figures and the archive of a study (`sweep import` rebuilds the database from it), regenerated
+//! from its database (the library's [`orchestrator::report`] makes the text). Bad input (a missing database, `--out` that is a file, an engine given but
 //! unusable) is refused before anything is written. Files are written under temporary names and
 //! renamed, REPORT.md last.
 
@@ -130,7 +130,9 @@ async fn generate(
     };
     let files = report::build(&input);
     let done: Vec<_> = rows.iter().filter(|r| r.state == "done").cloned().collect();
+    let archive = store.export(sweep.id).await?.to_jsonl();
     for (name, text) in [
+        ("archive.jsonl", archive),
         ("results.csv", results_csv(&sweep.name, &done)),
         ("fits.csv", files.fits_csv),
         ("spectrum_fits.csv", files.spectra_csv),

@@ -19,13 +19,12 @@ use crate::engine::{self, Engine};
 use crate::progress::{Progress, human};
 use anyhow::Context;
 use orchestrator::InputError;
-use orchestrator::identity::{JobParams, TargetParams, parse_target_json};
+use orchestrator::identity::{JobParams, TargetParams, parse_target_json, sha256_hex};
 use orchestrator::ingest::parse_result;
 use orchestrator::procs;
 use orchestrator::rundir::{self, ExitClass, ExitRecord, RunDir, TaskFile, TaskKind};
 use orchestrator::store::{NewJob, Outcome, Owner, RunningJob, Store};
 use orchestrator::now_ms;
-use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::io::{Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
@@ -136,7 +135,7 @@ fn last_line(path: &Path) -> Option<String> {
 }
 
 /// The first directory of `dir`'s ancestry that does not exist yet (to undo its creation).
-fn first_missing(dir: &Path) -> Option<PathBuf> {
+pub(crate) fn first_missing(dir: &Path) -> Option<PathBuf> {
     let mut missing = None;
     let mut cur = Some(dir);
     while let Some(d) = cur {
@@ -224,7 +223,7 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
     for d in [cfg.runs_dir(), cfg.targets_dir()] {
         std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
     }
-    let spec_sha: String = Sha256::digest(spec.source_text.as_bytes()).iter().map(|b| format!("{b:02x}")).collect();
+    let spec_sha = sha256_hex(spec.source_text.as_bytes());
     let sweep_id = store
         .upsert_sweep(
             &spec.name,

@@ -1,5 +1,8 @@
 //! Integration tests of the orchestrator: one binary (one link) including every topic module.
 //!
+//! - `archive`: `sweep export` / `sweep import` — a sweep rebuilt from its archive in a fresh
+//!   directory gives the same report files and archive byte for byte and runs only its
+//!   unfinished jobs; bad archives give exit 2 with one line and no database.
 //! - `spec`: study files parse to the expected grids; each kind of bad file gives its one-line
 //!   error.
 //! - `bad_input`: bad study files, options and databases (the engine's limits, foreign and empty
@@ -23,6 +26,7 @@
 
 mod util;
 
+mod archive;
 mod bad_input;
 mod cli;
 mod fit;

@@ -7,7 +7,7 @@ use crate::now_ms;
 
 /// `sql` with a result bound as insert_result.sql and replace_result.sql take it: ?1 the job, ?2
 /// the time (ms), ?3–?22 the observables in the order of the `results` columns, ?23 result.json.
-fn result_query<'q>(sql: &'q str, job: &'q str, now: i64, obs: &'q Observables, result_json: &'q str) -> sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments<'q>> {
+pub(super) fn result_query<'q>(sql: &'q str, job: &'q str, now: i64, obs: &'q Observables, result_json: &'q str) -> sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments<'q>> {
     sqlx::query(sql)
         .bind(job)
         .bind(now)

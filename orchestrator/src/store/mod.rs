@@ -6,10 +6,12 @@
 //! ([`crate::rundir`]). Claims are single `UPDATE … RETURNING` statements, so concurrent claimers
 //! (several orchestrators on one database) never get the same job.
 
+mod archive;
 mod jobs;
 mod report;
 mod two_grain;
 
+pub use archive::ImportCounts;
 pub use jobs::{ClaimedJob, NewJob, Outcome, Owner, RunningJob, SweepInfo};
 pub use report::{AttemptRow, FitRow, JobRow, SpectrumFitRow, StatusCounts};
 pub use two_grain::{CollisionRow, StickingRow, TargetRow};
