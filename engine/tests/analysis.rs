@@ -508,8 +508,8 @@ fn a_rigidly_drifting_bed_is_measured_in_its_own_frame() {
     let an = analyze(&bed, &drifted, &opts).unwrap();
     let f = an.frames.clone().expect("grains below the slab define the drift");
     assert_eq!(f.measured_in, "bed");
-    for k in 0..3 {
-        assert!((f.bed_drift_m[k] - drift[k]).abs() < 1e-12, "axis {k}: drift {:e} vs {:e}", f.bed_drift_m[k], drift[k]);
+    for (k, (got, want)) in f.bed_drift_m.iter().zip(drift.iter()).enumerate() {
+        assert!((got - want).abs() < 1e-12, "axis {k}: drift {got:e} vs {want:e}");
     }
     assert!(f.drift_reference_grains > 500, "{} reference grains", f.drift_reference_grains);
     let rel = |a: f64, b: f64| (a / b - 1.0).abs();

@@ -11,6 +11,11 @@ LAMMPS model (the closest it has, physics.md §3 "cross-check"): `dmt` normal wi
 `rolling sds`, `twisting marshall`, `fix nve/sphere`, the same skin. Its yield caps are
 Coulomb-like, so trajectories differ in detail; the work per step is comparable.
 
+With `--model-only` the scene is the impact's (the relaxed target with the projectile launched, the
+initial.dump of a 1-step `impact run`), and the engine side is `bench-step --threads 1
+--read-dump` on it: the model alone, like LAMMPS, without the energy ledger `impact run` keeps;
+each repeat also runs it with `--ledger`, so the ledger's cost on this target is measured too.
+
 With `--bench-scene` the scene is instead bench-step's (issue 2's benchmark: a loose, unrelaxed
 packing at φ 0.36 in the 70.7 µm box hit by 50 grains at 150 m/s), written by `bench-step
 --write-dump`, and the engine side is `bench-step --threads 1` on that scene (no energy ledger:
@@ -20,7 +25,7 @@ Usage (from the repository root, after `cargo build --release`):
     python3 -m venv /tmp/lmp && /tmp/lmp/bin/pip install "lammps==2025.7.22.4.0" mpich
     LD_LIBRARY_PATH=/tmp/lmp/lib /tmp/lmp/bin/python results/bench/lammps_side_by_side.py \
         [--side 70.7e-6] [--steps 500] [--repeat 3] [--target results/cache/paper-target-seed1.dump]
-        [--classic-skins] [--bench-scene [--bench-step target/release/bench-step]]
+        [--classic-skins] [--model-only] [--bench-scene] [--bench-step target/release/bench-step]
 """
 import argparse
 import json
@@ -110,11 +115,16 @@ def run_engine(impact, target, out, steps, extra=()):
         return json.load(f)["run"]["particle_steps_per_s"]
 
 
-def run_bench_step(bench_step, steps, dump=None):
-    """bench-step's 1-thread median rate (one run) on its own scene; optionally writes the scene."""
+def run_bench_step(bench_step, steps, dump=None, read=None, ledger=False):
+    """bench-step's 1-thread rate (one run) on its own scene, or on the state of the dump `read`;
+    optionally writes the scene; with `ledger`, keeping the energy ledger as `impact run` does."""
     cmd = [bench_step, "--threads", "1", "--steps", str(steps), "--repeat", "1"]
     if dump:
         cmd += ["--write-dump", dump]
+    if read:
+        cmd += ["--read-dump", read]
+    if ledger:
+        cmd += ["--ledger"]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     row = next(l for l in out.splitlines() if l.split() and l.split()[0] == "1")
     return float(row.split()[1])
@@ -162,6 +172,9 @@ def main():
                          "the classic uniform skin; a second ratio)")
     ap.add_argument("--bench-scene", action="store_true",
                     help="run both on bench-step's scene (issue 2's benchmark) instead of an impact on --target")
+    ap.add_argument("--model-only", action="store_true",
+                    help="on the impact's initial state, run bench-step --read-dump (the model without the "
+                         "energy ledger, like LAMMPS; and with it) instead of impact run")
     ap.add_argument("--bench-step", default="target/release/bench-step")
     args = ap.parse_args()
     if args.bench_scene:
@@ -172,6 +185,21 @@ def main():
         subprocess.run([args.impact, "target", "--side", repr(args.side), "--seed", "1", "--out", target],
                        check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     classic = []
+    if args.model_only:
+        start = os.path.join(work, "start")
+        run_engine(args.impact, target, start, 1)
+        dump = os.path.join(start, "initial.dump")
+        with_ledger = []
+
+        def run_model(k):
+            with_ledger.append(run_bench_step(args.bench_step, args.steps, read=dump, ledger=True))
+            print("repeat %d: bench-step --ledger %.3e particle-steps/s" % (k, with_ledger[-1]), flush=True)
+            return run_bench_step(args.bench_step, args.steps, read=dump), dump
+
+        t = alternate("bench-step", args.repeat, args.steps, work, run_model)
+        w = statistics.median(with_ledger)
+        print("median: bench-step --ledger %.3e particle-steps/s; ratio with the ledger/LAMMPS %.2f" % (w, w / t))
+        return
 
     def run_ours(k):
         out = os.path.join(work, "run%d" % k)

@@ -6,7 +6,7 @@
 //!
 //!     cargo run --release -p engine --bin bench-step -- [--side 70.7e-6] [--steps 1000] [--repeat 3]
 //!         [--skin 7.6e-8] [--candidate-skin 3.8e-7] [--settings JSON] [--ledger] [--threads 1,2]
-//!         [--write-dump PATH]
+//!         [--write-dump PATH] [--read-dump PATH]
 //!
 //! `--settings` overrides fields of the step settings (`engine::pipeline::StepSettings`), e.g.
 //! `--settings '{"skin_reach_steps": 0, "candidate_reach_steps": 0}'` for the classic uniform skins.
@@ -15,6 +15,9 @@
 //! trajectories, so a kernel change can be checked against the previous binary.
 //! `--write-dump PATH` also writes the scene's initial state as a LAMMPS text dump, so that
 //! `results/bench/lammps_side_by_side.py --bench-scene` can run LAMMPS on this very scene.
+//! `--read-dump PATH` runs on the state of a dump instead (e.g. the `initial.dump` of an `impact
+//! run`: the relaxed paper target with its projectile launched), so that the side by side can
+//! compare the model alone on that target (`lammps_side_by_side.py --model-only`).
 
 use std::time::Instant;
 
@@ -129,13 +132,22 @@ fn main() {
     let skin = arg("--skin", StepSettings::default().skin_m);
     let candidate = arg("--candidate-skin", StepSettings::default().candidate_skin_m.max(skin));
     let settings = settings(skin, candidate);
-    let template = scene(side, settings);
+    let template = match arg_text("--read-dump") {
+        Some(path) => {
+            let snapshot = engine::io::dump::read_dump(std::path::Path::new(&path)).expect("--read-dump: reading the dump");
+            let material = Material::silica();
+            let (grains, domain) = engine::scenes::snapshot::from_snapshot(&snapshot, material.grain_radius_m, &path).expect("--read-dump: a dump of grains");
+            Simulation::new(material, ContactOptions::default(), domain, grains, settings).unwrap()
+        }
+        None => scene(side, settings),
+    };
     if let Some(path) = arg_text("--write-dump") {
         let snapshot = engine::scenes::snapshot::to_snapshot(&template.grains, &template.domain, template.material.grain_radius_m, 0);
         engine::io::dump::write_dump(std::path::Path::new(&path), &snapshot).expect("--write-dump: writing the dump");
     }
     let per_grain = template.heap_bytes() as f64 / template.grains.len() as f64;
-    println!("# bench-step: {} grains (side {:.1} µm, φ 0.36, N_p 50 at 150 m/s), {steps} steps of 50 ps, full model, settings {}", template.grains.len(), side * 1e6, serde_json::to_string(&settings).unwrap());
+    let what = arg_text("--read-dump").map_or(format!("side {:.1} µm, φ 0.36, N_p 50 at 150 m/s", side * 1e6), |p| format!("the state of {p}"));
+    println!("# bench-step: {} grains ({what}), {steps} steps of 50 ps, full model, settings {}", template.grains.len(), serde_json::to_string(&settings).unwrap());
     println!("# simulation state: {:.1} MB on the heap, {per_grain:.0} bytes per grain ({} listed pairs, {} candidates)", template.heap_bytes() as f64 / 1e6, template.pairs.len(), template.pairs.candidates.len());
     println!("# scene built in {:.1} s; {} threads available", t0.elapsed().as_secs_f64(), std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     println!("threads  median_particle_steps_per_s  wall_s  builds  neighbor%  pair%  gather%  integrate%  (all runs)");

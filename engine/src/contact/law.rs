@@ -198,6 +198,7 @@ impl ContactLaw {
     /// erases the history) when the grains do not overlap (physics.md §5).
     ///
     /// With `TRACK_ENERGY` the energy diagnostics are written to `energy` (compiled out otherwise).
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn evaluate<const TRACK_ENERGY: bool>(
         &self,

@@ -46,7 +46,7 @@ pub fn cut_projectile(material: &Material, grains: usize, filling: f64, seed: u6
     }
     let r_p = projectile_radius_m(grains, filling, material.grain_radius_m);
     let side = (2.0 * r_p + 12e-6).max(12e-6);
-    let mut spec = TargetSpec::cube(side, seed ^ 0x5eed_0f_9a0_7ec7);
+    let mut spec = TargetSpec::cube(side, seed ^ 0x0005_eed0_f9a0_7ec7);
     spec.filling = filling;
     let source = build_target(material, &spec, &mut |_, _| {})?;
     let centre = Vec3::new(0.5 * side, 0.5 * side, material.grain_radius_m + 0.5 * side);

@@ -480,8 +480,8 @@ fn column_compaction(d: &Done) -> Option<(f64, f64, f64)> {
 }
 
 /// Counting noise of the column peak of [`column_compaction`]: one standard deviation of
-/// F/I − 1 in the peak bin from the grains it holds before (N_i) and after (N_f), (1 + c)·√(1/N_i
-/// + 1/N_f), with N = filling × column area × bin height / grain volume (Poisson counts: the
+/// F/I − 1 in the peak bin from the grains it holds before (N_i) and after (N_f),
+/// (1 + c)·√(1/N_i + 1/N_f), with N = filling × column area × bin height / grain volume (Poisson counts: the
 /// bins of a 10 µm column 1 µm high hold about twenty grains). (σ, N_i).
 fn column_peak_noise(d: &Done) -> Option<(f64, f64)> {
     let bins = profile(d, "column_profile");
@@ -1378,9 +1378,11 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
     out
 }
 
-/// (largest |Y(c)/Y(3.5 µm) − 1| over the heights of `ejecta.yield_by_cut`, the (height, Y)
-/// pairs, Y(3.5 µm)) of a run with Y(3.5 µm) ≥ 20.
-fn cut_changes(x: &Done) -> Option<(f64, Vec<(f64, f64)>, f64)> {
+/// (largest |Y(c)/Y(3.5 µm) − 1| over the heights, the (height, Y) pairs, Y(3.5 µm)).
+type CutChanges = (f64, Vec<(f64, f64)>, f64);
+
+/// [`CutChanges`] of `ejecta.yield_by_cut` of a run with Y(3.5 µm) ≥ 20.
+fn cut_changes(x: &Done) -> Option<CutChanges> {
     let list = x.result.pointer("/analysis/ejecta/yield_by_cut").and_then(Value::as_array)?;
     let by: Vec<(f64, f64)> = list.iter().filter_map(|e| Some((e.get("cut_m")?.as_f64()?, e.get("yield")?.as_f64()?))).collect();
     let &(_, y0) = by.iter().find(|(c, _)| (c - 3.5e-6).abs() < 1e-12)?;
