@@ -237,6 +237,11 @@ impl Simulation {
     }
 
     /// Advances one time step Δt.
+    ///
+    /// Its phases run on the current rayon pool. Call it from inside the pool
+    /// (`ThreadPool::install`), as the `impact` binary does: from any other thread each phase is
+    /// handed to the pool and that thread sleeps until woken, two thread wake-ups per phase that
+    /// cost a sixth of a 70 000-grain step on one thread (results/bench/impact-in-pool-2026-12-15.log).
     pub fn step(&mut self) {
         let t0 = Instant::now();
         let g = &mut self.grains;

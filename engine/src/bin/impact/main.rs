@@ -41,6 +41,22 @@ enum Command {
     },
 }
 
+/// Runs `f` on a thread pool of `threads` threads (default: RAYON_NUM_THREADS, else the cores),
+/// the whole of it *inside* the pool. A simulation step has several parallel phases; started from
+/// a pool thread, each runs at once (that thread takes its share), while started from the main
+/// thread each is handed to the pool and the main thread sleeps until it is woken: two thread
+/// wake-ups per phase, which cost a sixth of a 70 000-grain step on one thread
+/// (`results/bench/impact_run_ab.sh`, results/bench/impact-in-pool-2026-12-15.log). The
+/// results do not depend on it (the phases split work in fixed blocks: bit-identical).
+pub(crate) fn in_pool<T: Send>(threads: Option<usize>, f: impl FnOnce() -> anyhow::Result<T> + Send) -> anyhow::Result<T> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        pool = pool.num_threads(n);
+    }
+    let pool = pool.build().map_err(|e| anyhow::anyhow!("cannot start the thread pool: {e}"))?;
+    pool.install(f)
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
@@ -55,10 +71,10 @@ fn main() -> ExitCode {
         }
     };
     let result = match cli.command {
-        Command::Analyze(args) => analyze::run(args),
-        Command::Reanalyze(args) => reanalyze::run(args),
+        Command::Analyze(args) => in_pool(None, move || analyze::run(args)),
+        Command::Reanalyze(args) => in_pool(None, move || reanalyze::run(args)),
         Command::Collide(args) => collide::run(args),
-        Command::Target(args) => target::run(args),
+        Command::Target(args) => in_pool(None, move || target::run(args)),
         Command::Run(args) => {
             for signal in [signal_hook::consts::SIGTERM, signal_hook::consts::SIGUSR1] {
                 if let Err(e) = signal_hook::flag::register(signal, engine::scenes::impact::stop_flag().clone()) {

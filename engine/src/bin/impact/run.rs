@@ -138,14 +138,15 @@ struct RunIdentity<'a> {
     early_stop: Option<EarlyStopSettings>,
 }
 
-/// Runs the subcommand.
+/// Runs the subcommand on a pool of `--threads` threads ([`crate::in_pool`]).
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
-    if let Some(n) = args.threads {
-        if n == 0 {
-            return Err(ParamError::new("threads", "must be at least 1").into());
-        }
-        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().ok();
+    if args.threads == Some(0) {
+        return Err(ParamError::new("threads", "must be at least 1").into());
     }
+    crate::in_pool(args.threads, move || run_in_pool(args))
+}
+
+fn run_in_pool(args: RunArgs) -> anyhow::Result<()> {
     let material = Material::silica().with_adhesion(AdhesionPreset::parse(&args.adhesion)?);
     let r = material.grain_radius_m;
     positive("v", args.v)?;
