@@ -1,6 +1,7 @@
 //! A sweep to and from its archive ([`crate::archive`]): `sweep export` reads, `sweep import`
 //! writes in one transaction (a kill or a bad row leaves the database as it was).
 
+use super::jobs::{link_job_query, upsert_job_query};
 use super::{Store, StoreError};
 use crate::archive::{Archive, JobRecord, ResultRecord, SweepRecord, TargetRecord};
 use crate::error::InputError;
@@ -117,30 +118,8 @@ impl Store {
         }
         for j in &archive.jobs {
             let (_, p) = parse_job_json(&j.params_json).map_err(|e| StoreError::Corrupt(format!("job {}: {e}", j.hash)))?;
-            sqlx::query(include_str!("../../queries/upsert_job.sql"))
-                .bind(&j.hash)
-                .bind(&j.params_json)
-                .bind(&j.target_hash)
-                .bind(i64::from(p.np))
-                .bind(p.v_m_s)
-                .bind(p.shift_x_m)
-                .bind(p.shift_y_m)
-                .bind(p.seed as i64)
-                .bind(p.steps as i64)
-                .bind(p.dt_s)
-                .bind(j.max_attempts)
-                .bind(now)
-                .execute(&mut *tx)
-                .await?;
-            sqlx::query(include_str!("../../queries/link_job.sql"))
-                .bind(sweep_id)
-                .bind(&j.hash)
-                .bind(j.position)
-                .bind(j.impact_index)
-                .bind(j.spectrum)
-                .bind(j.snapshot)
-                .execute(&mut *tx)
-                .await?;
+            upsert_job_query(&j.hash, &j.params_json, &j.target_hash, &p, j.max_attempts, now).execute(&mut *tx).await?;
+            link_job_query(sweep_id, &j.hash, j.position, j.impact_index, j.spectrum, j.snapshot).execute(&mut *tx).await?;
             if let Some(error) = &j.failed {
                 sqlx::query(include_str!("../../queries/import_failed_job.sql"))
                     .bind(&j.hash)

@@ -7,7 +7,7 @@ use crate::now_ms;
 
 /// `sql` with a result bound as insert_result.sql and replace_result.sql take it: ?1 the job, ?2
 /// the time (ms), ?3–?22 the observables in the order of the `results` columns, ?23 result.json.
-pub(super) fn result_query<'q>(sql: &'q str, job: &'q str, now: i64, obs: &'q Observables, result_json: &'q str) -> sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments<'q>> {
+pub(super) fn result_query<'q>(sql: &'q str, job: &'q str, now: i64, obs: &'q Observables, result_json: &'q str) -> Query<'q> {
     sqlx::query(sql)
         .bind(job)
         .bind(now)
@@ -32,6 +32,36 @@ pub(super) fn result_query<'q>(sql: &'q str, job: &'q str, now: i64, obs: &'q Ob
         .bind(obs.particle_steps_per_s)
         .bind(obs.engine_version.as_deref())
         .bind(result_json)
+}
+
+type Query<'q> = sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments<'q>>;
+
+/// `upsert_job.sql` for one job (registration and import share it).
+pub(super) fn upsert_job_query<'q>(hash: &'q str, params_json: &'q str, target_hash: &'q str, p: &JobParams, max_attempts: i64, now: i64) -> Query<'q> {
+    sqlx::query(include_str!("../../queries/upsert_job.sql"))
+        .bind(hash)
+        .bind(params_json)
+        .bind(target_hash)
+        .bind(i64::from(p.np))
+        .bind(p.v_m_s)
+        .bind(p.shift_x_m)
+        .bind(p.shift_y_m)
+        .bind(p.seed as i64)
+        .bind(p.steps as i64)
+        .bind(p.dt_s)
+        .bind(max_attempts)
+        .bind(now)
+}
+
+/// `link_job.sql`: the job's place in a sweep.
+pub(super) fn link_job_query(sweep_id: i64, hash: &str, position: i64, impact_index: i64, spectrum: bool, snapshot: bool) -> Query<'_> {
+    sqlx::query(include_str!("../../queries/link_job.sql"))
+        .bind(sweep_id)
+        .bind(hash)
+        .bind(position)
+        .bind(impact_index)
+        .bind(spectrum)
+        .bind(snapshot)
 }
 
 /// The orchestrator instance that holds claims: host, pid and start time (a restarted
@@ -219,31 +249,8 @@ impl Store {
                 .bind(&j.target_json)
                 .execute(&mut *tx)
                 .await?;
-            let p = &j.params;
-            sqlx::query(include_str!("../../queries/upsert_job.sql"))
-                .bind(&j.hash)
-                .bind(&j.params_json)
-                .bind(&j.target_hash)
-                .bind(i64::from(p.np))
-                .bind(p.v_m_s)
-                .bind(p.shift_x_m)
-                .bind(p.shift_y_m)
-                .bind(p.seed as i64)
-                .bind(p.steps as i64)
-                .bind(p.dt_s)
-                .bind(i64::from(j.max_attempts))
-                .bind(now)
-                .execute(&mut *tx)
-                .await?;
-            sqlx::query(include_str!("../../queries/link_job.sql"))
-                .bind(sweep_id)
-                .bind(&j.hash)
-                .bind(j.position)
-                .bind(i64::from(j.impact_index))
-                .bind(j.spectrum)
-                .bind(j.snapshot)
-                .execute(&mut *tx)
-                .await?;
+            upsert_job_query(&j.hash, &j.params_json, &j.target_hash, &j.params, i64::from(j.max_attempts), now).execute(&mut *tx).await?;
+            link_job_query(sweep_id, &j.hash, j.position, i64::from(j.impact_index), j.spectrum, j.snapshot).execute(&mut *tx).await?;
         }
         tx.commit().await?;
         Ok(())
