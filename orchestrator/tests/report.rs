@@ -293,3 +293,29 @@ fn two_grain_with_the_real_engine() {
     assert!((dmt - 0.212).abs() <= 0.02 * 0.212, "dmt-reduced v_stick {dmt}");
     assert_eq!(collides(&study), 0, "the fake engine was not used");
 }
+
+/// A fast-mode grid with a snapshot run of one impact to the same end time without fast mode:
+/// the run-mode row measures fast mode's error against that reference (the fake engine's fast
+/// mode errs by +3 % in V, +6 % in Y, nothing in d, so r by +1.5 %), and only for that impact.
+#[test]
+fn the_report_measures_fast_mode_against_its_reference_run() {
+    let text = spec_text("fastref", &[25.0, 100.0], &[5, 30], 100, 50, "")
+        .replace("[run]\n", "[run]\nextra_args = [\"--fast\"]\n")
+        .replace("[fit]\n", "[[snapshots]]\nnp = 30\nv_m_s = 100.0\nimpact = 0\ntimes_s = [5e-9]\nextra_args = []\n\n[fit]\n");
+    let study = Study::new(&text);
+    let out = study.run(&[]);
+    assert!(out.status.success(), "sweep run: {}", String::from_utf8_lossy(&out.stderr));
+    let dir = study.dir.path().join("rep");
+    let o = report(&study, &dir, &["--no-plot", "--two-grain", "stored"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = read(&dir.join("REPORT.md"));
+    let row = md.lines().find(|l| l.starts_with("| run mode |")).expect("run mode row");
+    assert!(row.contains("fast mode: early termination"), "{row}");
+    let check = row.split("fast against its reference run in this study (").nth(1).expect("the check");
+    assert!(check.starts_with("N_p = 30, v = 100 m/s, impact 0, stopped at 0.00500 µs): V +3.0 %, d +0.0 %, r +1.5 %"), "{row}");
+    let y = check.split("Y ").nth(1).expect("Y");
+    let y: f64 = y.split(" %").next().unwrap().trim_start_matches('+').parse().expect("Y %");
+    // Y is a whole number of grains (≈ 0.527 · 100 · 30^(1/3) ≈ 164): +6 % to within one grain.
+    assert!((y - 6.0).abs() < 1.0, "{row}");
+    assert_eq!(row.matches("fast against its reference run").count(), 1, "one impact has a reference: {row}");
+}

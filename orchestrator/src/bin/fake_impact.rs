@@ -15,7 +15,8 @@
 //! - Y = 0.527 · v · N_p^(1/3) (Eq. 11), ejecta energies drawn from p(E) = 2U·E/(E+U)³ with
 //!   U = 1.4e-15 J · (v/25)^0.75 (Eq. 13);
 //! - each multiplied by exp(σ·z), z standard normal from the hash, σ = `FAKE_IMPACT_NOISE`
-//!   (default 0.05).
+//!   (default 0.05);
+//! - with `--fast`, V × 1.03 and Y × 1.06 (a fast-mode error for the report to measure).
 //!
 //! A `collide` answers with a physically shaped head-on collision: stuck below the sticking
 //! velocity of physics.md §7 at 50 ps (0.4167 m/s for `eq2`, 0.212 m/s for `dmt-reduced`), above it
@@ -250,10 +251,12 @@ fn run(args: &[String]) -> Result<(), Fail> {
     let noise = |tag: &str| (sigma * normal(&mut hash_rng(&key, tag))).exp();
     let npf = f64::from(np);
     let large = np >= 100;
-    let volume = 1e-17 * v.powf(if large { 4.0 / 3.0 } else { 1.0 }) * npf.powf(2.0 / 3.0) * noise("volume");
+    // Fast mode (`--fast`) errs by +3 % in V and +6 % in Y (so a report can measure it).
+    let fast = bare.iter().any(|b| b == "--fast");
+    let volume = 1e-17 * v.powf(if large { 4.0 / 3.0 } else { 1.0 }) * npf.powf(2.0 / 3.0) * noise("volume") * if fast { 1.03 } else { 1.0 };
     let depth = 1e-6 * v.powf(if large { 4.0 / 9.0 } else { 1.0 / 3.0 }) * npf.cbrt() * noise("depth");
     let radius = (3.0 * volume / (2.0 * std::f64::consts::PI * depth)).sqrt();
-    let yield_n = (0.527 * v * npf.cbrt() * noise("yield")).round() as u64;
+    let yield_n = (0.527 * v * npf.cbrt() * noise("yield") * if fast { 1.06 } else { 1.0 }).round() as u64;
     let u = 1.4e-15 * (v / 25.0).powf(0.75);
     let mut rng = hash_rng(&key, "energies");
     let energies: Vec<f64> = (0..yield_n.min(3000))
