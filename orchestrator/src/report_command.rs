@@ -8,6 +8,8 @@ use crate::cli::{ReportArgs, TwoGrainArg};
 use crate::commands::{emit, fit_and_store, open, plot_into, results_csv};
 use crate::{config, engine};
 use orchestrator::InputError;
+use orchestrator::archive::Archive;
+use std::collections::HashSet;
 use orchestrator::report::two_grain::Engine;
 use orchestrator::report::{self, Input, TwoGrainMode};
 use orchestrator::rundir::write_atomic;
@@ -59,7 +61,10 @@ pub async fn run(args: ReportArgs) -> anyhow::Result<u8> {
     }
     let (engine, no_engine) = find_engine(&args).await?;
     let (store, sweep) = open(&args.db).await?;
-    let result = generate(&args, &store, &sweep, engine.as_ref(), &no_engine).await;
+    let result = match keeps_the_archive(&args.out, &store, &sweep).await {
+        Ok(()) => generate(&args, &store, &sweep, engine.as_ref(), &no_engine).await,
+        Err(e) => Err(e),
+    };
     store.close().await;
     let files = result?;
     let mut out = String::new();
@@ -68,6 +73,32 @@ pub async fn run(args: ReportArgs) -> anyhow::Result<u8> {
     }
     emit(&out);
     Ok(0)
+}
+
+/// Refuses (bad input) to replace an `archive.jsonl` in `out` that holds finished jobs of this
+/// sweep which the database lacks: on a new machine, a report from a database started afresh
+/// would otherwise overwrite the committed record of the work done elsewhere.
+async fn keeps_the_archive(out: &Path, store: &Store, sweep: &SweepInfo) -> anyhow::Result<()> {
+    let path = out.join("archive.jsonl");
+    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
+    let old = Archive::from_jsonl(&text).map_err(|e| InputError::Option(format!("{}: {e}; move it away to write a new one", path.display())))?;
+    if old.sweep.name != sweep.name {
+        return Ok(());
+    }
+    let ours = store.export(sweep.id).await?;
+    let done: HashSet<&str> = ours.jobs.iter().filter(|j| j.result.is_some()).map(|j| j.hash.as_str()).collect();
+    let missing = old.jobs.iter().filter(|j| j.result.is_some() && !done.contains(j.hash.as_str())).count();
+    if missing > 0 {
+        return Err(InputError::Option(format!(
+            "{} holds {missing} finished jobs of sweep {} that {} lacks: `sweep import {}` first (or move it away)",
+            path.display(),
+            sweep.name,
+            store.path().display(),
+            path.display()
+        ))
+        .into());
+    }
+    Ok(())
 }
 
 /// Everything after the database is open; returns the files written.

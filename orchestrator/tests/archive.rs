@@ -136,3 +136,32 @@ fn bad_archives_are_refused_with_one_line_and_no_database() {
     assert_eq!(db.query_i64("SELECT name, compat_version FROM sweeps"), vec![("arch".to_string(), 7)], "the database is unchanged");
     assert_eq!(db.query_i64("SELECT 'results', COUNT(*) FROM results"), vec![("results".to_string(), 5)]);
 }
+
+/// `sweep report` does not overwrite an archive that holds finished jobs its database lacks (a
+/// new machine where the sweep was started afresh instead of imported): exit 2, one line that
+/// says to import it, the report directory as it was; after the import the report goes through.
+#[test]
+fn a_report_keeps_an_archive_with_work_its_database_lacks() {
+    let study = study();
+    let here = study.dir.path();
+    sweep_ok(&study, here, &["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"]);
+    let rep = here.join("rep");
+    let before: Vec<Vec<u8>> = ["archive.jsonl", "REPORT.md"].iter().map(|n| read(&rep.join(n))).collect();
+    // The same study started afresh elsewhere, where N_p = 5 fails too: nothing done.
+    let mut fresh = Study::new(&std::fs::read_to_string(&study.spec).unwrap());
+    fresh.set("FAKE_IMPACT_FAIL_ALWAYS_NP", "5,20");
+    assert_eq!(fresh.run(&[]).status.code(), Some(1));
+    let (db, out) = (fresh.db.display().to_string(), rep.display().to_string());
+    let o = output(fresh.sweep(&["report", "--db", &db, "--out", &out, "--no-plot", "--two-grain", "stored"]), Duration::from_secs(60));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("holds 5 finished jobs of sweep arch that") && err.contains("`sweep import"), "{err}");
+    let after: Vec<Vec<u8>> = ["archive.jsonl", "REPORT.md"].iter().map(|n| read(&rep.join(n))).collect();
+    assert!(before == after, "the report directory is as it was");
+    let archive = rep.join("archive.jsonl").display().to_string();
+    let said = sweep_ok(&fresh, fresh.dir.path(), &["import", &archive, "--db", &db]);
+    assert!(said.contains("5 finished results added"), "{said}");
+    sweep_ok(&fresh, fresh.dir.path(), &["report", "--db", &db, "--out", &out, "--no-plot", "--two-grain", "stored"]);
+    assert_eq!(read(&rep.join("archive.jsonl")), before[0], "the same finished work, so the same archive");
+}

@@ -2,7 +2,8 @@
 //!
 //! - `archive`: `sweep export` / `sweep import` — a sweep rebuilt from its archive in a fresh
 //!   directory gives the same report files and archive byte for byte and runs only its
-//!   unfinished jobs; bad archives give exit 2 with one line and no database.
+//!   unfinished jobs; bad archives give exit 2 with one line and no database; a report does not
+//!   overwrite an archive holding finished jobs its database lacks.
 //! - `spec`: study files parse to the expected grids; each kind of bad file gives its one-line
 //!   error.
 //! - `bad_input`: bad study files, options and databases (the engine's limits, foreign and empty
