@@ -5,10 +5,11 @@
 //! study's finished work must outlive that machine (a scratch file system that is purged, a
 //! cluster account that ends, a laptop that is replaced), and the database itself is neither
 //! diffable nor small. The archive is both: text, one record a line, jobs in grid order, so a
-//! grid that grows changes it by changed lines only; a few kB per finished impact. `sweep import`
-//! rebuilds a database from it in which the study is as it was: its finished jobs done with the
-//! same stored results (every key and number; the text compact), the others pending, so that `sweep report` regenerates
-//! the same report and `sweep run` goes on with the jobs that are left.
+//! grid that grows changes it by changed lines only; tens of kB per finished job (≈ 80 kB on the
+//! paper grid). `sweep import` rebuilds a database from it in which the study is as it was: its
+//! finished jobs done with the same stored results (every key and number; the text compact),
+//! failed jobs failed, the others pending, so that `sweep report` regenerates the same report and
+//! `sweep run` goes on with the jobs that are left.
 //!
 //! What it does not carry: run directories and checkpoints (a job that was half-way starts
 //! again), the attempts table (each job keeps its counts), fits (recomputed by `sweep fit`/`report`) and the two-grain collisions (rerun by `report`).
@@ -234,9 +235,9 @@ impl Archive {
         Ok(Archive { sweep, targets, jobs })
     }
 
-    /// Finished jobs.
-    pub fn done(&self) -> usize {
-        self.jobs.iter().filter(|j| j.result.is_some()).count()
+    /// The finished jobs (those with a result).
+    pub fn finished(&self) -> impl Iterator<Item = &JobRecord> {
+        self.jobs.iter().filter(|j| j.result.is_some())
     }
 }
 

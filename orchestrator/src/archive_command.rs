@@ -81,7 +81,7 @@ pub async fn import(args: ImportArgs) -> anyhow::Result<u8> {
         archive.sweep.name,
         counts.jobs,
         counts.added,
-        counts.jobs - archive.done() - failed,
+        counts.jobs - archive.finished().count() - failed,
         db.display()
     ));
     Ok(0)

@@ -40,7 +40,7 @@ pub enum Command {
     /// each run directory, then the stored result replaced), without running any trajectory:
     /// for observables the engine learnt after the runs finished.
     Reanalyze(ReanalyzeArgs),
-    /// Write a sweep's archive (JSON Lines, a few kB per finished impact): the study, its targets,
+    /// Write a sweep's archive (JSON Lines, tens of kB per finished job): the study, its targets,
     /// every job of the grid and each finished job's whole result.json. Commit or copy it: the
     /// database and run directories live on one machine, the archive outlives it.
     Export(ExportArgs),

@@ -1,7 +1,8 @@
 //! `sweep report [--db PATH] [--sweep NAME] --out DIR`: REPORT.md, the CSV exports, the
 //! figures and the archive of a study (`sweep import` rebuilds the database from it), regenerated
-//! from its database (the library's [`orchestrator::report`] makes the text). Bad input (a missing database, `--out` that is a file, an engine given but
-//! unusable) is refused before anything is written. Files are written under temporary names and
+//! from its database (the library's [`orchestrator::report`] makes the text). Bad input (a
+//! missing database, `--out` that is a file, an engine given but unusable, an archive in `--out`
+//! with finished jobs the database lacks) is refused before anything is written. Files are written under temporary names and
 //! renamed, REPORT.md last.
 
 use crate::cli::{ReportArgs, TwoGrainArg};
@@ -9,12 +10,12 @@ use crate::commands::{emit, fit_and_store, open, plot_into, results_csv};
 use crate::{config, engine};
 use orchestrator::InputError;
 use orchestrator::archive::Archive;
-use std::collections::HashSet;
 use orchestrator::report::two_grain::Engine;
 use orchestrator::report::{self, Input, TwoGrainMode};
 use orchestrator::rundir::write_atomic;
 use orchestrator::spec::Spec;
 use orchestrator::store::{Store, SweepInfo};
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 /// The engine for the two-grain collisions: `None` with the reason when none is configured and
@@ -61,10 +62,12 @@ pub async fn run(args: ReportArgs) -> anyhow::Result<u8> {
     }
     let (engine, no_engine) = find_engine(&args).await?;
     let (store, sweep) = open(&args.db).await?;
-    let result = match keeps_the_archive(&args.out, &store, &sweep).await {
-        Ok(()) => generate(&args, &store, &sweep, engine.as_ref(), &no_engine).await,
-        Err(e) => Err(e),
-    };
+    let result = async {
+        let archive = store.export(sweep.id).await?;
+        keeps_the_archive(&args.out, &store, &sweep, &archive)?;
+        generate(&args, &store, &sweep, &archive, engine.as_ref(), &no_engine).await
+    }
+    .await;
     store.close().await;
     let files = result?;
     let mut out = String::new();
@@ -78,16 +81,15 @@ pub async fn run(args: ReportArgs) -> anyhow::Result<u8> {
 /// Refuses (bad input) to replace an `archive.jsonl` in `out` that holds finished jobs of this
 /// sweep which the database lacks: on a new machine, a report from a database started afresh
 /// would otherwise overwrite the committed record of the work done elsewhere.
-async fn keeps_the_archive(out: &Path, store: &Store, sweep: &SweepInfo) -> anyhow::Result<()> {
+fn keeps_the_archive(out: &Path, store: &Store, sweep: &SweepInfo, ours: &Archive) -> anyhow::Result<()> {
     let path = out.join("archive.jsonl");
     let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
     let old = Archive::from_jsonl(&text).map_err(|e| InputError::Option(format!("{}: {e}; move it away to write a new one", path.display())))?;
     if old.sweep.name != sweep.name {
         return Ok(());
     }
-    let ours = store.export(sweep.id).await?;
-    let done: HashSet<&str> = ours.jobs.iter().filter(|j| j.result.is_some()).map(|j| j.hash.as_str()).collect();
-    let missing = old.jobs.iter().filter(|j| j.result.is_some() && !done.contains(j.hash.as_str())).count();
+    let done: HashSet<&str> = ours.finished().map(|j| j.hash.as_str()).collect();
+    let missing = old.finished().filter(|j| !done.contains(j.hash.as_str())).count();
     if missing > 0 {
         return Err(InputError::Option(format!(
             "{} holds {missing} finished jobs of sweep {} that {} lacks: `sweep import {}` first (or move it away)",
@@ -106,6 +108,7 @@ async fn generate(
     args: &ReportArgs,
     store: &Store,
     sweep: &SweepInfo,
+    archive: &Archive,
     engine: Option<&Engine>,
     no_engine: &str,
 ) -> anyhow::Result<Vec<PathBuf>> {
@@ -161,9 +164,8 @@ async fn generate(
     };
     let files = report::build(&input);
     let done: Vec<_> = rows.iter().filter(|r| r.state == "done").cloned().collect();
-    let archive = store.export(sweep.id).await?.to_jsonl();
     for (name, text) in [
-        ("archive.jsonl", archive),
+        ("archive.jsonl", archive.to_jsonl()),
         ("results.csv", results_csv(&sweep.name, &done)),
         ("fits.csv", files.fits_csv),
         ("spectrum_fits.csv", files.spectra_csv),

@@ -481,8 +481,8 @@ fn column_compaction(d: &Done) -> Option<(f64, f64, f64)> {
 
 /// Counting noise of the column peak of [`column_compaction`]: one standard deviation of
 /// F/I − 1 in the peak bin from the grains it holds before (N_i) and after (N_f),
-/// (1 + c)·√(1/N_i + 1/N_f), with N = filling × column area × bin height / grain volume (Poisson counts: the
-/// bins of a 10 µm column 1 µm high hold about twenty grains). (σ, N_i).
+/// (1 + c)·√(1/N_i + 1/N_f), with N = filling × column area × bin height / grain volume
+/// (Poisson counts: the bins of a 10 µm column 1 µm high hold about twenty grains). (σ, N_i).
 fn column_peak_noise(d: &Done) -> Option<(f64, f64)> {
     let bins = profile(d, "column_profile");
     let floor = d.row.depth_m.unwrap_or(0.0);

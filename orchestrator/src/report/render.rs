@@ -11,7 +11,7 @@ use super::two_grain::{
 };
 use super::{Input, TwoGrain};
 use crate::fit::paper_exponent;
-use crate::identity::{GRAIN_RADIUS_M, parse_target_json};
+use crate::identity::{GRAIN_RADIUS_M, JobParams, parse_target_json};
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -628,6 +628,11 @@ fn frame_row(o: &mut String, data: &Data) {
 /// Engine arguments that make a run a fast-mode run (issue 7), with the number of values each takes.
 const FAST_ARGS: [(&str, usize); 3] = [("--fast", 0), ("--early-stop", 0), ("--early-stop-options", 1)];
 
+/// Whether the arguments run fast mode.
+fn is_fast(args: &[String]) -> bool {
+    without_fast(args).len() != args.len()
+}
+
 /// The arguments without those of fast mode.
 fn without_fast(args: &[String]) -> Vec<&str> {
     let mut out = Vec::new();
@@ -651,15 +656,14 @@ fn fast_against_reference(data: &Data) -> String {
     let mut out = String::new();
     for d in &data.done {
         let Some(p) = &d.params else { continue };
-        if without_fast(&p.extra_args).len() == p.extra_args.len() {
+        if !is_fast(&p.extra_args) {
             continue;
         }
+        // The same impact (every parameter but the engine arguments), without fast mode.
         let reference = data.snapshots.iter().find(|s| {
             s.params.as_ref().is_some_and(|q| {
-                let same_args = q.extra_args.iter().map(String::as_str).eq(without_fast(&p.extra_args));
-                let mut q0 = q.clone();
-                q0.extra_args = p.extra_args.clone();
-                same_args && q0 == *p
+                q.extra_args.iter().map(String::as_str).eq(without_fast(&p.extra_args))
+                    && JobParams { extra_args: p.extra_args.clone(), ..q.clone() } == *p
             })
         });
         let Some(s) = reference else { continue };
@@ -772,7 +776,7 @@ fn model_choices(o: &mut String, input: &Input, data: &Data) {
     let _ = writeln!(o, "| ejection height (§9) | {cut} | `analysis.ejecta.cut_z_m` | z_s + 3.5 µm [P §4.1] |");
     frame_row(o, data);
     let modes = distinct(extra.iter().map(|a| {
-        if without_fast(a).len() != a.len() {
+        if is_fast(a) {
             "fast mode: early termination, free clusters carried ballistically and the bed with its drift to the end time (issue 7)".to_string()
         } else {
             "reference: every step to the end time".to_string()

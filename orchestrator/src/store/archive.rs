@@ -139,11 +139,11 @@ impl Store {
                 .await?
                 .rows_affected();
             if inserted == 1 {
-                sqlx::query(include_str!("../../queries/job_done.sql")).bind(&j.hash).bind(now).execute(&mut *tx).await?;
-                sqlx::query(include_str!("../../queries/import_job_history.sql"))
+                sqlx::query(include_str!("../../queries/import_done_job.sql"))
                     .bind(&j.hash)
                     .bind(j.attempts)
                     .bind(j.failures)
+                    .bind(now)
                     .execute(&mut *tx)
                     .await?;
                 counts.added += 1;
