@@ -320,16 +320,13 @@ impl Simulation {
     }
 
     /// Rebuilds the active pair list (history carried over): by re-filtering the candidates
-    /// while they still cover every grain ([`PairList::candidates_hold`]), otherwise by
-    /// searching the cells again. Positions are not wrapped here ([`Self::wrap_positions`]).
+    /// while they still cover every grain, after a local search around the few grains that
+    /// outran them, or after a cell search of all grains ([`PairList::update`]). Positions are
+    /// not wrapped here ([`Self::wrap_positions`]).
     pub fn rebuild_neighbors(&mut self) {
         let t0 = Instant::now();
         let policy = self.skin_policy();
-        if self.pairs.candidates_hold(&self.grains.pos, &policy) {
-            self.pairs.refilter(&self.grains.pos, &self.grains.vel, &self.domain, &policy);
-        } else {
-            self.pairs.rebuild(&self.grains.pos, &self.grains.vel, &self.domain, &policy);
-        }
+        self.pairs.update(&self.grains.pos, &self.grains.vel, &self.domain, &policy);
         if let Some(sl) = self.sleep.as_mut() {
             // New pairs may link an awake grain with a resting one.
             sl.rebuild_halo(&self.pairs);

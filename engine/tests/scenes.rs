@@ -124,8 +124,8 @@ fn small_impact_is_finite_and_conserves_momentum() {
 /// Velocity-adaptive skins (engine::neighbor::skins, the default) never miss a contact and
 /// give the classic skin's trajectory bit for bit: N_p = 10 at 150 m/s into the 25 µm target for
 /// 6000 steps, every touching pair (brute-force cell search at each of the first 2000 steps) is
-/// listed, with fewer than half the list builds and two thirds of the cell searches of the
-/// classic skin (141 against 341 and 44 against 85), and
+/// listed, with fewer than half the list builds and two thirds of the cell searches (of all cells
+/// or local) of the classic skin (141 against 341, and 38 + 9 against 31 + 55), and
 /// positions, velocities, spins and the energy ledger end with the same bits. Positions are
 /// wrapped on the classic list's schedule (engine::neighbor::wrap); the run must include wraps
 /// that move a grain by a period between two cell searches of the adaptive list (the pair shifts
@@ -173,7 +173,8 @@ fn adaptive_and_classic_skins_give_the_same_bits() {
     assert!(bits(&adaptive) == bits(&classic), "the skins changed the trajectory");
     assert_eq!(adaptive.ledger.unwrap().lost_j().to_bits(), classic.ledger.unwrap().lost_j().to_bits());
     let (a, c) = (&adaptive.pairs, &classic.pairs);
-    assert!(2 * a.builds < c.builds && 3 * a.searches < 2 * c.searches, "builds {} vs {}, searches {} vs {}", a.builds, c.builds, a.searches, c.searches);
+    let (sa, sc) = (a.searches + a.local_searches, c.searches + c.local_searches);
+    assert!(2 * a.builds < c.builds && 3 * sa < 2 * sc, "builds {} vs {}, searches (all cells or local) {sa} vs {sc}", a.builds, c.builds);
     assert_eq!(adaptive.wrap, classic.wrap, "one wrap schedule");
 }
 
@@ -196,6 +197,9 @@ fn checkpoints_of_format_6_5_and_4_resume_bit_for_bit() {
     for (settings, format) in [(StepSettings::default(), 6u32), (classic, 5), (classic, 4)] {
         let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
         sim.track_energy();
+        // The engines that wrote formats 5 and 4 searched all cells at every search (their
+        // schedule is read back from the list's references).
+        sim.pairs.full_searches_only = format < 6;
         sim.run(300);
         let path = dir.join(format!("v{format}.ckpt"));
         write_checkpoint(&path, &sim, &ContactOptions::default(), "key").unwrap();
@@ -219,6 +223,7 @@ fn checkpoints_of_format_6_5_and_4_resume_bit_for_bit() {
             assert!(skins.0.iter().any(|&h| h > 0.5 * settings.skin_m), "fast grains carry larger skins");
         }
         let (mut resumed, _) = read_checkpoint(&path, "key").unwrap();
+        resumed.pairs.full_searches_only = sim.pairs.full_searches_only;
         assert!((&resumed.pairs.half_skin_m, &resumed.pairs.candidate_half_skin_m) == (&skins.0, &skins.1), "format {format}: skins");
         assert_eq!(resumed.settings, settings);
         assert_eq!(resumed.wrap.build_pos, sim.wrap.build_pos, "format {format}: schedule");
@@ -227,6 +232,11 @@ fn checkpoints_of_format_6_5_and_4_resume_bit_for_bit() {
         assert!(bits(&resumed) == bits(&sim), "format {format} does not resume bit for bit");
         assert_eq!(resumed.ledger.unwrap().lost_j().to_bits(), sim.ledger.unwrap().lost_j().to_bits());
         assert_eq!(resumed.pairs.builds, sim.pairs.builds);
+        if format == 6 {
+            // The restored list bins its own grid for its local searches: the same choices.
+            assert!(resumed.pairs.local_searches > 0);
+            assert_eq!((resumed.pairs.searches, &resumed.pairs.candidates), (sim.pairs.searches, &sim.pairs.candidates));
+        }
         assert_eq!(resumed.wrap, sim.wrap);
     }
     let _ = std::fs::remove_dir_all(&dir);

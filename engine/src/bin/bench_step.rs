@@ -81,6 +81,7 @@ fn scene(side_m: f64, settings: StepSettings) -> Simulation {
 }
 
 struct Sample {
+    local: u64,
     rate: f64,
     builds: u64,
     searches: u64,
@@ -120,7 +121,7 @@ fn run(template: &Simulation, threads: usize, steps: u64) -> Sample {
         let t0 = Instant::now();
         sim.run(steps);
         let wall_s = t0.elapsed().as_secs_f64();
-        Sample { rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds, searches: sim.pairs.searches, digest: digest(&sim) }
+        Sample { local: sim.pairs.local_searches, rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds, searches: sim.pairs.searches, digest: digest(&sim) }
     })
 }
 
@@ -174,7 +175,7 @@ fn main() {
             pct(m.times.integrate),
             all.join(", ")
         );
-        println!("#   digest of each run's final state: {}; of the median's {} list builds, {} were cell searches", digests.join(" "), m.builds, m.searches);
+        println!("#   digest of each run's final state: {}; of the median's {} list builds, {} were cell searches and {} local searches", digests.join(" "), m.builds, m.searches, m.local);
         medians.push(m.rate);
     }
     if let [one, two, ..] = medians[..] {

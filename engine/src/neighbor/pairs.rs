@@ -56,7 +56,24 @@ pub struct PairList {
     pub half_skin_m: Vec<f64>,
     /// Candidate half-skin H_i of each grain, chosen at the last cell search.
     pub candidate_half_skin_m: Vec<f64>,
+    /// Number of local searches so far ([`Self::update`]): cell searches around the few grains
+    /// that outran their candidate skin only. Not checkpointed (a count of this process's work).
+    pub local_searches: u64,
+    /// Makes [`Self::update`] search all cells whenever the candidates no longer hold, as the
+    /// engines before local searches did (tests that emulate them).
+    pub full_searches_only: bool,
     cells: CellGrid,
+    /// The local searches' view of the cell grid: whether it bins the grains' candidate
+    /// positions (false before the first search and after a restore), and the grains whose
+    /// candidate position has moved since it was binned (`moved_in_grid`, flagged in
+    /// `moved_flag`): their cells are stale, so the local search checks them one by one.
+    grid_current: bool,
+    moved_in_grid: Vec<u32>,
+    moved_flag: Vec<bool>,
+    // The grains a local search renews (flags, all false between searches), and the buffer of
+    // the candidates before it (reused).
+    renew_flag: Vec<bool>,
+    spare_candidates: Vec<Pair>,
     // The image of each grain's position at the last cell search (reused).
     images: Vec<[i8; 2]>,
     // Buffers of the previous build, reused so that rebuilds do not page in fresh memory.
@@ -183,10 +200,7 @@ impl PairList {
         let n = pos.len();
         let (lx, ly) = (domain.period_x_m, domain.period_y_m);
 
-        // Candidate half-skins, capped so that a fast pair's cutoff spans at most k_max cells.
-        let side_min = cells.side_m.iter().copied().fold(f64::INFINITY, f64::min);
-        let k_max = (nx.min(ny).saturating_sub(1) / 2).max(1);
-        let cap = policy.max_candidate_half_skin_m.min(0.5 * (k_max as f64 * side_min - two_r));
+        let cap = candidate_cap_m(cells, policy);
         let min_h = policy.min_candidate_half_skin_m;
         self.candidate_half_skin_m.clear();
         if policy.adaptive() {
@@ -337,7 +351,168 @@ impl PairList {
         self.candidate_pos.clear();
         self.candidate_pos.extend_from_slice(pos);
         self.searches += 1;
+        self.grid_current = true;
+        self.moved_in_grid.clear();
+        self.moved_flag.clear();
+        self.moved_flag.resize(n, false);
         self.refilter(pos, vel, domain, policy);
+    }
+
+    /// Brings the active list up to date for `pos` (it is due: some grain has moved its
+    /// half-skin). While the candidates hold ([`Self::candidates_hold`]) it re-filters them; when
+    /// some grains have outran their candidate half-skin and few need renewing (at most 1/64 of
+    /// them: the projectile, fast ejecta and the grains the impact sets moving) it searches the
+    /// cells around those grains alone ([`Self::search_locally`]) and re-filters; otherwise it
+    /// searches all cells ([`Self::rebuild`]). On the relaxed paper target (N_p = 50 at 150 m/s,
+    /// first 1000 steps) this turned 14 searches of all cells into 1 and 19 local ones, the
+    /// neighbour phase from 13 % to 9.5 % of a step, bit for bit the same trajectory
+    /// (results/bench/local-search-2026-12-15.log).
+    ///
+    /// Which of the three happens depends only on the list's state and `pos` (not on the cell
+    /// grid the local search keeps), so a list restored from a checkpoint evolves exactly as the
+    /// uninterrupted one: the same candidates, skins and builds.
+    pub fn update(&mut self, pos: &[Vec3], vel: &[Vec3], domain: &Domain, policy: &SkinPolicy) {
+        let Some((outran, renew)) = self.outran_candidates(pos, policy) else {
+            return self.rebuild(pos, vel, domain, policy);
+        };
+        if !outran {
+            self.refilter(pos, vel, domain, policy);
+        } else if !self.full_searches_only && renew.len() * LOCAL_SEARCH_MAX_FRACTION <= pos.len() {
+            self.search_locally(&renew, pos, vel, domain, policy);
+            self.refilter(pos, vel, domain, policy);
+        } else {
+            self.rebuild(pos, vel, domain, policy);
+        }
+    }
+
+    /// Whether some grain no longer satisfies [`Self::candidates_hold`]'s criterion, and the
+    /// grains a local search would renew, in index order: those that have used up more than
+    /// [`LOCAL_SEARCH_RENEW`] of their margin (renewing only the grains that outran it left the
+    /// others with ever smaller active skins: twice the list builds on the paper target).
+    /// `None` when there has been no cell search for these grains yet.
+    fn outran_candidates(&self, pos: &[Vec3], policy: &SkinPolicy) -> Option<(bool, Vec<u32>)> {
+        if self.searches == 0 || self.candidate_half_skin_m.len() != pos.len() || self.candidate_pos.len() != pos.len() {
+            return None;
+        }
+        let used = |(x, x0): (&Vec3, &Vec3), h: f64| {
+            let margin = h - policy.min_half_skin_m;
+            let d2 = (x - x0).norm_squared();
+            let outran = !(margin > 0.0 && d2 < margin * margin);
+            (outran, outran || d2 >= LOCAL_SEARCH_RENEW * LOCAL_SEARCH_RENEW * margin * margin)
+        };
+        let grains = pos.par_iter().zip(&self.candidate_pos).zip(&self.candidate_half_skin_m).with_min_len(4096);
+        let outran = grains.clone().any(|(x, &h)| used(x, h).0);
+        if !outran {
+            return Some((false, Vec::new()));
+        }
+        let renew = grains.enumerate().filter_map(|(k, (x, &h))| used(x, h).1.then_some(k as u32));
+        Some((true, renew.collect()))
+    }
+
+    /// Local search: each grain a of `renew` (sorted) gets a new candidate reference (its position now)
+    /// and candidate half-skin H_a (from its velocity, as at a cell search); its candidate pairs
+    /// are dropped and found again — every grain b with |x0_a − x0_b| < 2R + H_a + H_b (minimum
+    /// image), b's reference x0_b and H_b being whatever they are.
+    ///
+    /// Exact by the candidates' argument of [`super::skins`], which never needs the references to
+    /// be of one time: a later re-filter lists every pair within 2R + h_i + h_j as long as each
+    /// grain keeps d'_i + h_i ≤ H_i against its *own* reference. So the candidate list is always
+    /// exactly the set of pairs within 2R + H_i + H_j of the current references, whichever
+    /// searches made it.
+    ///
+    /// The grains b are found in the cell grid of the last cell search, around x0_a within
+    /// 2R + H_a + max H. Grains whose reference has moved since that grid was binned are checked
+    /// one by one instead (the grid is binned anew from the references when they become many, or
+    /// after a restore: a matter of cost only).
+    pub fn search_locally(&mut self, renew: &[u32], pos: &[Vec3], vel: &[Vec3], domain: &Domain, policy: &SkinPolicy) {
+        let n = pos.len();
+        let two_r = policy.contact_distance_m;
+        let base_cutoff = two_r + 2.0 * policy.min_candidate_half_skin_m;
+        if !self.grid_current || self.moved_in_grid.len() * GRID_REBIN_FRACTION > n {
+            self.cells.build(&self.candidate_pos, domain, base_cutoff);
+            self.grid_current = true;
+            self.moved_in_grid.clear();
+            self.moved_flag.clear();
+            self.moved_flag.resize(n, false);
+        }
+        let cap = candidate_cap_m(&self.cells, policy);
+        for &a in renew {
+            let a = a as usize;
+            self.candidate_pos[a] = pos[a];
+            self.candidate_half_skin_m[a] = if policy.adaptive() { policy.candidate_half_skin_m(&vel[a], cap) } else { policy.min_candidate_half_skin_m };
+            if !self.moved_flag[a] {
+                self.moved_flag[a] = true;
+                self.moved_in_grid.push(a as u32);
+            }
+        }
+        self.renew_flag.resize(n, false);
+        for &a in renew {
+            self.renew_flag[a as usize] = true;
+        }
+        let flag = &self.renew_flag[..];
+        let renewed = |b: u32| flag[b as usize];
+        let (x0, big_h) = (&self.candidate_pos[..], &self.candidate_half_skin_m[..]);
+        let h_max = big_h.iter().copied().fold(policy.min_candidate_half_skin_m, f64::max);
+        let (lx, ly) = (domain.period_x_m, domain.period_y_m);
+        let cells = &self.cells;
+        let [nx, ny, nz] = cells.dims;
+        let mut found = Vec::new();
+        for &a in renew {
+            let (ga, h_a) = (a as usize, big_h[a as usize]);
+            let mut consider = |b: u32| {
+                // A pair of two renewed grains is found from its lower one only.
+                if b == a || (b < a && renewed(b)) {
+                    return;
+                }
+                let r0 = x0[ga] - x0[b as usize];
+                let shift = [-(r0.x / lx).round() as i8, -(r0.y / ly).round() as i8];
+                let r = Vec3::new(r0.x + shift[0] as f64 * lx, r0.y + shift[1] as f64 * ly, r0.z);
+                let c = two_r + h_a + big_h[b as usize];
+                if r.norm_squared() < c * c {
+                    found.push(if a < b { Pair { i: a, j: b, shift } } else { Pair { i: b, j: a, shift: [-shift[0], -shift[1]] } });
+                }
+            };
+            let reach = two_r + h_a + h_max;
+            let k = |side: f64| (reach / side).ceil() as i64;
+            let (kx, ky, kz) = (k(cells.side_m[0]), k(cells.side_m[1]), k(cells.side_m[2]));
+            let mut wa = x0[ga];
+            domain.wrap(&mut wa);
+            let [cx, cy, cz] = cells.coords(&wa);
+            let (z_lo, z_hi) = ((cz as i64 - kz).max(0) as usize, (cz as i64 + kz).min(nz as i64 - 1) as usize);
+            for z in z_lo..=z_hi {
+                for dy in -ky..=ky {
+                    let (y, _) = wrap_cell(cy as i64 + dy, ny);
+                    for dx in -kx..=kx {
+                        let (x, _) = wrap_cell(cx as i64 + dx, nx);
+                        for &b in cells.members((z * ny + y) * nx + x) {
+                            if !self.moved_flag[b as usize] {
+                                consider(b);
+                            }
+                        }
+                    }
+                }
+            }
+            for &b in &self.moved_in_grid {
+                consider(b);
+            }
+        }
+        found.sort_unstable_by_key(|p| (p.i, p.j));
+        // The candidates without the renewed grains' pairs, merged with the new ones in (i, j) order.
+        let mut merged = std::mem::take(&mut self.spare_candidates);
+        merged.clear();
+        let mut new = found.into_iter().peekable();
+        for p in self.candidates.iter().filter(|p| !(renewed(p.i) || renewed(p.j))) {
+            while let Some(q) = new.next_if(|q| (q.i, q.j) < (p.i, p.j)) {
+                merged.push(q);
+            }
+            merged.push(*p);
+        }
+        merged.extend(new);
+        self.spare_candidates = std::mem::replace(&mut self.candidates, merged);
+        for &a in renew {
+            self.renew_flag[a as usize] = false;
+        }
+        self.local_searches += 1;
     }
 
     /// True while a re-filter can still list every pair it must: no grain has come within the
@@ -431,7 +606,10 @@ impl PairList {
             + (self.reference_pos.capacity() + self.candidate_pos.capacity()) * size_of::<Vec3>()
             + self.images.capacity() * size_of::<[i8; 2]>()
             + (self.half_skin_m.capacity() + self.candidate_half_skin_m.capacity()) * size_of::<f64>()
-            + self.candidates.capacity() * size_of::<Pair>()
+            + (self.candidates.capacity() + self.spare_candidates.capacity()) * size_of::<Pair>()
+            + self.moved_in_grid.capacity() * size_of::<u32>()
+            + self.moved_flag.capacity()
+            + self.renew_flag.capacity()
             + self.spare_pairs.capacity() * size_of::<Pair>()
             + self.spare_history.capacity() * size_of::<ContactHistory>()
             + (self.cells.start.capacity() + self.cells.grains.capacity() + self.cells.cell_of.capacity()) * size_of::<u32>()
@@ -469,6 +647,28 @@ pub struct SavedList {
     pub reference_pos: Vec<Vec3>,
     pub half_skin_m: Vec<f64>,
     pub builds: u64,
+}
+
+/// A local search is made when at most 1/this of the grains need renewing
+/// (more, and the cell search of all grains is cheaper than the merge and the one-by-one checks).
+const LOCAL_SEARCH_MAX_FRACTION: usize = 64;
+
+/// A local search renews every grain that has moved more than this fraction of its candidate
+/// margin H − min h.
+const LOCAL_SEARCH_RENEW: f64 = 0.5;
+
+/// The local searches bin the grid anew when more than 1/this of the grains have moved their
+/// candidate reference since it was binned.
+const GRID_REBIN_FRACTION: usize = 16;
+
+/// The cap on candidate half-skins, so that a fast pair's cutoff 2R + H_i + H_j spans at most
+/// ⌊(cells − 1)/2⌋ cells of `cells` in x and y: no cell is visited twice around a grain, and the
+/// image found is the nearest. Depends on the box and the policy only.
+fn candidate_cap_m(cells: &CellGrid, policy: &SkinPolicy) -> f64 {
+    let [nx, ny, _] = cells.dims;
+    let side_min = cells.side_m.iter().copied().fold(f64::INFINITY, f64::min);
+    let k_max = (nx.min(ny).saturating_sub(1) / 2).max(1);
+    policy.max_candidate_half_skin_m.min(0.5 * (k_max as f64 * side_min - policy.contact_distance_m))
 }
 
 /// Pairs per parallel unit of [`carry_over`].
@@ -632,6 +832,94 @@ mod tests {
         }
         for (k, (x0, x)) in far.candidate_pos.iter().zip(&wrapped).enumerate() {
             assert!((x0 - x).norm() < 1e-17, "grain {k}: the reference position did not follow the wrap");
+        }
+    }
+
+    /// Local searches keep the lists exact: 2400 grains (6 fast, 60 slow, the rest nearly at
+    /// rest; some far above the bed, all free to leave the box) moved for 400 rounds with the
+    /// adaptive and then the classic policy, the list brought up to date by [`PairList::update`]
+    /// each round. After every 8th round the candidates are exactly the pairs within 2R + H_i + H_j
+    /// of the grains' own candidate references (which local searches leave of different times),
+    /// with the nearest image, and the active pairs exactly those within 2R + h_i + h_j now. Most
+    /// searches must be local; a list restored without its cell grid (as from a checkpoint) bins
+    /// one from the references, makes the same choices and keeps the same lists (every round).
+    #[test]
+    fn local_searches_keep_both_lists_exact() {
+        let domain = Domain::square(20e-6).unwrap();
+        let n = 2400;
+        let brute = |pos: &[Vec3], cutoff: &dyn Fn(usize, usize) -> f64| {
+            let mut out = Vec::new();
+            for i in 0..n {
+                for j in i + 1..n {
+                    if domain.separation(&pos[i], &pos[j]).norm() < cutoff(i, j) {
+                        out.push((i as u32, j as u32));
+                    }
+                }
+            }
+            out
+        };
+        for policy in [super::super::skins::test_policy(), SkinPolicy { reach_time_s: 0.0, candidate_reach_time_s: 0.0, ..super::super::skins::test_policy() }] {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+            let mut pos: Vec<Vec3> = (0..n)
+                .map(|_| Vec3::new(rng.random::<f64>() * 20e-6, rng.random::<f64>() * 20e-6, rng.random::<f64>() * 12e-6))
+                .collect();
+            for p in pos.iter_mut().step_by(50) {
+                p.z += 30e-6 * rng.random::<f64>();
+            }
+            let mut vel: Vec<Vec3> = (0..n)
+                .map(|k| {
+                    let speed = match k % 400 {
+                        0 => 50.0 + 100.0 * rng.random::<f64>(),
+                        k if k % 40 == 5 => 2.0 + 13.0 * rng.random::<f64>(),
+                        _ => 0.01,
+                    };
+                    Vec3::new(rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize() * speed
+                })
+                .collect();
+            let mut list = PairList::default();
+            list.rebuild(&pos, &vel, &domain, &policy);
+            let mut restored: Option<PairList> = None;
+            for round in 0..400 {
+                // 10 steps of 50 ps; the slow grains set off one after the other, the fast ones
+                // turn now and then.
+                for (k, (x, v)) in pos.iter_mut().zip(vel.iter_mut()).enumerate() {
+                    if k % 40 == 5 && round < (k * 7) % 300 {
+                        continue;
+                    }
+                    *x += *v * 5e-10;
+                    if k % 400 == 0 && rng.random::<f64>() < 0.05 {
+                        *v = Vec3::new(v.y, -v.x, v.z);
+                    }
+                }
+                list.update(&pos, &vel, &domain, &policy);
+                if round == 200 {
+                    // A copy that lost its cell grid, as a restored checkpoint does.
+                    let mut copy = list.clone();
+                    copy.grid_current = false;
+                    copy.moved_in_grid.clear();
+                    copy.moved_flag.clear();
+                    restored = Some(copy);
+                } else if let Some(copy) = restored.as_mut() {
+                    copy.update(&pos, &vel, &domain, &policy);
+                    assert!((&copy.candidates, &copy.pairs, &copy.half_skin_m) == (&list.candidates, &list.pairs, &list.half_skin_m), "round {round}: the restored list went its own way");
+                }
+                if round % 8 != 7 {
+                    continue;
+                }
+                let (x0, big_h, h) = (&list.candidate_pos, &list.candidate_half_skin_m, &list.half_skin_m);
+                let got: Vec<(u32, u32)> = list.candidates.iter().map(|p| (p.i, p.j)).collect();
+                let want = brute(x0, &|i, j| 1.52e-6 + big_h[i] + big_h[j]);
+                assert_eq!(got, want, "round {round}: candidates");
+                for p in &list.candidates {
+                    let r = PairList::separation(&pos, p, &domain);
+                    assert!((r - domain.separation(&pos[p.i as usize], &pos[p.j as usize])).norm() < 1e-17, "round {round}: nearest image");
+                }
+                let got: Vec<(u32, u32)> = list.pairs.iter().map(|p| (p.i, p.j)).collect();
+                assert_eq!(got, brute(&pos, &|i, j| 1.52e-6 + h[i] + h[j]), "round {round}: active pairs");
+            }
+            eprintln!("local searches {}, cell searches {}", list.local_searches, list.searches);
+            assert!(list.local_searches > 2 * list.searches, "local searches {}, cell searches {}", list.local_searches, list.searches);
+            assert!(restored.unwrap().local_searches > 0);
         }
     }
 

@@ -12,7 +12,10 @@
 //!   2R + h_i + h_j − d_i − d_j > 2R: not touching. So a rebuild is due when some d_i ≥ h_i.
 //! - **Candidates.** At a cell search, pair (i, j) is a candidate iff |r_ij| < 2R + H_i + H_j. A
 //!   later re-filter with half-skins h_i lists every pair it must iff d'_i + h_i ≤ H_i for every
-//!   grain (d'_i: displacement since the search), by the same argument.
+//!   grain (d'_i: displacement since the search), by the same argument. Nothing in it needs the
+//!   references x0_i of one time: a local search (`PairList::search_locally`) renews the
+//!   reference and H of the few grains that outran theirs and lists their pairs against the
+//!   others' old references, and the list stays exact.
 //!
 //! Only the cost depends on the choice. A grain gets the half-skin that its present speed needs
 //! for `reach_time_s` of flight (at least the classic s/2), and the candidate half-skin for

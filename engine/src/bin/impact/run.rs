@@ -341,6 +341,7 @@ fn run_in_pool(args: RunArgs) -> anyhow::Result<()> {
             },
             "neighbor_builds": sim.pairs.builds,
             "cell_searches": sim.pairs.searches,
+            "local_cell_searches": sim.pairs.local_searches,
             "box_wraps": sim.wrap.wraps,
             "planned_steps": total_steps,
             "work": sim.work,
