@@ -6,7 +6,7 @@
 //!
 //!     cargo run --release -p engine --bin bench-step -- [--side 70.7e-6] [--steps 1000] [--repeat 3]
 //!         [--skin 7.6e-8] [--candidate-skin 3.8e-7] [--settings JSON] [--ledger] [--threads 1,2]
-//!         [--write-dump PATH] [--read-dump PATH]
+//!         [--write-dump PATH] [--read-dump PATH] [--read-checkpoint PATH]
 //!
 //! `--settings` overrides fields of the step settings (`engine::pipeline::StepSettings`), e.g.
 //! `--settings '{"skin_reach_steps": 0, "candidate_reach_steps": 0}'` for the classic uniform skins.
@@ -18,6 +18,10 @@
 //! `--read-dump PATH` runs on the state of a dump instead (e.g. the `initial.dump` of an `impact
 //! run`: the relaxed paper target with its projectile launched), so that the side by side can
 //! compare the model alone on that target (`lammps_side_by_side.py --model-only`).
+//! `--read-checkpoint PATH` runs on the state of an `impact run` checkpoint instead, contact
+//! histories and list included (the run key is read from the run directory's run.json): the
+//! late phase of an impact as it is, where a dump would restart every contact's springs. Its
+//! settings are the checkpoint's, with `--settings` applied on top.
 
 use std::time::Instant;
 
@@ -104,24 +108,38 @@ fn digest(sim: &Simulation) -> u64 {
     h
 }
 
+/// The state of `--read-checkpoint PATH`, with `--settings` applied, if given.
+fn from_checkpoint() -> Option<Simulation> {
+    let path = std::path::PathBuf::from(arg_text("--read-checkpoint")?);
+    let run_json = path.parent().expect("--read-checkpoint: a file in a run directory").join("run.json");
+    let run: serde_json::Value = serde_json::from_slice(&std::fs::read(&run_json).expect("--read-checkpoint: the run directory's run.json")).expect("run.json");
+    let key = run["run_key"].as_str().expect("run.json: run_key");
+    let (mut sim, _) = engine::io::checkpoint::read_checkpoint(&path, key).expect("--read-checkpoint: reading the checkpoint");
+    if let Some(extra) = arg_text("--settings") {
+        let mut json = serde_json::to_value(sim.settings).unwrap();
+        for (k, v) in serde_json::from_str::<serde_json::Value>(&extra).expect("--settings: a JSON object").as_object().expect("--settings: a JSON object") {
+            json[k] = v.clone();
+        }
+        sim.settings = serde_json::from_value(json).expect("--settings: fields of StepSettings");
+    }
+    Some(sim)
+}
+
 fn run(template: &Simulation, threads: usize, steps: u64) -> Sample {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
-        let mut sim = Simulation::new(
-            template.material,
-            ContactOptions::default(),
-            template.domain,
-            template.grains.clone(),
-            template.settings,
-        )
-        .unwrap();
+        let mut sim = from_checkpoint().unwrap_or_else(|| {
+            Simulation::new(template.material, ContactOptions::default(), template.domain, template.grains.clone(), template.settings).unwrap()
+        });
         if std::env::args().any(|a| a == "--ledger") {
             sim.track_energy();
         }
+        // Counted from here: a checkpoint's list carries the counts of the run that wrote it.
+        let (builds0, searches0) = (sim.pairs.builds, sim.pairs.searches);
         let t0 = Instant::now();
         sim.run(steps);
         let wall_s = t0.elapsed().as_secs_f64();
-        Sample { local: sim.pairs.local_searches, rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds, searches: sim.pairs.searches, digest: digest(&sim) }
+        Sample { local: sim.pairs.local_searches, rate: sim.grains.len() as f64 * steps as f64 / wall_s, times: sim.times, wall_s, builds: sim.pairs.builds - builds0, searches: sim.pairs.searches - searches0, digest: digest(&sim) }
     })
 }
 
@@ -134,6 +152,7 @@ fn main() {
     let candidate = arg("--candidate-skin", StepSettings::default().candidate_skin_m.max(skin));
     let settings = settings(skin, candidate);
     let template = match arg_text("--read-dump") {
+        _ if arg_text("--read-checkpoint").is_some() => from_checkpoint().unwrap(),
         Some(path) => {
             let snapshot = engine::io::dump::read_dump(std::path::Path::new(&path)).expect("--read-dump: reading the dump");
             let material = Material::silica();
@@ -147,7 +166,7 @@ fn main() {
         engine::io::dump::write_dump(std::path::Path::new(&path), &snapshot).expect("--write-dump: writing the dump");
     }
     let per_grain = template.heap_bytes() as f64 / template.grains.len() as f64;
-    let what = arg_text("--read-dump").map_or(format!("side {:.1} µm, φ 0.36, N_p 50 at 150 m/s", side * 1e6), |p| format!("the state of {p}"));
+    let what = arg_text("--read-dump").or(arg_text("--read-checkpoint")).map_or(format!("side {:.1} µm, φ 0.36, N_p 50 at 150 m/s", side * 1e6), |p| format!("the state of {p}"));
     println!("# bench-step: {} grains ({what}), {steps} steps of 50 ps, full model, settings {}", template.grains.len(), serde_json::to_string(&settings).unwrap());
     println!("# simulation state: {:.1} MB on the heap, {per_grain:.0} bytes per grain ({} listed pairs, {} candidates)", template.heap_bytes() as f64 / 1e6, template.pairs.len(), template.pairs.candidates.len());
     println!("# scene built in {:.1} s; {} threads available", t0.elapsed().as_secs_f64(), std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
