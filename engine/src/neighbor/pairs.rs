@@ -70,10 +70,8 @@ pub struct PairList {
     grid_current: bool,
     moved_in_grid: Vec<u32>,
     moved_flag: Vec<bool>,
-    // The grains a local search renews (flags, all false between searches), and the buffer of
-    // the candidates before it (reused).
+    // The grains a local search renews (flags, all false between searches).
     renew_flag: Vec<bool>,
-    spare_candidates: Vec<Pair>,
     // The image of each grain's position at the last cell search (reused).
     images: Vec<[i8; 2]>,
     // Buffers of the previous build, reused so that rebuilds do not page in fresh memory.
@@ -497,18 +495,24 @@ impl PairList {
             }
         }
         found.sort_unstable_by_key(|p| (p.i, p.j));
-        // The candidates without the renewed grains' pairs, merged with the new ones in (i, j) order.
-        let mut merged = std::mem::take(&mut self.spare_candidates);
-        merged.clear();
-        let mut new = found.into_iter().peekable();
-        for p in self.candidates.iter().filter(|p| !(renewed(p.i) || renewed(p.j))) {
-            while let Some(q) = new.next_if(|q| (q.i, q.j) < (p.i, p.j)) {
-                merged.push(q);
+        // The candidates without the renewed grains' pairs, merged with the new ones in (i, j)
+        // order, in place: the kept pairs to the front, then a merge from the back into the room
+        // made at the end (no pair is in both: every new one has a renewed grain).
+        self.candidates.retain(|p| !(renewed(p.i) || renewed(p.j)));
+        let (kept, added) = (self.candidates.len(), found.len());
+        self.candidates.resize(kept + added, Pair { i: 0, j: 0, shift: [0, 0] });
+        let c = &mut self.candidates[..];
+        let (mut a, mut b) = (kept, added);
+        while b > 0 {
+            let w = a + b - 1;
+            if a > 0 && (c[a - 1].i, c[a - 1].j) > (found[b - 1].i, found[b - 1].j) {
+                c[w] = c[a - 1];
+                a -= 1;
+            } else {
+                c[w] = found[b - 1];
+                b -= 1;
             }
-            merged.push(*p);
         }
-        merged.extend(new);
-        self.spare_candidates = std::mem::replace(&mut self.candidates, merged);
         for &a in renew {
             self.renew_flag[a as usize] = false;
         }
@@ -606,7 +610,7 @@ impl PairList {
             + (self.reference_pos.capacity() + self.candidate_pos.capacity()) * size_of::<Vec3>()
             + self.images.capacity() * size_of::<[i8; 2]>()
             + (self.half_skin_m.capacity() + self.candidate_half_skin_m.capacity()) * size_of::<f64>()
-            + (self.candidates.capacity() + self.spare_candidates.capacity()) * size_of::<Pair>()
+            + self.candidates.capacity() * size_of::<Pair>()
             + self.moved_in_grid.capacity() * size_of::<u32>()
             + self.moved_flag.capacity()
             + self.renew_flag.capacity()
