@@ -96,8 +96,41 @@ impl CellGrid {
         self.linear(cx, cy, cz)
     }
 
+    /// Calls `visit(cell, image)` for every cell within `reach_m` of `p` (wrapped into the box)
+    /// along each axis, with the periodic image (−1, 0, +1 in x and y) the cell was reached
+    /// through. `reach_m` must span at most ⌊(cells − 1)/2⌋ cells in x and y, so that no cell is
+    /// visited twice.
+    pub fn visit_cells_near(&self, p: &Vec3, reach_m: f64, mut visit: impl FnMut(usize, [i8; 2])) {
+        let [nx, ny, nz] = self.dims;
+        let k = |side: f64| (reach_m / side).ceil() as i64;
+        let (kx, ky, kz) = (k(self.side_m[0]), k(self.side_m[1]), k(self.side_m[2]));
+        let [cx, cy, cz] = self.coords(p);
+        let (z_lo, z_hi) = ((cz as i64 - kz).max(0) as usize, (cz as i64 + kz).min(nz as i64 - 1) as usize);
+        for z in z_lo..=z_hi {
+            for dy in -ky..=ky {
+                let (y, sy) = wrap_cell(cy as i64 + dy, ny);
+                for dx in -kx..=kx {
+                    let (x, sx) = wrap_cell(cx as i64 + dx, nx);
+                    visit(self.linear(x, y, z), [sx, sy]);
+                }
+            }
+        }
+    }
+
     #[inline]
     fn linear(&self, cx: usize, cy: usize, cz: usize) -> usize {
         (cz * self.dims[1] + cy) * self.dims[0] + cx
+    }
+}
+
+/// Periodic cell index and the image crossed: −1 below 0, +1 at n, 0 inside.
+#[inline]
+pub(super) fn wrap_cell(c: i64, n: usize) -> (usize, i8) {
+    if c < 0 {
+        ((c + n as i64) as usize, -1)
+    } else if c >= n as i64 {
+        ((c - n as i64) as usize, 1)
+    } else {
+        (c as usize, 0)
     }
 }

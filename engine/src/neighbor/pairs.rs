@@ -2,7 +2,7 @@
 
 use rayon::prelude::*;
 
-use super::cells::CellGrid;
+use super::cells::{CellGrid, wrap_cell};
 use super::skins::SkinPolicy;
 use crate::contact::{ContactHistory, Vec3};
 use crate::domain::Domain;
@@ -88,17 +88,6 @@ pub struct JLoad {
     pub torque_n_m: Vec3,
 }
 
-/// Periodic cell index and the image crossed: −1 below 0, +1 at n, 0 inside.
-#[inline]
-fn wrap_cell(c: i64, n: usize) -> (usize, i8) {
-    if c < 0 {
-        ((c + n as i64) as usize, -1)
-    } else if c >= n as i64 {
-        ((c - n as i64) as usize, 1)
-    } else {
-        (c as usize, 0)
-    }
-}
 
 /// The grains at cell-order slots a and b as a pair (i < j) if |x_a − x_b + shift·L| < cutoff.
 #[inline(always)]
@@ -290,29 +279,18 @@ impl PairList {
         for a in (0..fast.len()).filter(|&a| fast[a]) {
             let ga = grain_of[a];
             let h_a = big_h[ga as usize];
-            let reach = two_r + h_a + h_max;
-            let k = |side: f64| (reach / side).ceil() as i64;
-            let (kx, ky, kz) = (k(cells.side_m[0]), k(cells.side_m[1]), k(cells.side_m[2]));
-            let [cx, cy, cz] = cells.coords(&cell_pos[a]);
-            let (z_lo, z_hi) = ((cz as i64 - kz).max(0) as usize, (cz as i64 + kz).min(nz as i64 - 1) as usize);
-            for z in z_lo..=z_hi {
-                for dy in -ky..=ky {
-                    let (y, sy) = wrap_cell(cy as i64 + dy, ny);
-                    for dx in -kx..=kx {
-                        let (x, sx) = wrap_cell(cx as i64 + dx, nx);
-                        for b in run(x, x, y, z) {
-                            let gb = grain_of[b];
-                            if b == a || (fast[b] && gb < ga) {
-                                continue;
-                            }
-                            let c = two_r + h_a + big_h[gb as usize];
-                            if let Some(p) = pair_if_close(cell_pos, grain_of, a, b, [-sx, -sy], lx, ly, c * c) {
-                                fast_pairs.push(p);
-                            }
-                        }
+            cells.visit_cells_near(&cell_pos[a], two_r + h_a + h_max, |c, [sx, sy]| {
+                for b in start[c] as usize..start[c + 1] as usize {
+                    let gb = grain_of[b];
+                    if b == a || (fast[b] && gb < ga) {
+                        continue;
+                    }
+                    let c = two_r + h_a + big_h[gb as usize];
+                    if let Some(p) = pair_if_close(cell_pos, grain_of, a, b, [-sx, -sy], lx, ly, c * c) {
+                        fast_pairs.push(p);
                     }
                 }
-            }
+            });
         }
         found.push(fast_pairs);
 
@@ -453,7 +431,6 @@ impl PairList {
         let h_max = big_h.iter().copied().fold(policy.min_candidate_half_skin_m, f64::max);
         let (lx, ly) = (domain.period_x_m, domain.period_y_m);
         let cells = &self.cells;
-        let [nx, ny, nz] = cells.dims;
         let mut found = Vec::new();
         for &a in renew {
             let (ga, h_a) = (a as usize, big_h[a as usize]);
@@ -470,26 +447,16 @@ impl PairList {
                     found.push(if a < b { Pair { i: a, j: b, shift } } else { Pair { i: b, j: a, shift: [-shift[0], -shift[1]] } });
                 }
             };
-            let reach = two_r + h_a + h_max;
-            let k = |side: f64| (reach / side).ceil() as i64;
-            let (kx, ky, kz) = (k(cells.side_m[0]), k(cells.side_m[1]), k(cells.side_m[2]));
             let mut wa = x0[ga];
             domain.wrap(&mut wa);
-            let [cx, cy, cz] = cells.coords(&wa);
-            let (z_lo, z_hi) = ((cz as i64 - kz).max(0) as usize, (cz as i64 + kz).min(nz as i64 - 1) as usize);
-            for z in z_lo..=z_hi {
-                for dy in -ky..=ky {
-                    let (y, _) = wrap_cell(cy as i64 + dy, ny);
-                    for dx in -kx..=kx {
-                        let (x, _) = wrap_cell(cx as i64 + dx, nx);
-                        for &b in cells.members((z * ny + y) * nx + x) {
-                            if !self.moved_flag[b as usize] {
-                                consider(b);
-                            }
-                        }
+            // (The image is found from the references below, not from the cell wrap.)
+            cells.visit_cells_near(&wa, two_r + h_a + h_max, |c, _| {
+                for &b in cells.members(c) {
+                    if !self.moved_flag[b as usize] {
+                        consider(b);
                     }
                 }
-            }
+            });
             for &b in &self.moved_in_grid {
                 consider(b);
             }
@@ -635,6 +602,8 @@ impl PairList {
         self.reference_pos = saved.reference_pos;
         self.half_skin_m = saved.half_skin_m;
         self.builds = saved.builds;
+        // The cell grid is not saved: the next local search bins one from the references.
+        self.grid_current = false;
     }
 }
 
@@ -704,6 +673,19 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// Every pair (i < j) whose minimum-image distance is below `cutoff(i, j)`, by brute force.
+    fn brute_force_pairs(domain: &Domain, pos: &[Vec3], cutoff: &dyn Fn(usize, usize) -> f64) -> Vec<(u32, u32)> {
+        let mut out = Vec::new();
+        for i in 0..pos.len() {
+            for j in i + 1..pos.len() {
+                if domain.separation(&pos[i], &pos[j]).norm() < cutoff(i, j) {
+                    out.push((i as u32, j as u32));
+                }
+            }
+        }
+        out
+    }
+
     /// The list equals a brute-force O(N²) search, periodic in x and y.
     #[test]
     fn matches_brute_force() {
@@ -763,17 +745,7 @@ mod tests {
             })
             .collect();
         let policy = super::super::skins::test_policy();
-        let brute = |pos: &[Vec3], cutoff: &dyn Fn(usize, usize) -> f64| {
-            let mut out = Vec::new();
-            for i in 0..n {
-                for j in i + 1..n {
-                    if domain.separation(&pos[i], &pos[j]).norm() < cutoff(i, j) {
-                        out.push((i as u32, j as u32));
-                    }
-                }
-            }
-            out
-        };
+        let brute = |pos: &[Vec3], cutoff: &dyn Fn(usize, usize) -> f64| brute_force_pairs(&domain, pos, cutoff);
         let mut list = PairList::default();
         list.rebuild(&pos, &vel, &domain, &policy);
         let big_h = list.candidate_half_skin_m.clone();
@@ -851,17 +823,7 @@ mod tests {
     fn local_searches_keep_both_lists_exact() {
         let domain = Domain::square(20e-6).unwrap();
         let n = 2400;
-        let brute = |pos: &[Vec3], cutoff: &dyn Fn(usize, usize) -> f64| {
-            let mut out = Vec::new();
-            for i in 0..n {
-                for j in i + 1..n {
-                    if domain.separation(&pos[i], &pos[j]).norm() < cutoff(i, j) {
-                        out.push((i as u32, j as u32));
-                    }
-                }
-            }
-            out
-        };
+        let brute = |pos: &[Vec3], cutoff: &dyn Fn(usize, usize) -> f64| brute_force_pairs(&domain, pos, cutoff);
         for policy in [super::super::skins::test_policy(), SkinPolicy { reach_time_s: 0.0, candidate_reach_time_s: 0.0, ..super::super::skins::test_policy() }] {
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
             let mut pos: Vec<Vec3> = (0..n)
