@@ -43,10 +43,9 @@ fn arg(name: &str, default: f64) -> f64 {
     arg_text(name).map(|v| v.parse().expect("number")).unwrap_or(default)
 }
 
-/// The step settings: the defaults with `--skin`, `--candidate-skin` and the fields of
-/// `--settings JSON`.
-fn settings(skin_m: f64, candidate_skin_m: f64) -> StepSettings {
-    let mut json = serde_json::to_value(StepSettings { skin_m, candidate_skin_m, ..StepSettings::default() }).unwrap();
+/// `base` with the fields of `--settings JSON` over it.
+fn with_settings_arg(base: StepSettings) -> StepSettings {
+    let mut json = serde_json::to_value(base).unwrap();
     if let Some(extra) = arg_text("--settings") {
         let extra: serde_json::Value = serde_json::from_str(&extra).expect("--settings: a JSON object");
         for (k, v) in extra.as_object().expect("--settings: a JSON object") {
@@ -54,6 +53,12 @@ fn settings(skin_m: f64, candidate_skin_m: f64) -> StepSettings {
         }
     }
     serde_json::from_value(json).expect("--settings: fields of StepSettings")
+}
+
+/// The step settings: the defaults with `--skin`, `--candidate-skin` and the fields of
+/// `--settings JSON`.
+fn settings(skin_m: f64, candidate_skin_m: f64) -> StepSettings {
+    with_settings_arg(StepSettings { skin_m, candidate_skin_m, ..StepSettings::default() })
 }
 
 fn scene(side_m: f64, settings: StepSettings) -> Simulation {
@@ -115,13 +120,7 @@ fn from_checkpoint() -> Option<Simulation> {
     let run: serde_json::Value = serde_json::from_slice(&std::fs::read(&run_json).expect("--read-checkpoint: the run directory's run.json")).expect("run.json");
     let key = run["run_key"].as_str().expect("run.json: run_key");
     let (mut sim, _) = engine::io::checkpoint::read_checkpoint(&path, key).expect("--read-checkpoint: reading the checkpoint");
-    if let Some(extra) = arg_text("--settings") {
-        let mut json = serde_json::to_value(sim.settings).unwrap();
-        for (k, v) in serde_json::from_str::<serde_json::Value>(&extra).expect("--settings: a JSON object").as_object().expect("--settings: a JSON object") {
-            json[k] = v.clone();
-        }
-        sim.settings = serde_json::from_value(json).expect("--settings: fields of StepSettings");
-    }
+    sim.settings = with_settings_arg(sim.settings);
     Some(sim)
 }
 
@@ -151,15 +150,16 @@ fn main() {
     let skin = arg("--skin", StepSettings::default().skin_m);
     let candidate = arg("--candidate-skin", StepSettings::default().candidate_skin_m.max(skin));
     let settings = settings(skin, candidate);
-    let template = match arg_text("--read-dump") {
-        _ if arg_text("--read-checkpoint").is_some() => from_checkpoint().unwrap(),
-        Some(path) => {
+    // (A checkpoint is read again for each run: its state cannot be cloned, and the read is not timed.)
+    let template = match (from_checkpoint(), arg_text("--read-dump")) {
+        (Some(sim), _) => sim,
+        (None, Some(path)) => {
             let snapshot = engine::io::dump::read_dump(std::path::Path::new(&path)).expect("--read-dump: reading the dump");
             let material = Material::silica();
             let (grains, domain) = engine::scenes::snapshot::from_snapshot(&snapshot, material.grain_radius_m, &path).expect("--read-dump: a dump of grains");
             Simulation::new(material, ContactOptions::default(), domain, grains, settings).unwrap()
         }
-        None => scene(side, settings),
+        (None, None) => scene(side, settings),
     };
     if let Some(path) = arg_text("--write-dump") {
         let snapshot = engine::scenes::snapshot::to_snapshot(&template.grains, &template.domain, template.material.grain_radius_m, 0);
@@ -167,7 +167,7 @@ fn main() {
     }
     let per_grain = template.heap_bytes() as f64 / template.grains.len() as f64;
     let what = arg_text("--read-dump").or(arg_text("--read-checkpoint")).map_or(format!("side {:.1} µm, φ 0.36, N_p 50 at 150 m/s", side * 1e6), |p| format!("the state of {p}"));
-    println!("# bench-step: {} grains ({what}), {steps} steps of 50 ps, full model, settings {}", template.grains.len(), serde_json::to_string(&settings).unwrap());
+    println!("# bench-step: {} grains ({what}), {steps} steps of 50 ps, full model, settings {}", template.grains.len(), serde_json::to_string(&template.settings).unwrap());
     println!("# simulation state: {:.1} MB on the heap, {per_grain:.0} bytes per grain ({} listed pairs, {} candidates)", template.heap_bytes() as f64 / 1e6, template.pairs.len(), template.pairs.candidates.len());
     println!("# scene built in {:.1} s; {} threads available", t0.elapsed().as_secs_f64(), std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     println!("threads  median_particle_steps_per_s  wall_s  builds  neighbor%  pair%  gather%  integrate%  (all runs)");

@@ -489,12 +489,7 @@ impl PairList {
     /// True while a re-filter can still list every pair it must: no grain has come within the
     /// smallest active half-skin of its candidate half-skin (d'_i < H_i − min h).
     pub fn candidates_hold(&self, pos: &[Vec3], policy: &SkinPolicy) -> bool {
-        self.searches > 0
-            && self.candidate_half_skin_m.len() == pos.len()
-            && pos.par_iter().zip(&self.candidate_pos).zip(&self.candidate_half_skin_m).with_min_len(4096).all(|((x, x0), &h)| {
-                let margin = h - policy.min_half_skin_m;
-                margin > 0.0 && (x - x0).norm_squared() < margin * margin
-            })
+        matches!(self.outran_candidates(pos, policy), Some((false, _)))
     }
 
     /// Rebuilds the active list from the candidates: each grain's half-skin h_i is what its
