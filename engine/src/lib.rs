@@ -30,6 +30,7 @@ pub mod error;
 pub mod grains;
 pub mod integrate;
 pub mod io;
+pub mod large_grain;
 pub mod limits;
 pub mod material;
 pub mod neighbor;

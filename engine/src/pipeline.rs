@@ -21,6 +21,7 @@ use crate::domain::Domain;
 use crate::error::ParamError;
 use crate::grains::Grains;
 use crate::integrate::{self, MIN_PARALLEL_LEN};
+use crate::large_grain::LargeGrain;
 use crate::material::Material;
 use crate::neighbor::{JLoad, PairList, SkinPolicy, WrapSchedule};
 use crate::sleep::{self, Sleep};
@@ -162,6 +163,9 @@ pub struct Simulation {
     /// Quiescent-grain state, when grains may sleep (see [`crate::sleep`]); `None` integrates
     /// every grain (the reference mode).
     pub sleep: Option<Sleep>,
+    /// One grain larger than the others, with its own law, contacts and mass (the monomer
+    /// projectile of RBU12b, [`crate::large_grain`]); `None` for a bed of equal spheres.
+    pub large_grain: Option<LargeGrain>,
     half_dt_over_mass: f64,
     half_dt_over_inertia: f64,
     /// max over grains of d² − h² after the last drift (> 0: the list is due for a rebuild).
@@ -216,6 +220,7 @@ impl Simulation {
             drag_time_s: None,
             ledger: None,
             sleep: None,
+            large_grain: None,
             half_dt_over_mass: 0.5 * settings.dt_s / mass,
             half_dt_over_inertia: 0.5 * settings.dt_s / inertia,
             skin_excess_m2: f64::NEG_INFINITY,
@@ -245,6 +250,9 @@ impl Simulation {
     pub fn step(&mut self) {
         let t0 = Instant::now();
         let g = &mut self.grains;
+        if let Some(large) = self.large_grain.as_mut() {
+            large.save(g);
+        }
         (self.skin_excess_m2, self.schedule_excess_m2) = integrate::kick_drift(
             &mut g.pos,
             &mut g.vel,
@@ -260,6 +268,16 @@ impl Simulation {
             self.half_dt_over_inertia,
             self.settings.dt_s,
         );
+        if let Some(large) = self.large_grain.as_mut() {
+            // Its own mass for its kick and drift, and its own rebuild checks after them.
+            let dt = self.settings.dt_s;
+            large.redo_kick(g, dt, Some(dt));
+            let k = large.index;
+            let (h, s) = (self.pairs.half_skin_m[k], 0.5 * self.settings.skin_m);
+            let x = g.pos[k];
+            self.skin_excess_m2 = self.skin_excess_m2.max((x - self.pairs.reference_pos[k]).norm_squared() - h * h);
+            self.schedule_excess_m2 = self.schedule_excess_m2.max((x - self.wrap.build_pos[k]).norm_squared() - s * s);
+        }
         self.times.integrate += t0.elapsed();
         if self.schedule_excess_m2 > 0.0 {
             let t1 = Instant::now();
@@ -287,6 +305,9 @@ impl Simulation {
     /// the classic skin from now on (searched anew if it was not): the halo is made of *listed*
     /// neighbours, so the adaptive skins' extra pairs would change which grains wake.
     pub fn enable_sleep(&mut self, settings: sleep::SleepSettings) -> Result<(), ParamError> {
+        if self.large_grain.is_some() {
+            return Err(ParamError::new("sleep", "not with a large grain (crate::large_grain)".to_string()));
+        }
         self.sleep = Some(Sleep::new(settings, &self.material, &self.grains.pos)?);
         if self.skin_policy().adaptive() {
             self.settings = self.settings.with_classic_skins();
@@ -327,6 +348,9 @@ impl Simulation {
         let t0 = Instant::now();
         let policy = self.skin_policy();
         self.pairs.update(&self.grains.pos, &self.grains.vel, &self.domain, &policy);
+        if let Some(large) = self.large_grain.as_mut() {
+            large.rebuild_pairs(&self.grains.pos, &self.pairs.half_skin_m, &self.domain);
+        }
         if let Some(sl) = self.sleep.as_mut() {
             // New pairs may link an awake grain with a resting one.
             sl.rebuild_halo(&self.pairs);
@@ -340,13 +364,13 @@ impl Simulation {
     fn compute_forces(&mut self, history_dt_s: f64) {
         let t0 = Instant::now();
         let evaluated = if self.ledger.is_some() && history_dt_s > 0.0 {
-            let step = self.row_pass::<true>(history_dt_s, false);
+            let step = self.all_pairs::<true>(history_dt_s, false);
             if let Some(ledger) = self.ledger.as_mut() {
                 ledger.add(&step.ledger);
             }
             step.evaluated_pairs
         } else {
-            self.row_pass::<false>(history_dt_s, false).evaluated_pairs
+            self.all_pairs::<false>(history_dt_s, false).evaluated_pairs
         };
         self.work.pair_evaluations += evaluated;
         self.work.integrated_grain_steps += match &self.sleep {
@@ -355,8 +379,47 @@ impl Simulation {
         };
         let t1 = Instant::now();
         self.times.pair += t1 - t0;
-        self.gather_j(history_dt_s > 0.0);
+        let kick = history_dt_s > 0.0;
+        if let (Some(large), true) = (self.large_grain.as_mut(), kick) {
+            large.save(&self.grains);
+        }
+        self.gather_j(kick);
+        if let (Some(large), true) = (self.large_grain.as_mut(), kick) {
+            large.redo_kick(&mut self.grains, self.settings.dt_s, None);
+        }
         self.times.gather += t1.elapsed();
+    }
+
+    /// [`Self::row_pass`], then the large grain's contacts (after every row, in j order).
+    fn all_pairs<const TRACK: bool>(&mut self, dt_s: f64, all: bool) -> StepEnergy {
+        let mut sum = self.row_pass::<TRACK>(dt_s, all);
+        if let Some(large) = self.large_grain.as_mut() {
+            for e in large.add_loads::<TRACK>(&mut self.grains, &self.domain, dt_s) {
+                sum.add_pair(&e);
+            }
+            sum.evaluated_pairs += large.pairs.len() as u64;
+        }
+        sum
+    }
+
+    /// Makes grain `index` a sphere of `radius_m` of the bed's material ([`crate::large_grain`]),
+    /// with `options` (those the simulation was built with) for its law, and re-evaluates the
+    /// forces. Not with sleeping grains (their halo is made of the main list's pairs).
+    pub fn add_large_grain(&mut self, index: usize, radius_m: f64, options: &ContactOptions) -> Result<(), ParamError> {
+        if index >= self.grains.len() {
+            return Err(ParamError::new("large_grain", format!("grain {index} does not exist ({} grains)", self.grains.len())));
+        }
+        if self.sleep.is_some() {
+            return Err(ParamError::new("large_grain", "not with sleeping grains".to_string()));
+        }
+        if ContactLaw::new(&self.material, options)? != self.law {
+            return Err(ParamError::new("large_grain", "its contact options differ from the simulation's".to_string()));
+        }
+        let mut large = LargeGrain::new(index, radius_m, &self.material, options)?;
+        large.rebuild_pairs(&self.grains.pos, &self.pairs.half_skin_m, &self.domain);
+        self.large_grain = Some(large);
+        self.compute_forces(0.0);
+        Ok(())
     }
 
     /// Evaluates the contact law for every listed pair, row by row: a grain's row holds the pairs
@@ -591,13 +654,18 @@ impl Simulation {
         // Re-evaluate the loads with Δt = 0 so the springs do not advance; restore what the
         // evaluation overwrites.
         let saved = (self.pairs.history.clone(), self.pairs.load_j.clone(), self.grains.force.clone(), self.grains.torque.clone());
-        let sums = self.row_pass::<true>(0.0, true);
+        let saved_large = self.large_grain.as_ref().map(|l| l.pairs.clone());
+        let sums = self.all_pairs::<true>(0.0, true);
         (self.pairs.history, self.pairs.load_j, self.grains.force, self.grains.torque) = saved;
+        if let (Some(large), Some(pairs)) = (self.large_grain.as_mut(), saved_large) {
+            large.pairs = pairs;
+        }
         let mass = self.material.grain_mass_kg();
         let inertia = self.material.moment_of_inertia_kg_m2();
+        let (extra_t, extra_r) = self.large_grain.as_ref().map_or((0.0, 0.0), |l| l.extra_kinetic_j(&self.grains.vel, &self.grains.omega, mass, inertia));
         EnergyParts {
-            translational_j: self.grains.translational_energy_j(mass),
-            rotational_j: self.grains.rotational_energy_j(inertia),
+            translational_j: self.grains.translational_energy_j(mass) + extra_t,
+            rotational_j: self.grains.rotational_energy_j(inertia) + extra_r,
             normal_potential_j: sums.normal_potential_j,
             spring_potential_j: sums.spring_potential_j,
         }

@@ -350,14 +350,14 @@ fn valid_checkpoint() -> &'static [u8] {
     })
 }
 
-/// Every other format number in the (unsummed) header is refused, the previous formats 5 and 4
-/// included: a format 6 payload read as 5 leaves its wrap schedule unread, read as 4 also its
-/// skins.
+/// Every other format number in the (unsummed) header is refused, the previous formats 6, 5 and
+/// 4 included: a format 7 payload read as 6 leaves its large-grain flag unread, read as 5 also
+/// its wrap schedule, read as 4 also its skins.
 #[test]
 fn a_checkpoint_with_another_format_number_is_refused() {
     let original = valid_checkpoint();
     assert_eq!(u32::from_le_bytes(original[8..12].try_into().unwrap()), engine::io::checkpoint::FORMAT_VERSION);
-    for version in [0u32, 3, 4, 5, 7, 1 << 31] {
+    for version in [0u32, 3, 4, 5, 6, 8, 1 << 31] {
         let mut bytes = original.to_vec();
         bytes[8..12].copy_from_slice(&version.to_le_bytes());
         let p = scratch_file(&format!("version-{version}.ckpt"), &bytes);

@@ -178,12 +178,13 @@ fn adaptive_and_classic_skins_give_the_same_bits() {
     assert_eq!(adaptive.wrap, classic.wrap, "one wrap schedule");
 }
 
-/// A run resumes bit for bit from a checkpoint of this format (6: the wrap schedule and the
-/// per-grain skins of an adaptive-skin run, fast grains in the list) and from ones of the previous
-/// formats that classic-skin engines wrote (5 without the schedule, 4 also without the skins),
-/// mid-impact; the skins round-trip exactly, format 4 reads as uniform skins.
+/// A run resumes bit for bit from a checkpoint of this format (7: the wrap schedule and the
+/// per-grain skins of an adaptive-skin run, fast grains in the list, no large grain) and from ones
+/// of the previous formats (6 without the large grain's flag; 5 without the schedule and 4 also
+/// without the skins, as classic-skin engines wrote them), mid-impact; the skins round-trip
+/// exactly, format 4 reads as uniform skins.
 #[test]
-fn checkpoints_of_format_6_5_and_4_resume_bit_for_bit() {
+fn checkpoints_of_format_7_6_5_and_4_resume_bit_for_bit() {
     use engine::io::checkpoint::{read_checkpoint, write_checkpoint};
     let (m, t) = (Material::silica(), target25());
     let grains = target25_hit(10, 150.0, 6);
@@ -194,7 +195,7 @@ fn checkpoints_of_format_6_5_and_4_resume_bit_for_bit() {
         g.pos.iter().chain(&g.vel).chain(&g.omega).flat_map(|v| [v.x, v.y, v.z]).map(f64::to_bits).collect()
     };
     let classic = StepSettings::default().with_classic_skins();
-    for (settings, format) in [(StepSettings::default(), 6u32), (classic, 5), (classic, 4)] {
+    for (settings, format) in [(StepSettings::default(), 7u32), (StepSettings::default(), 6), (classic, 5), (classic, 4)] {
         let mut sim = Simulation::new(m, ContactOptions::default(), t.domain, grains.clone(), settings).unwrap();
         sim.track_energy();
         // The engines that wrote formats 5 and 4 searched all cells at every search (their
@@ -204,12 +205,13 @@ fn checkpoints_of_format_6_5_and_4_resume_bit_for_bit() {
         let path = dir.join(format!("v{format}.ckpt"));
         write_checkpoint(&path, &sim, &ContactOptions::default(), "key").unwrap();
         let n = sim.grains.len();
-        if format < 6 {
-            // Drop the schedule (a count and two positions per grain) and for format 4 the skins
-            // (two reach settings and two f64 per grain), re-stamp, re-sum.
+        if format < 7 {
+            // Drop the large grain's flag (one byte), for formats 5 and 4 the schedule (a count
+            // and two positions per grain) and for format 4 the skins (two reach settings and two
+            // f64 per grain), re-stamp, re-sum.
             let bytes = std::fs::read(&path).unwrap();
             let mut payload = bytes[24..].to_vec();
-            let tail = 8 + 48 * n + if format == 4 { 16 + 16 * n } else { 0 };
+            let tail = 1 + if format < 6 { 8 + 48 * n } else { 0 } + if format == 4 { 16 + 16 * n } else { 0 };
             payload.truncate(payload.len() - tail);
             let mut old = b"IMPACTCK".to_vec();
             old.extend_from_slice(&format.to_le_bytes());
@@ -219,7 +221,7 @@ fn checkpoints_of_format_6_5_and_4_resume_bit_for_bit() {
             std::fs::write(&path, &old).unwrap();
         }
         let skins = (sim.pairs.half_skin_m.clone(), sim.pairs.candidate_half_skin_m.clone());
-        if format == 6 {
+        if format >= 6 {
             assert!(skins.0.iter().any(|&h| h > 0.5 * settings.skin_m), "fast grains carry larger skins");
         }
         let (mut resumed, _) = read_checkpoint(&path, "key").unwrap();
@@ -232,7 +234,7 @@ fn checkpoints_of_format_6_5_and_4_resume_bit_for_bit() {
         assert!(bits(&resumed) == bits(&sim), "format {format} does not resume bit for bit");
         assert_eq!(resumed.ledger.unwrap().lost_j().to_bits(), sim.ledger.unwrap().lost_j().to_bits());
         assert_eq!(resumed.pairs.builds, sim.pairs.builds);
-        if format == 6 {
+        if format >= 6 {
             // The restored list bins its own grid for its local searches: the same choices.
             assert!(resumed.pairs.local_searches > 0);
             assert_eq!((resumed.pairs.searches, &resumed.pairs.candidates), (sim.pairs.searches, &sim.pairs.candidates));

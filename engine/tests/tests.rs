@@ -11,3 +11,4 @@ mod two_grain;
 mod analysis;
 mod bad_input;
 mod fast_mode;
+mod large_grain;

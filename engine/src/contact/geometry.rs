@@ -22,8 +22,11 @@ pub struct PairKinematics {
     pub rolling_m_s: Vec3,
     /// Twist rate Ω_t = (ω_i − ω_j)·n (rad/s).
     pub twist_rate_rad_s: f64,
-    /// Distance ℓ from each centre to the contact point (m): d/2 or R ([`LeverArm`]).
+    /// Distance ℓ_i from i's centre to the contact point (m): d/2 or R ([`LeverArm`]) for
+    /// equal spheres, R_i − δ/2 or R_i for unequal ones ([`Self::of_radii`]).
     pub lever_m: f64,
+    /// Distance ℓ_j from j's centre to the contact point (m): ℓ_i for equal spheres.
+    pub lever_j_m: f64,
 }
 
 impl PairKinematics {
@@ -68,6 +71,39 @@ impl PairKinematics {
             rolling_m_s: fcross(&rel_spin, &n) * (0.5 * grain_radius_m),
             twist_rate_rad_s: fdot(&rel_spin, &n),
             lever_m,
+            lever_j_m: lever_m,
+        }
+    }
+
+    /// As [`Self::of`] for spheres of radii R_i and R_j (a monomer projectile of a few grain
+    /// radii: [P §3.3] on RBU12b): δ = R_i + R_j − d; the contact point sits ℓ_i = R_i − δ/2 from
+    /// i and ℓ_j = R_j − δ/2 from j (ℓ_i + ℓ_j = d; the LAMMPS `granular` convention; R_i and R_j
+    /// with [`LeverArm::GrainRadius`]), so u = v_ij − (ℓ_i ω_i + ℓ_j ω_j) × n; the rolling
+    /// velocity uses R_red = R_i R_j/(R_i + R_j) (physics.md §3). For R_i = R_j these are the
+    /// formulas of [`Self::of`] (its arithmetic is kept apart so the equal-sphere kernel keeps its
+    /// bits). Call it only for touching pairs.
+    #[inline]
+    pub fn of_radii(r_ij: Vec3, v_ij: Vec3, omega_i: Vec3, omega_j: Vec3, radius_i_m: f64, radius_j_m: f64, lever_arm: LeverArm) -> Self {
+        let d = fdot(&r_ij, &r_ij).sqrt();
+        let n = r_ij * (1.0 / d);
+        let overlap_m = radius_i_m + radius_j_m - d;
+        let (lever_i, lever_j) = match lever_arm {
+            LeverArm::HalfDistance => (radius_i_m - 0.5 * overlap_m, radius_j_m - 0.5 * overlap_m),
+            LeverArm::GrainRadius => (radius_i_m, radius_j_m),
+        };
+        let u = v_ij - fcross(&(omega_i * lever_i + omega_j * lever_j), &n);
+        let slip_m_s = faxpy(&n, -fdot(&u, &n), &u);
+        let rel_spin = omega_i - omega_j;
+        let reduced_radius_m = radius_i_m * radius_j_m / (radius_i_m + radius_j_m);
+        Self {
+            n,
+            overlap_m,
+            approach_rate_m_s: -fdot(&v_ij, &n),
+            slip_m_s,
+            rolling_m_s: fcross(&rel_spin, &n) * reduced_radius_m,
+            twist_rate_rad_s: fdot(&rel_spin, &n),
+            lever_m: lever_i,
+            lever_j_m: lever_j,
         }
     }
 }

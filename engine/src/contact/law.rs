@@ -80,9 +80,11 @@ pub enum LeverArm {
 /// geometry → normal (Hertz) → damping → adhesion → sliding → rolling → twisting → assembly.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactLaw {
-    /// Grain radius R (m).
+    /// Grain radius R (m); of grain i for a law between unequal spheres ([`Self::for_radii`]).
     pub grain_radius_m: f64,
-    /// Reduced radius R_red = R/2 (m).
+    /// Radius of grain j (m): R for equal spheres.
+    pub radius_j_m: f64,
+    /// Reduced radius R_red = R/2 (m); R_i R_j/(R_i + R_j) between unequal spheres.
     pub reduced_radius_m: f64,
     /// √R_red (√m): a = √(R_red δ) = √R_red √δ saves a square root per contact.
     pub sqrt_reduced_radius: f64,
@@ -156,6 +158,7 @@ impl ContactLaw {
         let yielding = !options.no_yielding;
         Ok(Self {
             grain_radius_m: material.grain_radius_m,
+            radius_j_m: material.grain_radius_m,
             reduced_radius_m: material.reduced_radius_m(),
             sqrt_reduced_radius: material.reduced_radius_m().sqrt(),
             normal: HertzElastic { prefactor_n_m1_5: k_h },
@@ -186,10 +189,40 @@ impl ContactLaw {
         })
     }
 
-    /// (2R)², the squared centre distance below which two grains touch (m²).
+    /// The law between a sphere of radius `radius_i_m` and one of `radius_j_m` of the same
+    /// material (a monomer projectile of a few grain radii, physics.md §10 #40): every
+    /// coefficient of [P Eqs. 1–5] depends on the radii only through R_red = R_i R_j/(R_i + R_j)
+    /// (k_H = (4/3) M √R_red, f_adh = 8πγR_red or its preset, k_r = 2 f_adh, a = √(R_red δ)), so
+    /// it is the equal-sphere law of a grain of radius 2R_red, with the contact distance R_i + R_j
+    /// and one lever arm per side ([`PairKinematics::of_radii`]).
+    pub fn for_radii(material: &Material, options: &ContactOptions, radius_i_m: f64, radius_j_m: f64) -> Result<Self, ParamError> {
+        crate::material::positive("radius_i_m", radius_i_m)?;
+        crate::material::positive("radius_j_m", radius_j_m)?;
+        let reduced_radius_m = radius_i_m * radius_j_m / (radius_i_m + radius_j_m);
+        let effective = Material { grain_radius_m: 2.0 * reduced_radius_m, ..*material };
+        let mut law = Self::new(&effective, options)?;
+        law.grain_radius_m = radius_i_m;
+        law.radius_j_m = radius_j_m;
+        Ok(law)
+    }
+
+    /// Whether both grains have the same radius (the SIMD batch and [`PairKinematics::of`]
+    /// assume it).
+    #[inline]
+    pub fn equal_radii(&self) -> bool {
+        self.radius_j_m == self.grain_radius_m
+    }
+
+    /// Centre distance R_i + R_j below which two grains touch (m): 2R for equal spheres.
+    #[inline]
+    pub fn contact_distance_m(&self) -> f64 {
+        self.grain_radius_m + self.radius_j_m
+    }
+
+    /// (R_i + R_j)², the squared centre distance below which two grains touch (m²).
     #[inline]
     pub fn contact_distance_sq_m2(&self) -> f64 {
-        let contact = 2.0 * self.grain_radius_m;
+        let contact = self.contact_distance_m();
         contact * contact
     }
 
@@ -210,7 +243,13 @@ impl ContactLaw {
         history: &mut ContactHistory,
         energy: &mut PairEnergy,
     ) -> Option<PairLoad> {
-        let Some(k) = PairKinematics::new(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.sliding_lever_arm) else {
+        let touching = fdot(&r_ij, &r_ij) < self.contact_distance_sq_m2();
+        let k = match (touching, self.equal_radii()) {
+            (false, _) => None,
+            (true, true) => Some(PairKinematics::of(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.sliding_lever_arm)),
+            (true, false) => Some(PairKinematics::of_radii(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.radius_j_m, self.sliding_lever_arm)),
+        };
+        let Some(k) = k else {
             // Only a contact that existed has history (a > 0 while δ > 0); skip the write otherwise:
             // most listed pairs are not touching.
             if history.contact_radius_m == 0.0 {
@@ -297,12 +336,16 @@ impl ContactLaw {
             energy.yield_dissipation_j = [s.1, r.1, t.1];
             energy.spring_potential_j = self.spring_energy_j(history, a);
         }
-        let sliding_torque = fcross(&k.n, &slide.load) * (-k.lever_m);
+        // The sliding force acts at the contact point: −ℓ_i n × F_s on i, −ℓ_j n × F_s on j (the
+        // same for equal spheres).
+        let n_cross_slide = fcross(&k.n, &slide.load);
+        let sliding_torque_i = n_cross_slide * (-k.lever_m);
+        let sliding_torque_j = n_cross_slide * (-k.lever_j_m);
         let rolling_torque = fcross(&k.n, &roll.load);
         PairLoad {
             force_i: faxpy(&k.n, force_n, &slide.load),
-            torque_i: faxpy(&k.n, twist.load, &(sliding_torque + rolling_torque)),
-            torque_j: faxpy(&k.n, -twist.load, &(sliding_torque - rolling_torque)),
+            torque_i: faxpy(&k.n, twist.load, &(sliding_torque_i + rolling_torque)),
+            torque_j: faxpy(&k.n, -twist.load, &(sliding_torque_j - rolling_torque)),
         }
     }
 }
@@ -351,7 +394,7 @@ impl ContactLaw {
         if !self.crossing_correction || dt_s == 0.0 {
             return None;
         }
-        let contact = 2.0 * self.grain_radius_m;
+        let contact = self.contact_distance_m();
         let d_now = r_ij.norm();
         let d_before = (r_ij - v_ij * dt_s).norm();
         let (overlap_now, overlap_before) = (contact - d_now, contact - d_before);
@@ -415,6 +458,67 @@ mod tests {
         assert!(load.force_i.y == 0.0 && load.force_i.z == 0.0 && load.torque_i == Vec3::zeros());
         assert!(load.force_i.x.abs() <= 0.5 * l.adhesion.force_n);
         assert!(h.springs_relaxed());
+    }
+
+    /// A law between spheres of radii 3R and R (physics.md §10 #40): with R_i = R_j it is the
+    /// equal-sphere law; an oblique contact with spins conserves angular momentum (one contact
+    /// point, ℓ_i + ℓ_j = d); an elastic head-on collision lasts the Hertz time of its R_red and
+    /// m_eff (Landau–Lifshitz, physics.md §4) and returns all its energy.
+    #[test]
+    fn unequal_spheres_meet_at_one_contact_point_and_collide_as_hertz_says() {
+        let m = Material::silica();
+        let r = m.grain_radius_m;
+        let options = ContactOptions::default();
+        let equal = ContactLaw::for_radii(&m, &options, r, r).unwrap();
+        assert!(equal.equal_radii());
+        let (wi, wj, v) = (Vec3::new(1e5, 2e5, -1e5), Vec3::new(-3e5, 0.0, 1e5), Vec3::new(0.3, -0.1, 0.2));
+        let dir = Vec3::new(1.2, 0.5, 0.6).normalize();
+        let history = ContactHistory { slide_m: Vec3::new(1e-9, -2e-9, 0.5e-9), roll_m: Vec3::new(3e-11, 1e-11, 0.0), twist_rad: 1e-3, contact_radius_m: 1e-8, damping_force_n: 0.0 };
+        let a = eval(&law(), dir * (2.0 * r - 3e-9), v, wi, wj, &mut history.clone()).unwrap();
+        let b = eval(&equal, dir * (2.0 * r - 3e-9), v, wi, wj, &mut history.clone()).unwrap();
+        assert!((a.force_i - b.force_i).norm() <= 1e-12 * a.force_i.norm() && (a.torque_j - b.torque_j).norm() <= 1e-12 * a.torque_j.norm());
+        // 3R against R: the total torque about j's centre vanishes to round-off.
+        let big = ContactLaw::for_radii(&m, &options, 3.0 * r, r).unwrap();
+        assert!(!big.equal_radii() && (big.reduced_radius_m / (0.75 * r) - 1.0).abs() < 1e-15);
+        let r_ij = dir * (4.0 * r - 3e-9);
+        let load = eval(&big, r_ij, v, wi, wj, &mut history.clone()).unwrap();
+        let total = load.torque_i + load.torque_j + r_ij.cross(&load.force_i);
+        let scale = load.torque_i.norm() + load.torque_j.norm() + r_ij.norm() * load.force_i.norm();
+        assert!(total.norm() <= 1e-14 * scale, "{} vs {}", total.norm(), scale);
+        // An elastic head-on collision (no adhesion, no damping) of masses 27m and m.
+        let elastic = Material { surface_energy_j_m2: 0.0, dissipation_a_s: 0.0, ..m };
+        let law = ContactLaw::for_radii(&elastic, &ContactOptions { normal_only: true, ..options }, 3.0 * r, r).unwrap();
+        let (mass_i, mass_j) = (27.0 * elastic.grain_mass_kg(), elastic.grain_mass_kg());
+        let m_eff = mass_i * mass_j / (mass_i + mass_j);
+        let speed: f64 = 10.0;
+        let expected_s = 3.2145 * (m_eff / law.normal.prefactor_n_m1_5).powf(0.4) * speed.powf(-0.2);
+        let dt = expected_s / 4000.0;
+        let (mut x_i, mut x_j) = (Vec3::new(0.0, 0.0, 4.0 * r), Vec3::zeros());
+        let (mut v_i, mut v_j) = (Vec3::new(0.0, 0.0, -speed), Vec3::zeros());
+        let mut f = Vec3::zeros();
+        let (mut touched, mut steps_in_contact) = (false, 0u32);
+        for _ in 0..20_000 {
+            v_i += f * (0.5 * dt / mass_i);
+            v_j -= f * (0.5 * dt / mass_j);
+            x_i += v_i * dt;
+            x_j += v_j * dt;
+            let mut h = ContactHistory::ZERO;
+            f = eval(&law, x_i - x_j, v_i - v_j, Vec3::zeros(), Vec3::zeros(), &mut h).map_or(Vec3::zeros(), |l| l.force_i);
+            v_i += f * (0.5 * dt / mass_i);
+            v_j -= f * (0.5 * dt / mass_j);
+            if f != Vec3::zeros() {
+                touched = true;
+                steps_in_contact += 1;
+            } else if touched {
+                break;
+            }
+        }
+        let contact_s = steps_in_contact as f64 * dt;
+        assert!((contact_s / expected_s - 1.0).abs() < 2e-3, "contact time {contact_s:e} s, Hertz {expected_s:e} s");
+        let cor = (v_i.z - v_j.z) / speed;
+        assert!((cor - 1.0).abs() < 1e-4, "elastic COR {cor}");
+        let momentum = mass_i * v_i.z + mass_j * v_j.z;
+        assert!((momentum / (-mass_i * speed) - 1.0).abs() < 1e-12);
     }
 
     #[test]

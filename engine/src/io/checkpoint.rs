@@ -18,16 +18,18 @@ use crate::error::EngineError;
 use crate::grains::Grains;
 use crate::material::{AdhesionPreset, Material};
 use crate::neighbor::{Pair, SavedList, WrapSchedule};
+use crate::large_grain::{LargeGrain, LargePair};
 use crate::pipeline::{EnergyLedger, Simulation, StepSettings};
 
 const MAGIC: &[u8; 8] = b"IMPACTCK";
 /// Bump when the payload layout changes.
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 /// The oldest format still read: 3 lacks the sleep state and the ledger's sleep term (read as
 /// no sleep and zero); 3 and 4 lack the per-grain skins (read as the uniform skins that those
 /// engines used, and the classic skin from then on: the trajectory is the same bits); 3 to 5
 /// lack the wrap schedule (read as the pair list's reference positions, which is what it is for
-/// a classic list: the engines that wrote them wrapped at that list's cell searches).
+/// a classic list: the engines that wrote them wrapped at that list's cell searches); 3 to 6 lack
+/// the large grain (none).
 const OLDEST_READABLE: u32 = 3;
 
 /// Writes a checkpoint of `sim` to `path` atomically.
@@ -66,11 +68,7 @@ pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions,
         w.u32(p.j);
         w.u8(p.shift[0] as u8);
         w.u8(p.shift[1] as u8);
-        w.vec3(&h.slide_m);
-        w.vec3(&h.roll_m);
-        w.f64(h.twist_rad);
-        w.f64(h.contact_radius_m);
-        w.f64(h.damping_force_n);
+        encode_history(&mut w, h);
     }
     match &sim.ledger {
         None => w.u8(0),
@@ -106,6 +104,20 @@ pub fn write_checkpoint(path: &Path, sim: &Simulation, options: &ContactOptions,
     for (b, x) in sim.wrap.build_pos.iter().zip(&sim.wrap.wrap_pos) {
         w.vec3(b);
         w.vec3(x);
+    }
+    // Format 7: the large grain (crate::large_grain).
+    match &sim.large_grain {
+        None => w.u8(0),
+        Some(large) => {
+            w.u8(1);
+            w.u64(large.index as u64);
+            w.f64(large.radius_m);
+            w.u64(large.pairs.len() as u64);
+            for p in &large.pairs {
+                w.u32(p.j);
+                encode_history(&mut w, &p.history);
+            }
+        }
     }
     let payload = w.0;
     let mut file = Vec::with_capacity(payload.len() + 24);
@@ -195,7 +207,7 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
             }
             let shift = [r.u8()? as i8, r.u8()? as i8];
             pairs.push(Pair { i, j, shift });
-            history.push(ContactHistory { slide_m: r.vec3()?, roll_m: r.vec3()?, twist_rad: r.f64()?, contact_radius_m: r.f64()?, damping_force_n: r.f64()? });
+            history.push(decode_history(r)?);
         }
         let ledger = match r.u8()? {
             0 => None,
@@ -230,7 +242,9 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         let (mut half_skin_m, mut candidate_half_skin_m) = (vec![0.5 * settings.skin_m; n], vec![0.5 * settings.candidate_skin_m; n]);
         if version >= 5 {
             (settings.skin_reach_steps, settings.candidate_reach_steps) = (r.f64()?, r.f64()?);
-            if r.remaining() != if version >= 6 { 16 * n + 8 + 48 * n } else { 16 * n } {
+            let skins_and_wraps = if version >= 6 { 16 * n + 8 + 48 * n } else { 16 * n };
+            // Format 7 adds at least the large grain's flag.
+            if (version >= 7 && r.remaining() <= skins_and_wraps) || (version < 7 && r.remaining() != skins_and_wraps) {
                 return None;
             }
             for k in 0..n {
@@ -250,6 +264,24 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         } else {
             WrapSchedule::restore(reference.clone(), candidate_pos.clone(), searches)
         };
+        let large = match if version >= 7 { r.u8()? } else { 0 } {
+            0 => None,
+            _ => {
+                let (index, radius_m, count) = (r.u64()? as usize, r.f64()?, r.u64()? as usize);
+                if index >= n || count > r.remaining() / 92 {
+                    return None;
+                }
+                let mut large = LargeGrain::new(index, radius_m, &material, &options).ok()?;
+                for _ in 0..count {
+                    let j = r.u32()?;
+                    if j as usize >= n || j as usize == index || large.pairs.last().is_some_and(|p| p.j >= j) {
+                        return None;
+                    }
+                    large.pairs.push(LargePair { j, history: decode_history(r)? });
+                }
+                Some(large)
+            }
+        };
         // Nothing may be left over: a format 5 file relabelled 4 (one bit of the unsummed header)
         // would otherwise read without its tail of skins.
         if r.remaining() != 0 {
@@ -261,6 +293,7 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         sim.step = step;
         sim.ledger = ledger;
         sim.sleep = sleep;
+        sim.large_grain = large;
         let saved = SavedList { candidates, candidate_pos, candidate_half_skin_m, searches, pairs, history, reference_pos: reference, half_skin_m, builds };
         sim.pairs.restore(saved);
         sim.wrap = wrap;
@@ -271,6 +304,20 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
         return Err(bad(format!("belongs to another run (key {key}, expected {run_key})")));
     }
     Ok((sim, options))
+}
+
+/// A contact history: both springs, the twist, the contact radius and the damping force (88 bytes).
+fn encode_history(w: &mut Writer, h: &ContactHistory) {
+    w.vec3(&h.slide_m);
+    w.vec3(&h.roll_m);
+    w.f64(h.twist_rad);
+    w.f64(h.contact_radius_m);
+    w.f64(h.damping_force_n);
+}
+
+/// What [`encode_history`] wrote.
+fn decode_history(r: &mut Reader) -> Option<ContactHistory> {
+    Some(ContactHistory { slide_m: r.vec3()?, roll_m: r.vec3()?, twist_rad: r.f64()?, contact_radius_m: r.f64()?, damping_force_n: r.f64()? })
 }
 
 /// The checkpoint files in `dir` (`checkpoint-<step>.bin`), newest first.
