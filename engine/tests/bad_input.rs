@@ -264,6 +264,11 @@ fn run_refuses_bad_input() {
         c("contact options not JSON", &tv(&["--contact-options", "clamp"]), &[], &["--contact-options", "expected value"]),
         c("negative damping factor", &tv(&["--contact-options", "{\"damping_factor\":-1}"]), &[], &["invalid damping_factor", "-1"]),
         c("zero sliding yield factor", &tv(&["--contact-options", "{\"sliding_yield_factor\":0}"]), &[], &["invalid sliding_yield_factor", "got 0"]),
+        // A monomer projectile.
+        c("monomer of several grains", &tv(&["--monomer-radius", "3"]), &[], &["invalid monomer-radius", "needs --np 1, got 3"]),
+        c("monomer no larger than a grain", &["--target", "@target.dump", "--np", "1", "--v", "20", "--monomer-radius", "1"], &[], &["invalid monomer-radius", "got 1"]),
+        c("NaN monomer", &["--target", "@target.dump", "--np", "1", "--v", "20", "--monomer-radius", "nan"], &[], &["invalid monomer-radius", "NaN"]),
+        c("monomer in fast mode", &["--target", "@target.dump", "--np", "1", "--v", "20", "--monomer-radius", "3", "--fast"], &[], &["invalid monomer-radius", "reference mode only"]),
         c("output is a file", &tv(&[]), &["out"], &["--out out: exists and is not a directory"]),
         c("unknown option", &tv(&["--colour", "red"]), &[], &["'--colour'"]),
     ]);

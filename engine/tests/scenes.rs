@@ -309,6 +309,57 @@ fn interrupted_run_resumes_bit_identically() {
     assert!(rb["run"]["resumed_from_step"].as_u64().unwrap() > 0);
 }
 
+/// `impact run --np 1 --monomer-radius 3` (RBU12b's projectile, physics.md §10 #40): the dumps
+/// give the monomer its radius 3R, the impact energy is that of 27 grains, the run key differs
+/// from the one-grain run's, the energy budget closes to 2e-3 of E_tot, and a run interrupted
+/// and resumed ends with the same final.dump byte for byte.
+#[test]
+fn a_monomer_projectile_runs_resumes_and_dumps_its_radius() {
+    let base = target_file().parent().unwrap().to_path_buf();
+    let t = target_file().display().to_string();
+    let args = |out: &Path, extra: &[&str]| -> Vec<String> {
+        ["run", "--target", &t, "--np", "1", "--v", "25", "--steps", "3000", "--checkpoint-every", "500", "--threads", "2"]
+            .iter()
+            .chain(extra)
+            .map(|s| s.to_string())
+            .chain(["--out".to_string(), out.display().to_string()])
+            .collect()
+    };
+    let read = |d: &Path, f: &str| -> serde_json::Value { serde_json::from_slice(&std::fs::read(d.join(f)).unwrap()).unwrap() };
+    let (mono, resumed, single) = (base.join("monomer"), base.join("monomer-resumed"), base.join("monomer-single"));
+    for (dir, extra) in [(&mono, &["--monomer-radius", "3"][..]), (&single, &[][..])] {
+        let out = Command::new(impact_bin()).args(args(dir, extra)).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    assert_ne!(read(&mono, "run.json")["run_key"], read(&single, "run.json")["run_key"]);
+    let r = Material::silica().grain_radius_m;
+    for dump in ["initial.dump", "final.dump"] {
+        let s = engine::io::dump::read_dump(&mono.join(dump)).unwrap();
+        let big: Vec<f64> = s.radius.iter().copied().filter(|&x| x != r).collect();
+        assert_eq!(big.len(), 1, "{dump}: one large grain");
+        assert!((big[0] / (3.0 * r) - 1.0).abs() < 1e-12, "{dump}: radius {}", big[0]);
+    }
+    let result = read(&mono, "result.json");
+    let e_single = read(&single, "result.json")["impact_energy_j"].as_f64().unwrap();
+    assert!((result["impact_energy_j"].as_f64().unwrap() / (27.0 * e_single) - 1.0).abs() < 1e-12);
+    assert!(result["run"]["first_contact_s"].as_f64().is_some(), "the monomer touched the target");
+    let closure = result["energy"]["budget_closure_relative"].as_f64().unwrap();
+    assert!(closure.abs() < 2e-3, "budget closure {closure}");
+    // Interrupted once its first checkpoint is there, then resumed.
+    let mut child = Command::new(impact_bin()).args(args(&resumed, &["--monomer-radius", "3"])).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while engine::io::checkpoint::list_checkpoints(&resumed).is_empty() {
+        assert!(std::time::Instant::now() < deadline, "no checkpoint appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert_eq!(child.wait().unwrap().code(), Some(75));
+    let out = Command::new(impact_bin()).args(args(&resumed, &["--monomer-radius", "3", "--resume"])).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read(mono.join("final.dump")).unwrap() == std::fs::read(resumed.join("final.dump")).unwrap(), "final.dump differs after resume");
+    assert!(read(&resumed, "result.json")["run"]["resumed_from_step"].as_u64().unwrap() > 0);
+}
+
 /// `impact run --classic-skins` (and the old `--adaptive-skins`, now the default) is the same run:
 /// the same run key and a byte-identical final.dump and result (5 grains at 40 m/s, 3000 steps),
 /// the default with under 60 % of the classic list builds.

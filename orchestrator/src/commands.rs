@@ -353,8 +353,9 @@ pub fn results_csv(sweep_name: &str, rows: &[JobRow]) -> String {
         "dt_s", "state", "attempts", "failures",
     ];
     head.extend(OBSERVABLES.iter().map(|c| c.0));
-    // `snapshot` last, so that the columns of earlier versions keep their positions.
-    head.extend(["cluster_sizes", "ejecta_energies", "engine_version", "last_error", "snapshot"]);
+    // `snapshot` and `monomer_radius_factor` last, so that the columns of earlier versions keep
+    // their positions (empty for an aggregate projectile).
+    head.extend(["cluster_sizes", "ejecta_energies", "engine_version", "last_error", "snapshot", "monomer_radius_factor"]);
     let mut out = head.join(",") + "\n";
     for r in rows {
         let result: Value =
@@ -381,6 +382,7 @@ pub fn results_csv(sweep_name: &str, rows: &[JobRow]) -> String {
         f.push(csv_field(r.engine_version.as_deref().unwrap_or("")));
         f.push(csv_field(r.last_error.as_deref().unwrap_or("")));
         f.push(r.snapshot.to_string());
+        f.push(r.monomer_radius_factor().map(csv_num).unwrap_or_default());
         out += &(f.join(",") + "\n");
     }
     out
@@ -403,7 +405,7 @@ pub async fn results(args: ResultsArgs) -> anyhow::Result<u8> {
                     json!({
                         "job": r.hash, "sweep": sweep.name, "np": r.np, "v_m_s": r.v_m_s,
                         "shift_m": [r.shift_x_m, r.shift_y_m], "seed": r.seed, "impact_index": r.impact_index,
-                        "spectrum": r.spectrum, "snapshot": r.snapshot, "steps": r.steps, "dt_s": r.dt_s, "state": r.state,
+                        "spectrum": r.spectrum, "snapshot": r.snapshot, "monomer_radius_factor": r.monomer_radius_factor(), "steps": r.steps, "dt_s": r.dt_s, "state": r.state,
                         "attempts": r.attempt, "failures": r.failures, "last_error": r.last_error,
                         "observables": obs,
                         "result": r.result_json.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()),

@@ -64,10 +64,10 @@ impl Run {
 }
 
 /// The finished impacts of the grid among a sweep's rows (snapshot runs, the state of an impact
-/// at an earlier time, are not impacts of their cell).
+/// at an earlier time, are not impacts of their cell; monomer runs are another projectile).
 pub fn runs_from_rows(rows: &[JobRow]) -> Vec<Run> {
     rows.iter()
-        .filter(|r| r.state == "done" && !r.snapshot)
+        .filter(|r| r.state == "done" && r.is_grid_impact())
         .filter_map(|r| {
             let result: serde_json::Value = r.result_json.as_deref().and_then(|t| serde_json::from_str(t).ok())?;
             let depth = r.depth_m?;

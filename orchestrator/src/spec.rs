@@ -61,6 +61,8 @@ pub struct Spec {
     pub order: Order,
     /// Snapshot runs (`[[snapshots]]`), queued right after the impact they replay.
     pub snapshots: Vec<Snapshots>,
+    /// Monomer-projectile runs (`[[monomers]]`), queued before the grid.
+    pub monomers: Vec<Monomers>,
     /// How `sweep run --backend slurm` submits the jobs (`[slurm]`; unused by the local backend).
     pub slurm: SlurmSpec,
 }
@@ -320,6 +322,44 @@ pub struct Impact {
     /// Snapshot of a grid impact ([`Snapshots`]): its state at an earlier time, not an impact of
     /// the grid (fits, plots and per-cell statistics leave it out).
     pub snapshot: bool,
+    /// Radius of a monomer projectile in grain radii ([`Monomers`]): not an impact of the grid
+    /// either.
+    pub monomer_radius: Option<f64>,
+}
+
+/// `[[monomers]]`: impacts of one sphere of `radius_factor` grain radii instead of an aggregate,
+/// at each of `v_m_s` (the earlier study the paper compares its craters and spectra with,
+/// RBU12b: radius 3R, 10–30 m/s [P §3.3, §4.2]; physics.md §10 #40). Impact k uses the seed and
+/// impact point of the grid's impact k. They run in reference mode (`impact run` refuses the
+/// early stop and the sleeping grains for them): `extra_args` replaces `run.extra_args` and may
+/// not name `--fast`, `--early-stop*` or `--sleep*`. Queued before the grid: a handful of runs
+/// one report row waits for.
+///
+/// ```toml
+/// [[monomers]]
+/// radius_factor = 3
+/// v_m_s = [10, 20, 30]
+/// impacts = 1
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Monomers {
+    /// Monomer radius in grain radii.
+    pub radius_factor: f64,
+    /// Speeds (m/s).
+    pub v_m_s: Vec<f64>,
+    /// Impacts per speed.
+    pub impacts: u32,
+    /// Extra `impact run` arguments (without `--monomer-radius`, which is added).
+    pub extra_args: Vec<String>,
+}
+
+/// The `impact run` flag that makes the projectile one sphere.
+pub const MONOMER_FLAG: &str = "--monomer-radius";
+
+/// The monomer radius (in grain radii) that `impact run` arguments ask for, if any.
+pub fn monomer_radius_of(extra_args: &[String]) -> Option<f64> {
+    let at = extra_args.iter().position(|a| a == MONOMER_FLAG)?;
+    extra_args.get(at + 1)?.parse().ok()
 }
 
 /// `[[snapshots]]`: one impact of a grid cell run again to each of `times_s`, so that its state at
@@ -369,9 +409,44 @@ impl Spec {
         validate(raw, path, text).map_err(err)
     }
 
-    /// Every impact of the grid, in queue order ([`Order`]), each snapshot run right after the
-    /// impact it replays (they are short, and they are what the timeline rows wait for).
+    /// Every impact of the study in queue order: the monomer runs ([`Monomers`]), then the grid
+    /// ([`Order`]), each snapshot run right after the impact it replays (they are short, and they
+    /// are what the timeline rows wait for).
     pub fn impacts(&self) -> Vec<Impact> {
+        let mut out = self.monomer_impacts();
+        out.extend(self.grid_impacts());
+        out
+    }
+
+    /// The runs of `[[monomers]]`, table by table, speed by speed, impact by impact.
+    fn monomer_impacts(&self) -> Vec<Impact> {
+        let mut out = Vec::new();
+        for m in &self.monomers {
+            for &v in &m.v_m_s {
+                for k in 0..m.impacts {
+                    let mut extra_args = vec![MONOMER_FLAG.to_string(), m.radius_factor.to_string()];
+                    extra_args.extend(m.extra_args.iter().cloned());
+                    out.push(Impact {
+                        cell: 0,
+                        index: k,
+                        np: 1,
+                        v_m_s: v,
+                        shift_m: self.shifts_m[k as usize],
+                        seed: self.run.seed + u64::from(k),
+                        spectrum: false,
+                        steps: self.run.steps,
+                        extra_args,
+                        snapshot: false,
+                        monomer_radius: Some(m.radius_factor),
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// The grid's impacts and their snapshot runs, in queue order.
+    fn grid_impacts(&self) -> Vec<Impact> {
         let mut grid = self.impacts_in_grid_order();
         if self.order == Order::CoarseFirst {
             // A stable sort: ties stay in grid order.
@@ -418,6 +493,7 @@ impl Spec {
                     steps: self.run.steps,
                     extra_args: self.run.extra_args.clone(),
                     snapshot: false,
+                    monomer_radius: None,
                 });
             }
         }
@@ -459,6 +535,8 @@ struct RawSpec {
     cells: Vec<RawCells>,
     #[serde(default)]
     snapshots: Vec<RawSnapshots>,
+    #[serde(default)]
+    monomers: Vec<RawMonomers>,
     #[serde(default)]
     fit: RawFit,
     #[serde(default)]
@@ -541,6 +619,16 @@ struct RawSnapshots {
     impact: u32,
     times_s: Vec<f64>,
     extra_args: Option<Vec<String>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMonomers {
+    radius_factor: f64,
+    v_m_s: Vec<f64>,
+    impacts: Option<u32>,
+    #[serde(default)]
+    extra_args: Vec<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -725,6 +813,12 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
         .enumerate()
         .map(|(k, t)| validate_snapshots(k, t, &cells, &run))
         .collect::<Result<Vec<_>, _>>()?;
+    let monomers = raw
+        .monomers
+        .into_iter()
+        .enumerate()
+        .map(|(k, t)| validate_monomers(k, t, &run, shifts_m.len()))
+        .collect::<Result<Vec<_>, _>>()?;
 
     // Fit.
     let d = FitSpec::default();
@@ -754,8 +848,46 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
         cells,
         order: g.order.unwrap_or(Order::Grid),
         snapshots,
+        monomers,
         slurm,
     })
+}
+
+/// Largest monomer in grain radii (`impact run --monomer-radius` accepts up to 10).
+const MAX_MONOMER_RADIUS: f64 = 10.0;
+
+/// `[[monomers]]` table `k`: a radius in (1, 10] grain radii, speeds the engine accepts (and the
+/// run's time step resolves), impacts that the impact points cover, reference mode.
+fn validate_monomers(k: usize, t: RawMonomers, run: &RunSpec, shifts: usize) -> Result<Monomers, String> {
+    let f = t.radius_factor;
+    if !(f.is_finite() && f > 1.0 && f <= MAX_MONOMER_RADIUS) {
+        return Err(format!("monomers[{k}].radius_factor = {f}: must lie in (1, {MAX_MONOMER_RADIUS}] grain radii"));
+    }
+    if t.v_m_s.is_empty() {
+        return Err(format!("monomers[{k}].v_m_s = []: give at least one speed (m/s)"));
+    }
+    let m = material();
+    for (i, &v) in t.v_m_s.iter().enumerate() {
+        engine::limits::check_speed(&m, v).map_err(|e| format!("monomers[{k}].v_m_s[{i}] = {v}: {}", e.reason))?;
+        engine::limits::check_time_step(&m, v, run.dt_s).map_err(|e| format!("monomers[{k}].v_m_s[{i}] = {v}: {}", e.reason))?;
+        if t.v_m_s[..i].contains(&v) {
+            return Err(format!("monomers[{k}].v_m_s[{i}] = {v}: listed twice"));
+        }
+    }
+    let impacts = t.impacts.unwrap_or(1);
+    if impacts == 0 || impacts as usize > shifts {
+        return Err(format!("monomers[{k}].impacts = {impacts}: must lie in 1..={shifts} (one impact point each in grid.shifts_m)"));
+    }
+    for (i, a) in t.extra_args.iter().enumerate() {
+        let name = a.split('=').next().unwrap_or(a);
+        if ["--fast", "--early-stop", "--early-stop-options", "--sleep", "--sleep-options"].contains(&name) {
+            return Err(format!("monomers[{k}].extra_args[{i}] = {a:?}: monomer runs are reference mode only (the early stop and sleeping grains read the equal-sphere contact graph)"));
+        }
+        if [MONOMER_FLAG, "--np", "--v"].contains(&name) {
+            return Err(format!("monomers[{k}].extra_args[{i}] = {a:?}: sweep sets {name} itself"));
+        }
+    }
+    Ok(Monomers { radius_factor: f, v_m_s: t.v_m_s, impacts, extra_args: t.extra_args })
 }
 
 /// `[[snapshots]]` table `k`: a cell of the grid, one of its impacts, times that are distinct

@@ -319,3 +319,40 @@ fn the_report_measures_fast_mode_against_its_reference_run() {
     assert!((y - 6.0).abs() < 1.0, "{row}");
     assert_eq!(row.matches("fast against its reference run").count(), 1, "one impact has a reference: {row}");
 }
+
+/// Monomer runs (`[[monomers]]`, physics.md §10 #40): rows 40a–c read them (the fake engine's
+/// yield is linear in v, so ε comes out near 1 and 40c agrees), and they stay out of the grid:
+/// the same fits and coverage as the study without them; results.csv marks their rows.
+#[test]
+fn monomer_runs_fill_row_40_and_stay_out_of_the_grid() {
+    let base = spec_text("mono", &[25.0, 100.0], &[5, 30], 100, 50, "");
+    let with = base.replace("[fit]\n", "[[monomers]]\nradius_factor = 3\nv_m_s = [10, 20, 30]\n\n[fit]\n");
+    let mut reports = Vec::new();
+    for text in [&base, &with] {
+        let study = Study::new(text);
+        let out = study.run(&[]);
+        assert!(out.status.success(), "sweep run: {}", String::from_utf8_lossy(&out.stderr));
+        let dir = study.dir.path().join("rep");
+        let o = report(&study, &dir, &["--no-plot", "--two-grain", "stored"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        reports.push((read(&dir.join("REPORT.md")), read(&dir.join("fits.csv")), read(&dir.join("results.csv"))));
+    }
+    let ((md0, fits0, _), (md, fits, csv)) = (&reports[0], &reports[1]);
+    assert_eq!(fits0, fits, "monomer runs changed the fits");
+    let coverage = |md: &str| md.lines().filter(|l| l.contains("cells of the grid") || l.starts_with("| N_p")).map(str::to_string).collect::<Vec<_>>();
+    assert_eq!(coverage(md0), coverage(md), "monomer runs changed the coverage of the grid");
+    // Without monomer runs the rows say what they need; with them they are measured.
+    assert!(table_row(md0, "40a")[4].starts_with("not measured yet: needs `[[monomers]]`"), "{:?}", table_row(md0, "40a"));
+    let a = table_row(md, "40a");
+    assert!(leading_number(&a[4]) > 0.0 && a[4].contains("over 3 runs") && a[4].contains("30 m/s:"), "{a:?}");
+    let b = table_row(md, "40b");
+    assert!(b[4].contains("J (") && b[4].contains("1 impact"), "{b:?}");
+    let c = table_row(md, "40c");
+    let eps = leading_number(c[4].split("ε = ").nth(1).unwrap_or_else(|| panic!("{c:?}")));
+    assert!((eps - 1.0).abs() < 0.3 && c[5] == "agrees", "{c:?}");
+    // results.csv: the three monomer rows carry their radius, the grid's none.
+    let lines: Vec<Vec<String>> = csv.lines().map(csv_fields).collect();
+    let col = lines[0].iter().position(|h| h == "monomer_radius_factor").expect("monomer_radius_factor column");
+    assert_eq!(lines[1..].iter().filter(|f| f[col] == "3").count(), 3);
+    assert_eq!(lines[1..].iter().filter(|f| f[col].is_empty()).count(), 4, "the 2 × 2 grid");
+}

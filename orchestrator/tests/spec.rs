@@ -39,6 +39,9 @@ fn paper_toml_is_the_papers_grid() {
     // spectrum cell (150, 25) with 5: 88 + 7·2 + 2·4 + 4 = 114; and 9 snapshots of the exemplary
     // impact (0.5–10 µs, and 20 and 50 µs for the run-length check; without fast mode).
     let all = spec.impacts();
+    // First the three monomer runs of row 40 (one 3R sphere at 10, 20, 30 m/s, reference mode).
+    let (mono, all) = all.split_at(3);
+    assert!(mono.iter().zip([10.0, 20.0, 30.0]).all(|(m, v)| m.np == 1 && m.v_m_s == v && m.extra_args == ["--monomer-radius", "3"]));
     let impacts: Vec<Impact> = all.iter().filter(|i| !i.snapshot).cloned().collect();
     assert_eq!(impacts.len(), 114);
     let snaps: Vec<&Impact> = all.iter().filter(|i| i.snapshot).collect();
@@ -62,8 +65,9 @@ fn paper_toml_is_the_papers_grid() {
 fn coarse_first_queues_every_cells_first_impact_first_spread_over_the_grid() {
     let spec = Spec::load(&sweeps_dir().join("paper.toml")).expect("paper.toml parses");
     assert_eq!(spec.order, Order::CoarseFirst);
-    let queued: Vec<Impact> = spec.impacts().into_iter().filter(|i| !i.snapshot).collect();
-    let grid: Vec<Impact> = Spec { order: Order::Grid, ..spec.clone() }.impacts().into_iter().filter(|i| !i.snapshot).collect();
+    let grid_only = |i: &Impact| !i.snapshot && i.monomer_radius.is_none();
+    let queued: Vec<Impact> = spec.impacts().into_iter().filter(grid_only).collect();
+    let grid: Vec<Impact> = Spec { order: Order::Grid, ..spec.clone() }.impacts().into_iter().filter(grid_only).collect();
     // The same impacts, only reordered.
     let key = |i: &Impact| (i.np, i.v_m_s.to_bits(), i.index);
     let mut a: Vec<_> = queued.iter().map(key).collect();
@@ -158,6 +162,40 @@ fn snapshots_replay_an_impact_to_earlier_times() {
     assert!(inherit.impacts().iter().filter(|i| i.snapshot).all(|i| i.extra_args == ["--fast"]));
 }
 
+/// A `[[monomers]]` table for `GOOD`: one 3R sphere at 10 and 40 m/s, two impacts each.
+const MONO: &str = "[[monomers]]\nradius_factor = 3\nv_m_s = [10, 40]\nimpacts = 2\n";
+
+/// Monomer runs (physics.md §10 #40): queued before the grid, one sphere (N_p = 1) with
+/// `--monomer-radius 3` in place of `run.extra_args` (reference mode), the seeds and impact points
+/// of the grid's impacts k; the grid's impacts and their identities do not change.
+#[test]
+fn monomers_are_queued_first_in_reference_mode() {
+    use orchestrator::identity::JobParams;
+    use orchestrator::spec::monomer_radius_of;
+    let text = GOOD.replace("[run]\n", "[run]\nextra_args = [\"--fast\"]\n");
+    let plain = Spec::from_toml(Path::new("t.toml"), &text).unwrap();
+    let with = Spec::from_toml(Path::new("t.toml"), &format!("{text}{MONO}")).unwrap();
+    let all = with.impacts();
+    assert_eq!(all.len(), plain.impacts().len() + 4);
+    let (mono, grid) = all.split_at(4);
+    for (m, (v, k)) in mono.iter().zip([(10.0, 0), (10.0, 1), (40.0, 0), (40.0, 1)]) {
+        assert_eq!((m.np, m.v_m_s, m.index, m.seed, m.shift_m), (1, v, k, with.run.seed + u64::from(k), with.shifts_m[k as usize]));
+        assert_eq!(m.extra_args, ["--monomer-radius", "3"], "reference mode: run.extra_args left out");
+        assert_eq!((m.monomer_radius, monomer_radius_of(&m.extra_args)), (Some(3.0), Some(3.0)));
+        assert!(!m.snapshot && !m.spectrum);
+    }
+    assert!(grid.iter().all(|i| i.monomer_radius.is_none() && monomer_radius_of(&i.extra_args).is_none()));
+    let key = |spec: &Spec, i: &Impact| JobParams::from_impact(spec, i).hash(1);
+    let plain_keys: Vec<String> = plain.impacts().iter().map(|i| key(&plain, i)).collect();
+    assert_eq!(grid.iter().map(|i| key(&with, i)).collect::<Vec<_>>(), plain_keys);
+    // A monomer run at 10 m/s is not the grid's N_p = 1 impact at 10 m/s.
+    let single = grid.iter().find(|i| i.np == 1 && i.v_m_s == 10.0 && i.index == 0).unwrap();
+    assert_ne!(key(&with, &mono[0]), key(&with, single));
+    // The table's own extra_args follow the flag.
+    let own = Spec::from_toml(Path::new("t.toml"), &format!("{text}{MONO}extra_args = [\"--dump-every\", \"100\"]\n")).unwrap();
+    assert_eq!(own.impacts()[0].extra_args, ["--monomer-radius", "3", "--dump-every", "100"]);
+}
+
 #[test]
 fn a_minimal_file_gets_the_defaults() {
     let s = Spec::from_toml(Path::new("t.toml"), GOOD).unwrap();
@@ -208,6 +246,12 @@ fn bad_cases() -> Vec<(&'static str, String, &'static str)> {
         ("snapshot of the grid impact", format!("{GOOD}{SNAP}").replace("2.5e-9", "5e-8"), "snapshots[0].times_s[1] = 0.00000005: the grid impact itself (the run's 1000 steps"),
         ("snapshot too long", format!("{GOOD}{SNAP}").replace("2.5e-9", "1e3"), "snapshots[0].times_s[1] = 1000 (20000000000000 steps):"),
         ("snapshot time twice", format!("{GOOD}{SNAP}").replace("2.5e-9", "1e-9"), "snapshots[0].times_s[1] = 0.000000001: listed twice"),
+        ("monomer no larger than a grain", format!("{GOOD}{MONO}").replace("radius_factor = 3", "radius_factor = 1"), "monomers[0].radius_factor = 1: must lie in (1, 10]"),
+        ("monomer too fast", format!("{GOOD}{MONO}").replace("[10, 40]", "[10, 1e4]"), "monomers[0].v_m_s[1] = 10000:"),
+        ("monomer without speeds", format!("{GOOD}{MONO}").replace("[10, 40]", "[]"), "monomers[0].v_m_s = []"),
+        ("monomer impacts beyond the impact points", format!("{GOOD}{MONO}").replace("impacts = 2", "impacts = 3"), "monomers[0].impacts = 3: must lie in 1..=2"),
+        ("monomer in fast mode", format!("{GOOD}{MONO}extra_args = [\"--fast\"]\n"), "monomers[0].extra_args[0] = \"--fast\": monomer runs are reference mode only"),
+        ("monomer with its own size", format!("{GOOD}{MONO}extra_args = [\"--np\", \"2\"]\n"), "monomers[0].extra_args[0] = \"--np\": sweep sets --np itself"),
         ("negative snapshot time", format!("{GOOD}{SNAP}").replace("2.5e-9", "-1e-9"), "snapshots[0].times_s[1] = -0.000000001: must be a finite number > 0 (s)"),
     ]
 }

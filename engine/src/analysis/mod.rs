@@ -541,8 +541,15 @@ fn ejecta_block(
     axis: [f64; 2],
 ) -> Ejecta {
     let ptype = opts.projectile_type;
-    let ke = |v: [f64; 3]| 0.5 * opts.grain_mass_kg * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    let energies: Vec<f64> = ejected.iter().map(|&i| ke(final_.vel[i])).collect();
+    // Translational energy per grain (physics.md §11 #14), with the mass of its radius: a grain
+    // larger than the others (a monomer projectile, engine::large_grain) weighs (r/R)³ grains.
+    let ke = |s: &Snapshot, i: usize| {
+        let ratio = s.radius[i] / opts.grain_radius_m;
+        let mass = if ratio == 1.0 { opts.grain_mass_kg } else { opts.grain_mass_kg * ratio * ratio * ratio };
+        let v = s.vel[i];
+        0.5 * mass * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    };
+    let energies: Vec<f64> = ejected.iter().map(|&i| ke(final_, i)).collect();
     let from_projectile = ejected.iter().filter(|&&i| final_.kind[i] == ptype).count();
     let pos: Vec<[f64; 3]> = ejected.iter().map(|&i| final_.pos[i]).collect();
     let rad: Vec<f64> = ejected.iter().map(|&i| final_.radius[i]).collect();
@@ -559,7 +566,7 @@ fn ejecta_block(
     let origin_radii: Vec<f64> = origins.iter().map(|&p| lat.axis_dist2(p, axis).sqrt()).collect();
     let (mean_depth, depth_se) = ejecta::mean_stderr(&origin_depths);
     let total: f64 = energies.iter().sum();
-    let projectile_ke: f64 = (0..initial.len()).filter(|&i| initial.kind[i] == ptype).map(|i| ke(initial.vel[i])).sum();
+    let projectile_ke: f64 = (0..initial.len()).filter(|&i| initial.kind[i] == ptype).map(|i| ke(initial, i)).sum();
     let (e_tot, source) = match opts.impact_energy_j {
         Some(e) => (Some(e), "option"),
         None if projectile_ke > 0.0 => (Some(projectile_ke), "initial projectile kinetic energy"),

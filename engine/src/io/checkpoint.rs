@@ -268,7 +268,7 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
             0 => None,
             _ => {
                 let (index, radius_m, count) = (r.u64()? as usize, r.f64()?, r.u64()? as usize);
-                if index >= n || count > r.remaining() / 92 {
+                if index >= n || count > r.remaining() / 76 {
                     return None;
                 }
                 let mut large = LargeGrain::new(index, radius_m, &material, &options).ok()?;
@@ -306,7 +306,7 @@ pub fn read_checkpoint(path: &Path, run_key: &str) -> Result<(Simulation, Contac
     Ok((sim, options))
 }
 
-/// A contact history: both springs, the twist, the contact radius and the damping force (88 bytes).
+/// A contact history: both springs, the twist, the contact radius and the damping force (72 bytes).
 fn encode_history(w: &mut Writer, h: &ContactHistory) {
     w.vec3(&h.slide_m);
     w.vec3(&h.roll_m);

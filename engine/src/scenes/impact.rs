@@ -76,9 +76,11 @@ pub fn stop_flag() -> &'static Arc<AtomicBool> {
 /// is in contact now.
 pub fn projectile_touches_target(sim: &Simulation) -> bool {
     let kinds = &sim.grains.kind;
-    sim.pairs.pairs.iter().zip(&sim.pairs.load_j).any(|(p, l)| {
-        kinds[p.i as usize] != kinds[p.j as usize] && l.force_n != Vec3::zeros()
-    })
+    let large = sim.large_grain.as_ref().is_some_and(|l| l.pairs.iter().any(|p| kinds[p.j as usize] != kinds[l.index] && p.history.contact_radius_m > 0.0));
+    large
+        || sim.pairs.pairs.iter().zip(&sim.pairs.load_j).any(|(p, l)| {
+            kinds[p.i as usize] != kinds[p.j as usize] && l.force_n != Vec3::zeros()
+        })
 }
 
 /// Runs `sim` to `plan.total_steps`. `first_contact_step` is updated when the projectile first
@@ -141,6 +143,23 @@ pub fn guard(sim: &Simulation, max_overlap_fraction: f64) -> Result<(), EngineEr
                     g.id[p.j as usize]
                 ),
             });
+        }
+    }
+    if let Some(large) = &sim.large_grain {
+        let min_distance = large.law.contact_distance_m() - max_overlap_fraction * r;
+        for p in &large.pairs {
+            let d = sim.domain.separation(&g.pos[large.index], &g.pos[p.j as usize]).norm();
+            if d < min_distance {
+                return Err(EngineError::Unstable {
+                    step: sim.step,
+                    grain: g.id[large.index],
+                    cause: format!(
+                        "overlap {:.3e} m of the large grain with grain {} exceeds {max_overlap_fraction} R: the time step is too large for this impact speed",
+                        large.law.contact_distance_m() - d,
+                        g.id[p.j as usize]
+                    ),
+                });
+            }
         }
     }
     Ok(())

@@ -68,6 +68,12 @@ pub fn cut_projectile(material: &Material, grains: usize, filling: f64, seed: u6
 /// comes closer than 2.1 R to any target grain (a 0.1 R gap: "no interaction" [P §2.1]), each with
 /// velocity −v ẑ and no spin. Returns the impact point (x, y).
 pub fn launch(target: &mut Grains, domain: &Domain, material: &Material, shape: &[Vec3], spec: &ProjectileSpec) -> Result<[f64; 2], ParamError> {
+    launch_grains_of_radius(target, domain, material, shape, spec, material.grain_radius_m)
+}
+
+/// As [`launch`] for projectile grains of radius `radius_m` (one sphere of a few grain radii,
+/// [`crate::large_grain`]): the same 0.1 R gap, now R_p + 1.1 R between centres.
+pub fn launch_grains_of_radius(target: &mut Grains, domain: &Domain, material: &Material, shape: &[Vec3], spec: &ProjectileSpec, radius_m: f64) -> Result<[f64; 2], ParamError> {
     crate::material::positive("v", spec.speed_m_s)?;
     for (k, s) in spec.shift_m.iter().enumerate() {
         let name = if k == 0 { "shift-x" } else { "shift-y" };
@@ -82,7 +88,8 @@ pub fn launch(target: &mut Grains, domain: &Domain, material: &Material, shape: 
         }
     }
     let r = material.grain_radius_m;
-    let extent = shape.iter().map(|p| (p.x * p.x + p.y * p.y).sqrt()).fold(0.0, f64::max) + r;
+    crate::material::positive("projectile grain radius", radius_m)?;
+    let extent = shape.iter().map(|p| (p.x * p.x + p.y * p.y).sqrt()).fold(0.0, f64::max) + radius_m;
     if 2.0 * extent + 4.0 * r > domain.period_x_m.min(domain.period_y_m) {
         return Err(ParamError::new(
             "np",
@@ -96,7 +103,8 @@ pub fn launch(target: &mut Grains, domain: &Domain, material: &Material, shape: 
     }
     let impact = [0.5 * domain.period_x_m + spec.shift_m[0], 0.5 * domain.period_y_m + spec.shift_m[1]];
     let base = Vec3::new(impact[0], impact[1], 0.0);
-    let gap_distance = 2.1 * r;
+    // (2.1 R written as such for equal grains: the launch of every earlier run, to the bit.)
+    let gap_distance = if radius_m == r { 2.1 * r } else { radius_m + 1.1 * r };
     // Minimal lift: for every close lateral pair, z_p − z_t ≥ √((2.1R)² − lateral²).
     let mut lift = f64::NEG_INFINITY;
     for p in shape {

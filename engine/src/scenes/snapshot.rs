@@ -5,6 +5,7 @@ use crate::domain::Domain;
 use crate::error::EngineError;
 use crate::grains::Grains;
 use crate::io::dump::Snapshot;
+use crate::pipeline::Simulation;
 
 /// A snapshot of the grains at `timestep` (box z bounds from the grain extent ± R).
 pub fn to_snapshot(grains: &Grains, domain: &Domain, grain_radius_m: f64, timestep: u64) -> Snapshot {
@@ -29,6 +30,19 @@ pub fn to_snapshot(grains: &Grains, domain: &Domain, grain_radius_m: f64, timest
         omega: arr(&grains.omega),
         radius: vec![grain_radius_m; grains.len()],
     }
+}
+
+/// A snapshot of `grains` (the simulation's own, or a projection of them) that gives the large
+/// grain its radius ([`crate::large_grain`]).
+pub fn sim_snapshot(sim: &Simulation, grains: &Grains, timestep: u64) -> Snapshot {
+    let mut s = to_snapshot(grains, &sim.domain, sim.material.grain_radius_m, timestep);
+    if let Some(large) = &sim.large_grain {
+        let (k, r) = (large.index, large.radius_m);
+        s.radius[k] = r;
+        s.box_lo[2] = s.box_lo[2].min(s.pos[k][2] - r);
+        s.box_hi[2] = s.box_hi[2].max(s.pos[k][2] + r);
+    }
+    s
 }
 
 /// Grains and box from a snapshot. The box must be periodic in x and y and start at 0 there;

@@ -13,6 +13,7 @@ use crate::store::{FitRow, JobRow, SpectrumFitRow};
 use serde_json::Value;
 use std::collections::BTreeMap;
 
+mod monomer;
 mod timeline;
 pub use timeline::{PAPER_END_S, TimelinePoint, exemplary_timeline, slope};
 
@@ -139,6 +140,8 @@ pub struct Data<'a> {
     pub done: Vec<Done<'a>>,
     /// The finished snapshot runs (`[[snapshots]]`: a grid impact's state at an earlier time).
     pub snapshots: Vec<Done<'a>>,
+    /// The finished monomer runs (`[[monomers]]`: one sphere of a few grain radii).
+    pub monomers: Vec<Done<'a>>,
     /// The sweep's fits.
     pub fits: &'a [FitRow],
     /// The sweep's spectrum fits.
@@ -201,7 +204,7 @@ fn impacts(n: usize) -> String {
 impl<'a> Data<'a> {
     /// Builds the data of a sweep's rows.
     pub fn new(rows: &'a [JobRow], fits: &'a [FitRow], spectra: &'a [SpectrumFitRow], np_split: u32) -> Data<'a> {
-        let (snapshots, done) = rows
+        let (monomers, others): (Vec<Done>, Vec<Done>) = rows
             .iter()
             .filter(|r| r.state == "done")
             .filter_map(|r| {
@@ -209,8 +212,9 @@ impl<'a> Data<'a> {
                 let params = parse_job_json(&r.params_json).ok().map(|p| p.1);
                 Some(Done { row: r, result, params })
             })
-            .partition(|d| d.row.snapshot);
-        Data { rows, done, snapshots, fits, spectra, np_split }
+            .partition(|d| d.row.monomer_radius_factor().is_some());
+        let (snapshots, done) = others.into_iter().partition(|d| d.row.snapshot);
+        Data { rows, done, snapshots, monomers, fits, spectra, np_split }
     }
 
     /// The exemplary impacts and their snapshots, by the time their state stands for.
@@ -247,7 +251,7 @@ impl<'a> Data<'a> {
         let mut parts = Vec::new();
         for &(np, v) in cells {
             let mut states: BTreeMap<&str, usize> = BTreeMap::new();
-            for r in self.rows.iter().filter(|r| !r.snapshot && r.np == i64::from(np) && same_v(r.v_m_s, v)) {
+            for r in self.rows.iter().filter(|r| r.is_grid_impact() && r.np == i64::from(np) && same_v(r.v_m_s, v)) {
                 *states.entry(r.state.as_str()).or_default() += 1;
             }
             let what = if states.is_empty() {
@@ -602,7 +606,7 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
             let mut cells: Vec<(i64, u64)> = d.done.iter().map(|x| (x.row.np, x.row.v_m_s.to_bits())).collect();
             cells.sort_unstable();
             cells.dedup();
-            let mut grid: Vec<(i64, u64)> = d.rows.iter().map(|x| (x.np, x.v_m_s.to_bits())).collect();
+            let mut grid: Vec<(i64, u64)> = d.rows.iter().filter(|x| x.is_grid_impact()).map(|x| (x.np, x.v_m_s.to_bits())).collect();
             grid.sort_unstable();
             grid.dedup();
             c.ours = format!(
@@ -1365,16 +1369,7 @@ pub fn comparisons(d: &Data) -> Vec<Comparison> {
     out.extend(shift_scatter(d));
     // 39, 40.
     out.push(cut_sensitivity(d));
-    out.push(not_measured(
-        row(
-            "40",
-            "earlier monomer impact (RBU12b)",
-            "a single 3R projectile",
-            "d/r = 1.2 at 10–30 m/s; U = 1.4e-15 J at 30 m/s; Y ∝ v [P §3.3, §4.2]",
-            "Q",
-        ),
-        "a different projectile (one sphere of radius 3R), not part of this study's grid",
-    ));
+    out.extend(monomer::monomer_rows(d));
     out
 }
 

@@ -864,7 +864,7 @@ fn model_choices(o: &mut String, input: &Input, data: &Data) {
 fn coverage(o: &mut String, input: &Input, data: &Data) {
     let _ = writeln!(o, "## Coverage of the grid\n");
     let mut cells: BTreeMap<(i64, u64), (usize, usize)> = BTreeMap::new();
-    let grid: Vec<_> = input.rows.iter().filter(|r| !r.snapshot).collect();
+    let grid: Vec<_> = input.rows.iter().filter(|r| r.is_grid_impact()).collect();
     for r in &grid {
         let e = cells.entry((r.np, r.v_m_s.to_bits())).or_default();
         e.0 += 1;

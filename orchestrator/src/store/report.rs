@@ -70,6 +70,21 @@ pub struct JobRow {
     pub result_json: Option<String>,
 }
 
+impl JobRow {
+    /// The monomer radius in grain radii of a `[[monomers]]` run (its `--monomer-radius`), or
+    /// `None` for an aggregate projectile.
+    pub fn monomer_radius_factor(&self) -> Option<f64> {
+        let (_, params) = crate::identity::parse_job_json(&self.params_json).ok()?;
+        crate::spec::monomer_radius_of(&params.extra_args)
+    }
+
+    /// Whether the row is an impact of the study's grid: not a snapshot run (an impact's state at
+    /// an earlier time) nor a monomer run (another projectile).
+    pub fn is_grid_impact(&self) -> bool {
+        !self.snapshot && self.monomer_radius_factor().is_none()
+    }
+}
+
 /// One attempt of a job.
 #[derive(Debug, Clone, PartialEq, sqlx::FromRow, Serialize)]
 #[allow(missing_docs)]

@@ -12,19 +12,24 @@ use std::fs;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use engine::contact::ContactOptions;
+use engine::contact::{ContactOptions, Vec3};
 use engine::error::{EngineError, ParamError};
 use engine::io::checkpoint::{self, atomic_write, checkpoint_path, list_checkpoints};
 use engine::io::dump::{read_dump, write_dump};
 use engine::pipeline::{Simulation, StepSettings};
 use engine::scenes::impact::{RunEnd, RunHooks, RunPlan, run_loop};
-use engine::scenes::projectile::{MAX_PROJECTILE_GRAINS, ProjectileSpec, cut_projectile, impact_energy_j, launch};
-use engine::scenes::snapshot::{from_snapshot, to_snapshot};
+use engine::scenes::projectile::{MAX_PROJECTILE_GRAINS, ProjectileSpec, cut_projectile, impact_energy_j, launch, launch_grains_of_radius};
+use engine::scenes::snapshot::{from_snapshot, sim_snapshot};
 use engine::scenes::settle::{EarlyStopSettings, Settle, StopReport};
 use engine::sleep::SleepSettings;
 use engine::{AdhesionPreset, Material};
 
 use crate::progress::Progress;
+
+/// Largest monomer projectile, in grain radii (RBU12b's is 3; beyond ~10 the cell grid's
+/// search of all grains each list update would dominate, and the box of a paper target is only
+/// 46 R wide).
+const MAX_MONOMER_RADIUS: f64 = 10.0;
 
 /// Options of `impact run`.
 #[derive(clap::Args)]
@@ -38,6 +43,11 @@ pub struct RunArgs {
     /// Impact speed (m/s).
     #[arg(long, allow_hyphen_values = true)]
     v: f64,
+    /// Make the projectile one sphere of this many grain radii instead of an aggregate (with
+    /// --np 1; the earlier study the paper compares with used 3: [P §3.3], physics.md §10 #40).
+    /// Reference mode only (not with --fast, --early-stop or --sleep).
+    #[arg(long, allow_hyphen_values = true)]
+    monomer_radius: Option<f64>,
     /// Shift of the impact point from the box centre in x (m).
     #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
     shift_x: f64,
@@ -136,6 +146,9 @@ struct RunIdentity<'a> {
     sleep: Option<SleepSettings>,
     #[serde(skip_serializing_if = "Option::is_none")]
     early_stop: Option<EarlyStopSettings>,
+    /// Absent for aggregate projectiles, so their runs keep their keys.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    monomer_radius_factor: Option<f64>,
 }
 
 /// Runs the subcommand on a pool of `--threads` threads ([`crate::in_pool`]).
@@ -158,6 +171,19 @@ fn run_in_pool(args: RunArgs) -> anyhow::Result<()> {
         return Err(ParamError::new("np", format!("{} is outside 1..={MAX_PROJECTILE_GRAINS}", args.np)).into());
     }
     crate::check_speed(&material, args.v)?;
+    if let Some(k) = args.monomer_radius {
+        if !(k.is_finite() && k > 1.0 && k <= MAX_MONOMER_RADIUS) {
+            return Err(ParamError::new("monomer-radius", format!("must lie in (1, {MAX_MONOMER_RADIUS}] grain radii, got {k}")).into());
+        }
+        if args.np != 1 {
+            return Err(ParamError::new("monomer-radius", format!("a monomer projectile is one grain: needs --np 1, got {}", args.np)).into());
+        }
+        if args.fast || args.early_stop || args.early_stop_options.is_some() || args.sleep || args.sleep_options.is_some() {
+            // Both read the contact graph of the equal-sphere list, which never holds the large
+            // grain's contacts (engine::large_grain).
+            return Err(ParamError::new("monomer-radius", "runs in reference mode only: drop --fast, --early-stop and --sleep").into());
+        }
+    }
     let total_steps = match (args.steps, args.duration) {
         (Some(0), _) => return Err(ParamError::new("steps", "must be at least 1").into()),
         (Some(s), _) if s > crate::MAX_STEPS => {
@@ -230,6 +256,7 @@ fn run_in_pool(args: RunArgs) -> anyhow::Result<()> {
         compat_version: engine::COMPAT_VERSION,
         sleep,
         early_stop,
+        monomer_radius_factor: args.monomer_radius,
     };
     let run_key = format!("{:x}", Sha256::digest(serde_json::to_vec(&identity)?));
     let spec = ProjectileSpec { grains: args.np, speed_m_s: args.v, shift_m: [args.shift_x, args.shift_y], seed: args.seed };
@@ -242,9 +269,19 @@ fn run_in_pool(args: RunArgs) -> anyhow::Result<()> {
         let (mut grains, domain) = from_snapshot(&snapshot, r, &args.target.display().to_string())?;
         engine::limits::check_projectile_fits(&material, args.np, domain.period_x_m.min(domain.period_y_m))?;
         let target_summary = summarize_target(&grains, &domain, &material, &args.target);
-        let shape = cut_projectile(&material, args.np, 0.36, args.seed)?;
-        let impact_xy = launch(&mut grains, &domain, &material, &shape, &spec)?;
-        let mut sim = Simulation::new(material, options, domain, grains, settings)?;
+        let (impact_xy, mut sim) = match args.monomer_radius {
+            None => {
+                let shape = cut_projectile(&material, args.np, 0.36, args.seed)?;
+                let impact_xy = launch(&mut grains, &domain, &material, &shape, &spec)?;
+                (impact_xy, Simulation::new(material, options, domain, grains, settings)?)
+            }
+            Some(k) => {
+                let impact_xy = launch_grains_of_radius(&mut grains, &domain, &material, &[Vec3::zeros()], &spec, k * r)?;
+                let mut sim = Simulation::new(material, options, domain, grains, settings)?;
+                sim.add_large_grain(sim.grains.len() - 1, k * r, &options)?;
+                (impact_xy, sim)
+            }
+        };
         // A target with grains on top of each other (or any non-finite force) would only fail at
         // the first guard, after the output exists: it is bad input.
         engine::scenes::impact::guard(&sim, RunPlan::default().max_overlap_fraction).map_err(|e| match e {
@@ -258,7 +295,7 @@ fn run_in_pool(args: RunArgs) -> anyhow::Result<()> {
         fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
         let run_json = json!({"identity": identity, "run_key": run_key, "impact_xy_m": impact_xy, "target": target_summary, "initial_energy": initial_energy});
         atomic_write(&args.out.join("run.json"), serde_json::to_string_pretty(&run_json)?.as_bytes())?;
-        write_dump(&args.out.join("initial.dump"), &to_snapshot(&sim.grains, &sim.domain, r, 0))?;
+        write_dump(&args.out.join("initial.dump"), &sim_snapshot(&sim, &sim.grains, 0))?;
         (sim, None, impact_xy, target_summary, Vec::new())
     };
     sim.track_energy();
@@ -267,7 +304,8 @@ fn run_in_pool(args: RunArgs) -> anyhow::Result<()> {
     }
 
     let plan = RunPlan { total_steps, dump_every: args.dump_every, checkpoint_every: args.checkpoint_every, ..RunPlan::default() };
-    let e_tot = impact_energy_j(args.np, args.v, &material);
+    // A monomer of k grain radii weighs k³ grains.
+    let e_tot = impact_energy_j(args.np, args.v, &material) * args.monomer_radius.map_or(1.0, |k| k * k * k);
     let settle = match early_stop {
         Some(settings) => Some(EarlyStop {
             monitor: Settle { probes, ..Settle::new(settings)? },
@@ -293,10 +331,10 @@ fn run_in_pool(args: RunArgs) -> anyhow::Result<()> {
     if let Some(report) = &early {
         // The free clusters fly on to the end time; the bed is left as it settled.
         let projected = engine::scenes::settle::project_free_clusters(&sim, report.projected_to_s).grains;
-        write_dump(&args.out.join("final.dump"), &to_snapshot(&projected, &sim.domain, r, total_steps))?;
+        write_dump(&args.out.join("final.dump"), &sim_snapshot(&sim, &projected, total_steps))?;
         eprintln!("impact: stopped early at step {} of {total_steps}: {}", sim.step, report.reason);
     } else {
-        write_dump(&args.out.join("final.dump"), &to_snapshot(&sim.grains, &sim.domain, r, sim.step))?;
+        write_dump(&args.out.join("final.dump"), &sim_snapshot(&sim, &sim.grains, sim.step))?;
     }
     let energy = sim.energy();
     let ledger = sim.ledger.unwrap_or_default();
@@ -307,6 +345,7 @@ fn run_in_pool(args: RunArgs) -> anyhow::Result<()> {
     let analysis = analyze_run_dir(&args.out, impact_xy, e_tot)?;
     let result = json!({
         "np": args.np,
+        "monomer_radius_factor": args.monomer_radius,
         "v_m_s": args.v,
         "shift_m": [args.shift_x, args.shift_y],
         "seed": args.seed,
@@ -476,7 +515,7 @@ impl RunHooks for FileHooks {
     fn frame(&mut self, sim: &Simulation) -> Result<(), EngineError> {
         let frames = self.dir.join("frames");
         fs::create_dir_all(&frames).map_err(|e| EngineError::io("creating frames/", e))?;
-        write_dump(&frames.join(format!("step-{:09}.dump", sim.step)), &to_snapshot(&sim.grains, &sim.domain, sim.material.grain_radius_m, sim.step))
+        write_dump(&frames.join(format!("step-{:09}.dump", sim.step)), &sim_snapshot(sim, &sim.grains, sim.step))
     }
 
     fn checkpoint(&mut self, sim: &Simulation, first_contact_step: Option<u64>) -> Result<(), EngineError> {
