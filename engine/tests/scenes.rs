@@ -265,6 +265,20 @@ fn target_file() -> &'static PathBuf {
     })
 }
 
+/// Starts `impact` with `args`, waits for its first checkpoint in `dir`, sends SIGTERM and checks
+/// that it exits 75 (interrupted, resumable) without a result.
+fn interrupt_after_first_checkpoint(args: &[String], dir: &Path) {
+    let mut child = Command::new(impact_bin()).args(args).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while engine::io::checkpoint::list_checkpoints(dir).is_empty() {
+        assert!(std::time::Instant::now() < deadline, "no checkpoint appeared");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert_eq!(child.wait().unwrap().code(), Some(75), "an interrupted run must exit 75");
+    assert!(!dir.join("result.json").exists());
+}
+
 fn run_args(out: &Path) -> Vec<String> {
     let t = target_file().display().to_string();
     ["run", "--target", &t, "--np", "5", "--v", "40", "--steps", "3000", "--checkpoint-every", "500", "--threads", "2", "--out"]
@@ -284,16 +298,7 @@ fn interrupted_run_resumes_bit_identically() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 
     // Interrupt the second run once it has written its first checkpoint.
-    let mut child = Command::new(impact_bin()).args(run_args(&cut)).stderr(std::process::Stdio::null()).spawn().unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    while engine::io::checkpoint::list_checkpoints(&cut).is_empty() {
-        assert!(std::time::Instant::now() < deadline, "no checkpoint appeared");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(75), "interrupted run must exit 75");
-    assert!(!cut.join("result.json").exists());
+    interrupt_after_first_checkpoint(&run_args(&cut), &cut);
 
     let mut args = run_args(&cut);
     args.push("--resume".into());
@@ -346,14 +351,7 @@ fn a_monomer_projectile_runs_resumes_and_dumps_its_radius() {
     let closure = result["energy"]["budget_closure_relative"].as_f64().unwrap();
     assert!(closure.abs() < 2e-3, "budget closure {closure}");
     // Interrupted once its first checkpoint is there, then resumed.
-    let mut child = Command::new(impact_bin()).args(args(&resumed, &["--monomer-radius", "3"])).stderr(std::process::Stdio::null()).spawn().unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    while engine::io::checkpoint::list_checkpoints(&resumed).is_empty() {
-        assert!(std::time::Instant::now() < deadline, "no checkpoint appeared");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
-    assert_eq!(child.wait().unwrap().code(), Some(75));
+    interrupt_after_first_checkpoint(&args(&resumed, &["--monomer-radius", "3"]), &resumed);
     let out = Command::new(impact_bin()).args(args(&resumed, &["--monomer-radius", "3", "--resume"])).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::read(mono.join("final.dump")).unwrap() == std::fs::read(resumed.join("final.dump")).unwrap(), "final.dump differs after resume");
@@ -427,14 +425,7 @@ fn reanalysis_reproduces_the_runs_analysis() {
 #[test]
 fn corrupted_checkpoint_is_refused() {
     let dir = target_file().parent().unwrap().join("corrupt");
-    let mut child = Command::new(impact_bin()).args(run_args(&dir)).stderr(std::process::Stdio::null()).spawn().unwrap();
-    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
-    while engine::io::checkpoint::list_checkpoints(&dir).is_empty() {
-        assert!(std::time::Instant::now() < deadline, "no checkpoint appeared");
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
-    assert_eq!(child.wait().unwrap().code(), Some(75));
+    interrupt_after_first_checkpoint(&run_args(&dir), &dir);
     for (_, path) in engine::io::checkpoint::list_checkpoints(&dir) {
         let mut bytes = std::fs::read(&path).unwrap();
         let k = bytes.len() / 2;

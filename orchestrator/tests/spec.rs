@@ -123,6 +123,19 @@ np = [1, 2, 4]
 shifts_m = [[0.0, 0.0], [1e-6, 0.0]]
 "#;
 
+/// `GOOD` in fast mode, parsed alone and with `tables` appended: (text, alone, with the tables).
+fn fast_good_and(tables: &str) -> (String, Spec, Spec) {
+    let text = GOOD.replace("[run]\n", "[run]\nextra_args = [\"--fast\"]\n");
+    let plain = Spec::from_toml(Path::new("t.toml"), &text).unwrap();
+    let with = Spec::from_toml(Path::new("t.toml"), &format!("{text}{tables}")).unwrap();
+    (text, plain, with)
+}
+
+/// The job identity of an impact of `spec` (compat 1).
+fn key(spec: &Spec, i: &Impact) -> String {
+    orchestrator::identity::JobParams::from_impact(spec, i).hash(1)
+}
+
 /// A `[[snapshots]]` table for `GOOD` (20 and 50 steps of cell N_p = 2, v = 20 m/s).
 const SNAP: &str = "[[snapshots]]\nnp = 2\nv_m_s = 20\ntimes_s = [1e-9, 2.5e-9]\n";
 
@@ -130,10 +143,7 @@ const SNAP: &str = "[[snapshots]]\nnp = 2\nv_m_s = 20\ntimes_s = [1e-9, 2.5e-9]\
 /// own step counts and arguments; the grid's impacts and their identities do not change.
 #[test]
 fn snapshots_replay_an_impact_to_earlier_times() {
-    use orchestrator::identity::JobParams;
-    let text = GOOD.replace("[run]\n", "[run]\nextra_args = [\"--fast\"]\n");
-    let plain = Spec::from_toml(Path::new("t.toml"), &text).unwrap();
-    let with = Spec::from_toml(Path::new("t.toml"), &format!("{text}[[cells]]\nnp = [2]\nv_m_s = [20]\nimpacts = 2\n{SNAP}impact = 1\nextra_args = []\n")).unwrap();
+    let (text, plain, with) = fast_good_and(&format!("[[cells]]\nnp = [2]\nv_m_s = [20]\nimpacts = 2\n{SNAP}impact = 1\nextra_args = []\n"));
     let grid: Vec<Impact> = with.impacts().into_iter().filter(|i| !i.snapshot).collect();
     let snaps: Vec<Impact> = with.impacts().into_iter().filter(|i| i.snapshot).collect();
     assert_eq!(grid.len(), 10);
@@ -149,7 +159,6 @@ fn snapshots_replay_an_impact_to_earlier_times() {
     }
     // Identities: the grid's impacts keep theirs (the first impacts are the plain file's), the
     // snapshots have their own, distinct ones.
-    let key = |spec: &Spec, i: &Impact| JobParams::from_impact(spec, i).hash(1);
     let plain_keys: Vec<String> = plain.impacts().iter().map(|i| key(&plain, i)).collect();
     let firsts: Vec<String> = grid.iter().filter(|i| i.index == 0).map(|i| key(&with, i)).collect();
     assert_eq!(firsts, plain_keys);
@@ -170,11 +179,8 @@ const MONO: &str = "[[monomers]]\nradius_factor = 3\nv_m_s = [10, 40]\nimpacts =
 /// of the grid's impacts k; the grid's impacts and their identities do not change.
 #[test]
 fn monomers_are_queued_first_in_reference_mode() {
-    use orchestrator::identity::JobParams;
     use orchestrator::spec::monomer_radius_of;
-    let text = GOOD.replace("[run]\n", "[run]\nextra_args = [\"--fast\"]\n");
-    let plain = Spec::from_toml(Path::new("t.toml"), &text).unwrap();
-    let with = Spec::from_toml(Path::new("t.toml"), &format!("{text}{MONO}")).unwrap();
+    let (text, plain, with) = fast_good_and(MONO);
     let all = with.impacts();
     assert_eq!(all.len(), plain.impacts().len() + 4);
     let (mono, grid) = all.split_at(4);
@@ -185,7 +191,6 @@ fn monomers_are_queued_first_in_reference_mode() {
         assert!(!m.snapshot && !m.spectrum);
     }
     assert!(grid.iter().all(|i| i.monomer_radius.is_none() && monomer_radius_of(&i.extra_args).is_none()));
-    let key = |spec: &Spec, i: &Impact| JobParams::from_impact(spec, i).hash(1);
     let plain_keys: Vec<String> = plain.impacts().iter().map(|i| key(&plain, i)).collect();
     assert_eq!(grid.iter().map(|i| key(&with, i)).collect::<Vec<_>>(), plain_keys);
     // A monomer run at 10 m/s is not the grid's N_p = 1 impact at 10 m/s.
