@@ -95,11 +95,10 @@ impl LargeGrain {
     }
 
     /// Adds the loads of its contacts onto both grains of each (in j order), advancing the
-    /// springs over `dt_s`; with `TRACK`, returns the pairs' energy terms summed in that order.
-    pub fn add_loads<const TRACK: bool>(&mut self, grains: &mut Grains, domain: &Domain, dt_s: f64) -> Vec<PairEnergy> {
+    /// springs over `dt_s`; with `TRACK`, hands each pair's energy terms to `energy`, in that order.
+    pub fn add_loads<const TRACK: bool>(&mut self, grains: &mut Grains, domain: &Domain, dt_s: f64, mut energy: impl FnMut(&PairEnergy)) {
         let Grains { pos, vel, omega, force, torque, .. } = grains;
         let me = self.index;
-        let mut energies = Vec::new();
         for pair in &mut self.pairs {
             let j = pair.j as usize;
             let r = domain.separation(&pos[me], &pos[j]);
@@ -111,10 +110,9 @@ impl LargeGrain {
                 torque[j] += load.torque_j;
             }
             if TRACK {
-                energies.push(e);
+                energy(&e);
             }
         }
-        energies
     }
 
     /// Remembers its velocity, spin and position before a kick by the bed's mass.

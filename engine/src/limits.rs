@@ -16,6 +16,20 @@ pub const MAX_STEPS: u64 = 1_000_000_000;
 /// the same porosity as the target"), φ = 0.36. `impact run` cuts every projectile at it.
 pub const PROJECTILE_FILLING: f64 = 0.36;
 
+/// Largest monomer projectile in grain radii (`impact run --monomer-radius`; RBU12b's is 3
+/// [P §3.3]): beyond ~10 its pair list, searched over all grains at each list update
+/// ([`crate::large_grain`]), would dominate the step, and a paper target is only 46 R wide.
+pub const MAX_MONOMER_RADIUS: f64 = 10.0;
+
+/// Refuses a monomer radius (in grain radii) of `field` outside (1, [`MAX_MONOMER_RADIUS`]].
+pub fn check_monomer_radius(field: &'static str, factor: f64) -> Result<(), ParamError> {
+    if factor.is_finite() && factor > 1.0 && factor <= MAX_MONOMER_RADIUS {
+        Ok(())
+    } else {
+        Err(ParamError::new(field, format!("must lie in (1, {MAX_MONOMER_RADIUS}] grain radii, got {factor}")))
+    }
+}
+
 /// Refuses a step count of `field` above [`MAX_STEPS`].
 pub fn check_steps(field: &'static str, steps: u64) -> Result<(), ParamError> {
     if steps > MAX_STEPS { Err(ParamError::new(field, format!("{steps} exceeds {MAX_STEPS} steps"))) } else { Ok(()) }

@@ -394,9 +394,7 @@ impl Simulation {
     fn all_pairs<const TRACK: bool>(&mut self, dt_s: f64, all: bool) -> StepEnergy {
         let mut sum = self.row_pass::<TRACK>(dt_s, all);
         if let Some(large) = self.large_grain.as_mut() {
-            for e in large.add_loads::<TRACK>(&mut self.grains, &self.domain, dt_s) {
-                sum.add_pair(&e);
-            }
+            large.add_loads::<TRACK>(&mut self.grains, &self.domain, dt_s, |e| sum.add_pair(e));
             sum.evaluated_pairs += large.pairs.len() as u64;
         }
         sum

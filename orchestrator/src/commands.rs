@@ -464,7 +464,7 @@ pub async fn plan(args: PlanArgs) -> anyhow::Result<u8> {
             json!({
                 "job": p.hash(compat), "np": p.np, "v_m_s": p.v_m_s, "shift_m": [p.shift_x_m, p.shift_y_m],
                 "seed": p.seed, "impact_index": imp.index, "spectrum": imp.spectrum, "snapshot": imp.snapshot, "steps": p.steps, "dt_s": p.dt_s,
-                "monomer_radius_factor": imp.monomer_radius,
+                "monomer_radius_factor": imp.monomer_radius(),
             })
         })
         .collect();
@@ -496,7 +496,7 @@ pub async fn plan(args: PlanArgs) -> anyhow::Result<u8> {
                 imp.index,
                 if imp.spectrum { "  (spectrum)" } else { "" },
                 if imp.snapshot { format!("  (snapshot at {} steps)", imp.steps) } else { String::new() },
-                imp.monomer_radius.map(|k| format!("  (monomer of {k} R)")).unwrap_or_default()
+                imp.monomer_radius().map(|k| format!("  (monomer of {k} R)")).unwrap_or_default()
             );
         }
         emit(&out);

@@ -301,7 +301,7 @@ pub struct Cell {
 /// One impact of the grid, before it gets its identity.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Impact {
-    /// Index into [`Spec::cells`].
+    /// Index into [`Spec::cells`] (0 for a monomer run, which is no cell of the grid).
     pub cell: usize,
     /// Index of the impact within its cell (0 = centre).
     pub index: u32,
@@ -322,9 +322,14 @@ pub struct Impact {
     /// Snapshot of a grid impact ([`Snapshots`]): its state at an earlier time, not an impact of
     /// the grid (fits, plots and per-cell statistics leave it out).
     pub snapshot: bool,
-    /// Radius of a monomer projectile in grain radii ([`Monomers`]): not an impact of the grid
-    /// either.
-    pub monomer_radius: Option<f64>,
+}
+
+impl Impact {
+    /// Radius of a monomer projectile in grain radii ([`Monomers`]; from its `--monomer-radius`):
+    /// not an impact of the grid either.
+    pub fn monomer_radius(&self) -> Option<f64> {
+        monomer_radius_of(&self.extra_args)
+    }
 }
 
 /// `[[monomers]]`: impacts of one sphere of `radius_factor` grain radii instead of an aggregate,
@@ -437,7 +442,6 @@ impl Spec {
                         steps: self.run.steps,
                         extra_args,
                         snapshot: false,
-                        monomer_radius: Some(m.radius_factor),
                     });
                 }
             }
@@ -493,7 +497,6 @@ impl Spec {
                     steps: self.run.steps,
                     extra_args: self.run.extra_args.clone(),
                     snapshot: false,
-                    monomer_radius: None,
                 });
             }
         }
@@ -853,16 +856,11 @@ fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, String> {
     })
 }
 
-/// Largest monomer in grain radii (`impact run --monomer-radius` accepts up to 10).
-const MAX_MONOMER_RADIUS: f64 = 10.0;
-
 /// `[[monomers]]` table `k`: a radius in (1, 10] grain radii, speeds the engine accepts (and the
 /// run's time step resolves), impacts that the impact points cover, reference mode.
 fn validate_monomers(k: usize, t: RawMonomers, run: &RunSpec, shifts: usize) -> Result<Monomers, String> {
     let f = t.radius_factor;
-    if !(f.is_finite() && f > 1.0 && f <= MAX_MONOMER_RADIUS) {
-        return Err(format!("monomers[{k}].radius_factor = {f}: must lie in (1, {MAX_MONOMER_RADIUS}] grain radii"));
-    }
+    engine::limits::check_monomer_radius("radius_factor", f).map_err(|e| format!("monomers[{k}].radius_factor = {f}: {}", e.reason))?;
     if t.v_m_s.is_empty() {
         return Err(format!("monomers[{k}].v_m_s = []: give at least one speed (m/s)"));
     }

@@ -65,7 +65,7 @@ fn paper_toml_is_the_papers_grid() {
 fn coarse_first_queues_every_cells_first_impact_first_spread_over_the_grid() {
     let spec = Spec::load(&sweeps_dir().join("paper.toml")).expect("paper.toml parses");
     assert_eq!(spec.order, Order::CoarseFirst);
-    let grid_only = |i: &Impact| !i.snapshot && i.monomer_radius.is_none();
+    let grid_only = |i: &Impact| !i.snapshot && i.monomer_radius().is_none();
     let queued: Vec<Impact> = spec.impacts().into_iter().filter(grid_only).collect();
     let grid: Vec<Impact> = Spec { order: Order::Grid, ..spec.clone() }.impacts().into_iter().filter(grid_only).collect();
     // The same impacts, only reordered.
@@ -187,10 +187,10 @@ fn monomers_are_queued_first_in_reference_mode() {
     for (m, (v, k)) in mono.iter().zip([(10.0, 0), (10.0, 1), (40.0, 0), (40.0, 1)]) {
         assert_eq!((m.np, m.v_m_s, m.index, m.seed, m.shift_m), (1, v, k, with.run.seed + u64::from(k), with.shifts_m[k as usize]));
         assert_eq!(m.extra_args, ["--monomer-radius", "3"], "reference mode: run.extra_args left out");
-        assert_eq!((m.monomer_radius, monomer_radius_of(&m.extra_args)), (Some(3.0), Some(3.0)));
+        assert_eq!((m.monomer_radius(), monomer_radius_of(&m.extra_args)), (Some(3.0), Some(3.0)));
         assert!(!m.snapshot && !m.spectrum);
     }
-    assert!(grid.iter().all(|i| i.monomer_radius.is_none() && monomer_radius_of(&i.extra_args).is_none()));
+    assert!(grid.iter().all(|i| i.monomer_radius().is_none() && monomer_radius_of(&i.extra_args).is_none()));
     let plain_keys: Vec<String> = plain.impacts().iter().map(|i| key(&plain, i)).collect();
     assert_eq!(grid.iter().map(|i| key(&with, i)).collect::<Vec<_>>(), plain_keys);
     // A monomer run at 10 m/s is not the grid's N_p = 1 impact at 10 m/s.

@@ -30,29 +30,13 @@ pub struct PairKinematics {
 }
 
 impl PairKinematics {
-    /// Kinematics from the separation r_ij = x_i − x_j (minimum image), relative velocity
-    /// v_ij = v_i − v_j and the spins. Returns `None` when the grains do not overlap (δ ≤ 0).
+    /// Kinematics of a touching pair of equal spheres from the separation r_ij = x_i − x_j
+    /// (minimum image), relative velocity v_ij = v_i − v_j and the spins; no contact test and no
+    /// branch (the SIMD batch runs it; [`super::ContactLaw::kinematics`] tests for contact).
     ///
     /// The sliding and rolling definitions are objective: a rigidly co-rotating pair has w = 0,
     /// Ω_t = 0 and u_t = 0 exactly with ℓ = d/2 (u_t = −δ Ω × n with ℓ = R, physics.md §3); pure
     /// rolling of i on a fixed j has u_t = 0, w ≠ 0.
-    #[inline]
-    pub fn new(
-        r_ij: Vec3,
-        v_ij: Vec3,
-        omega_i: Vec3,
-        omega_j: Vec3,
-        grain_radius_m: f64,
-        lever_arm: LeverArm,
-    ) -> Option<Self> {
-        let contact_distance = 2.0 * grain_radius_m;
-        if fdot(&r_ij, &r_ij) >= contact_distance * contact_distance {
-            return None;
-        }
-        Some(Self::of(r_ij, v_ij, omega_i, omega_j, grain_radius_m, lever_arm))
-    }
-
-    /// As [`Self::new`] for a pair known to touch (no test, no branch: the SIMD batch).
     #[inline(always)]
     pub fn of(r_ij: Vec3, v_ij: Vec3, omega_i: Vec3, omega_j: Vec3, grain_radius_m: f64, lever_arm: LeverArm) -> Self {
         let d = fdot(&r_ij, &r_ij).sqrt();
@@ -115,19 +99,14 @@ mod tests {
     const R: f64 = 0.76e-6;
 
     #[test]
-    fn separated_pair_is_not_in_contact() {
-        assert!(PairKinematics::new(Vec3::new(2.0 * R, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), R, LeverArm::HalfDistance).is_none());
-    }
-
-    #[test]
     fn rigid_corotation_gives_no_relative_motion() {
         // A pair rotating rigidly at Ω about z: v_i − v_j = Ω × r_ij, ω_i = ω_j = Ω.
         let omega = Vec3::new(0.0, 0.0, 1e6);
         let r = Vec3::new(2.0 * R - 4e-10, 0.0, 0.0);
-        let k = PairKinematics::new(r, omega.cross(&r), omega, omega, R, LeverArm::HalfDistance).unwrap();
+        let k = PairKinematics::of(r, omega.cross(&r), omega, omega, R, LeverArm::HalfDistance);
         assert!(k.slip_m_s.norm() <= 1e-15 * omega.norm() * R);
         // With ℓ = R: u_t = −δ Ω × n (physics.md §3).
-        let k = PairKinematics::new(r, omega.cross(&r), omega, omega, R, LeverArm::GrainRadius).unwrap();
+        let k = PairKinematics::of(r, omega.cross(&r), omega, omega, R, LeverArm::GrainRadius);
         assert!((k.slip_m_s.norm() / (4e-10 * 1e6) - 1.0).abs() < 1e-6);
         assert_eq!(k.rolling_m_s, Vec3::zeros());
         assert_eq!(k.twist_rate_rad_s, 0.0);
@@ -140,7 +119,7 @@ mod tests {
         let n = Vec3::new(1.0, 0.0, 0.0);
         let omega_i = Vec3::new(0.0, 0.0, 1e5);
         let v_i = omega_i.cross(&(n * R));
-        let k = PairKinematics::new(n * (2.0 * R - 1e-10), v_i, omega_i, Vec3::zeros(), R, LeverArm::GrainRadius).unwrap();
+        let k = PairKinematics::of(n * (2.0 * R - 1e-10), v_i, omega_i, Vec3::zeros(), R, LeverArm::GrainRadius);
         assert!(k.slip_m_s.norm() < 1e-12 * v_i.norm());
         assert!(k.rolling_m_s.norm() > 0.0);
     }

@@ -219,6 +219,20 @@ impl ContactLaw {
         self.grain_radius_m + self.radius_j_m
     }
 
+    /// The pair's kinematics ([`PairKinematics::of`], or [`PairKinematics::of_radii`] between
+    /// unequal spheres), or `None` when the grains do not overlap (δ ≤ 0).
+    #[inline]
+    pub fn kinematics(&self, r_ij: Vec3, v_ij: Vec3, omega_i: Vec3, omega_j: Vec3) -> Option<PairKinematics> {
+        if fdot(&r_ij, &r_ij) >= self.contact_distance_sq_m2() {
+            return None;
+        }
+        Some(if self.equal_radii() {
+            PairKinematics::of(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.sliding_lever_arm)
+        } else {
+            PairKinematics::of_radii(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.radius_j_m, self.sliding_lever_arm)
+        })
+    }
+
     /// (R_i + R_j)², the squared centre distance below which two grains touch (m²).
     #[inline]
     pub fn contact_distance_sq_m2(&self) -> f64 {
@@ -243,13 +257,7 @@ impl ContactLaw {
         history: &mut ContactHistory,
         energy: &mut PairEnergy,
     ) -> Option<PairLoad> {
-        let touching = fdot(&r_ij, &r_ij) < self.contact_distance_sq_m2();
-        let k = match (touching, self.equal_radii()) {
-            (false, _) => None,
-            (true, true) => Some(PairKinematics::of(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.sliding_lever_arm)),
-            (true, false) => Some(PairKinematics::of_radii(r_ij, v_ij, omega_i, omega_j, self.grain_radius_m, self.radius_j_m, self.sliding_lever_arm)),
-        };
-        let Some(k) = k else {
+        let Some(k) = self.kinematics(r_ij, v_ij, omega_i, omega_j) else {
             // Only a contact that existed has history (a > 0 while δ > 0); skip the write otherwise:
             // most listed pairs are not touching.
             if history.contact_radius_m == 0.0 {
@@ -442,6 +450,12 @@ mod tests {
         let r = Vec3::new(0.0, 0.0, 2.0 * m.grain_radius_m - m.equilibrium_overlap_m());
         let load = eval(&l, r, Vec3::zeros(), Vec3::zeros(), Vec3::zeros(), &mut ContactHistory::ZERO.clone()).unwrap();
         assert!(load.force_i.norm() < 1e-12 * m.adhesion_force_n());
+    }
+
+    #[test]
+    fn separated_pair_is_not_in_contact() {
+        let l = law();
+        assert!(l.kinematics(Vec3::new(2.0 * l.grain_radius_m, 0.0, 0.0), Vec3::zeros(), Vec3::zeros(), Vec3::zeros()).is_none());
     }
 
     #[test]

@@ -26,11 +26,6 @@ use engine::{AdhesionPreset, Material};
 
 use crate::progress::Progress;
 
-/// Largest monomer projectile, in grain radii (RBU12b's is 3; beyond ~10 the cell grid's
-/// search of all grains each list update would dominate, and the box of a paper target is only
-/// 46 R wide).
-const MAX_MONOMER_RADIUS: f64 = 10.0;
-
 /// Options of `impact run`.
 #[derive(clap::Args)]
 pub struct RunArgs {
@@ -172,9 +167,7 @@ fn run_in_pool(args: RunArgs) -> anyhow::Result<()> {
     }
     crate::check_speed(&material, args.v)?;
     if let Some(k) = args.monomer_radius {
-        if !(k.is_finite() && k > 1.0 && k <= MAX_MONOMER_RADIUS) {
-            return Err(ParamError::new("monomer-radius", format!("must lie in (1, {MAX_MONOMER_RADIUS}] grain radii, got {k}")).into());
-        }
+        engine::limits::check_monomer_radius("monomer-radius", k)?;
         if args.np != 1 {
             return Err(ParamError::new("monomer-radius", format!("a monomer projectile is one grain: needs --np 1, got {}", args.np)).into());
         }

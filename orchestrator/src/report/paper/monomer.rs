@@ -98,8 +98,9 @@ fn yield_exponent(mut c: Comparison, runs: &[&Done]) -> Comparison {
     let points: Vec<(f64, f64)> = runs.iter().filter_map(|x| Some((x.row.v_m_s, x.row.ejecta_yield?))).filter(|&(_, y)| y > 0.0).collect();
     let shown = by_speed(runs, |x| x.row.ejecta_yield);
     let (x, y): (Vec<f64>, Vec<f64>) = points.iter().map(|&(v, y)| (v.ln(), y.ln())).unzip();
+    // (ols1 refuses x without spread: fewer than two speeds.)
     match ols1(&x, &y) {
-        Some((_, slope, _)) if points.iter().map(|p| p.0.to_bits()).collect::<std::collections::BTreeSet<_>>().len() >= 2 => {
+        Some((_, slope, _)) => {
             c.value = Some(slope);
             c.ours = format!("ε = {} from {} with Y > 0 (Y at {shown}; no interval)", short(slope, 3), plural(points.len(), "run"));
             c.verdict = Verdict::of((0.7..=1.3).contains(&slope));
