@@ -40,6 +40,7 @@ MODES = {
     "reference": [],
     "perturbed": ["--shift-x", "1e-12"],
     "fast": ["--fast"],
+    "fast-dt75": ["--fast", "--dt", "7.5e-11"],
     "fast-dt100": ["--fast", "--dt", "1e-10"],
     # Checks every 0.5 us with a looser kinetic test: the 10-minute setting of issue 7, read off
     # the stop-time/error curve of results/bench/stop_time_error.py (see the README).
