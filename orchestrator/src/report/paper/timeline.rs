@@ -423,14 +423,14 @@ mod tests {
             ]
         };
         let good = rows(1.01e-15);
-        let c = super::super::longer_runs(&Data::new(&good, &[], &[], 100));
+        let c = super::super::numerics::longer_runs(&Data::new(&good, &[], &[], 100));
         let values: Vec<f64> = c.iter().map(|x| x.value.unwrap()).collect();
         for (v, want) in values.iter().zip([0.05, 0.01, 0.06]) {
             assert!((v - want).abs() < 1e-9, "{values:?}");
         }
         assert!(c.iter().all(|x| x.verdict == Verdict::Agrees && x.ours.ends_with("(1 pair)")), "{c:?}");
         let grown = rows(1.05e-15);
-        assert_eq!(super::super::longer_runs(&Data::new(&grown, &[], &[], 100))[1].verdict, Verdict::Disagrees, "V +5 % > 2 × 2 %");
+        assert_eq!(super::super::numerics::longer_runs(&Data::new(&grown, &[], &[], 100))[1].verdict, Verdict::Disagrees, "V +5 % > 2 × 2 %");
     }
 
     /// Row 12 when the maximum comes to rest (here at 33 µm from 5 µs on): the fit's verdict
@@ -467,7 +467,7 @@ mod tests {
         r.depth_m = Some(10e-6);
         let rows = [r];
         let d = Data::new(&rows, &[], &[], 100);
-        let (sigma, n) = super::super::column_peak_noise(&d.done[0]).unwrap();
+        let (sigma, n) = super::super::exemplary::column_peak_noise(&d.done[0]).unwrap();
         let grain = 4.0 / 3.0 * std::f64::consts::PI * 0.76e-6f64.powi(3);
         let n_i = 0.36 * 1e-16 / grain;
         assert!((n - n_i).abs() < 1e-9 && (n - 19.58).abs() < 0.01, "{n}");
@@ -485,7 +485,7 @@ mod tests {
         };
         // 4 % and 8 % largest changes; a run with Y = 10 at 3.5 µm does not count.
         let rows = vec![run([104.0, 100.0, 99.0, 98.0, 97.0]), run([205.0, 200.0, 196.0, 190.0, 184.0]), run([15.0, 10.0, 5.0, 2.0, 1.0])];
-        let c = super::super::cut_sensitivity(&Data::new(&rows, &[], &[], 100));
+        let c = super::super::numerics::cut_sensitivity(&Data::new(&rows, &[], &[], 100));
         assert!((c.value.unwrap() - 0.06).abs() < 1e-12, "{}", c.ours);
         assert_eq!(c.verdict, Verdict::Agrees);
         // The mean signed change per height: 3 µm +3.25 %, 5 µm −1.5 %, 7 µm −3.5 %, 10 µm −5.5 %.
@@ -493,13 +493,13 @@ mod tests {
             assert!(c.ours.contains(part), "{part}: {}", c.ours);
         }
         let big = vec![run([130.0, 100.0, 99.0, 98.0, 97.0])];
-        assert_eq!(super::super::cut_sensitivity(&Data::new(&big, &[], &[], 100)).verdict, Verdict::Disagrees);
+        assert_eq!(super::super::numerics::cut_sensitivity(&Data::new(&big, &[], &[], 100)).verdict, Verdict::Disagrees);
         // A snapshot run of the exemplary impact to 50 µs (not a grid run: it does not enter the
         // mean) is compared with the 20 µs state: 2 % there against 8 % at 20 µs.
         let mut long = rows.clone();
         let cuts: Vec<_> = [3.0e-6, 3.5e-6, 5e-6, 7e-6, 10e-6].iter().zip([204.0, 200.0, 199.0, 198.0, 196.0]).map(|(c, y)| json!({"cut_m": c, "yield": y})).collect();
         long.push(job(1_000_000, true, "done", json!({"v": 1e-15, "run": {"simulated_s": 50e-6}, "analysis": {"ejecta": {"yield_by_cut": cuts}}})));
-        let c = super::super::cut_sensitivity(&Data::new(&long, &[], &[], 100));
+        let c = super::super::numerics::cut_sensitivity(&Data::new(&long, &[], &[], 100));
         assert!((c.value.unwrap() - 0.06).abs() < 1e-12, "{}", c.ours);
         assert!(c.ours.ends_with("; the exemplary impact run on to 50 µs: largest change 2 % there against 8 % at 20 µs"), "{}", c.ours);
     }

@@ -1,0 +1,279 @@
+//! Rows 14–22 of physics.md §10: the crater — the power laws of its volume and depth (Eqs. 7, 8,
+//! 10) and its shape (aspect ratio, radius, the ellipsoid volume) [P §3.2, §3.3].
+
+use super::{Comparison, Data, EXEMPLARY, Unit, Verdict, cell_name, impacts, plural, row, show};
+use crate::identity::GRAIN_RADIUS_M;
+use crate::report::stats::{Estimate, sig};
+use crate::store::FitRow;
+use std::collections::BTreeMap;
+
+/// Rows 14–22, in order.
+pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
+    let ex = [EXEMPLARY];
+    let small = d.small();
+    let large = d.large();
+    let joint_small = format!("joint {small}");
+    let joint_large = format!("joint {large}");
+    let n_done = d.done.len();
+    // 14. V vs E_tot (Eq. 7).
+    out.push(d.exponent(
+        "14a",
+        "V ∝ E_tot^ν (Eq. 7)",
+        "ν, N_p < split",
+        ("volume", "energy", &small),
+        0.5,
+        "1/2 (N_p < 100) [P Eq. 7, Fig. 5a]",
+    ));
+    out.push(d.exponent(
+        "14b",
+        "V ∝ E_tot^ν (Eq. 7)",
+        "ν, N_p ≥ split",
+        ("volume", "energy", &large),
+        2.0 / 3.0,
+        "2/3 (N_p ≥ 100) [P Eq. 7]",
+    ));
+    {
+        let mut c = row(
+            "14c",
+            "V ∝ E_tot^ν (Eq. 7): ν = 1 excluded",
+            "fits `volume` against `energy`, both regimes",
+            "excludes ν = 1 [P §3.2]",
+            "Q",
+        );
+        let fits: Vec<&FitRow> = [&small, &large].iter().filter_map(|r| d.fit("volume", "energy", r)).collect();
+        let with_ci: Vec<(f64, f64, &str)> =
+            fits.iter().filter_map(|f| Some((f.ci_lo?, f.ci_hi?, f.regime.as_str()))).collect();
+        if with_ci.is_empty() {
+            c.ours = if fits.is_empty() {
+                "not yet run (no `volume` against `energy` fit per regime)".into()
+            } else {
+                "not measured yet (no interval)".into()
+            };
+        } else {
+            c.ours =
+                with_ci.iter().map(|(lo, hi, r)| format!("{r}: [{lo:.3}, {hi:.3}]")).collect::<Vec<_>>().join("; ");
+            c.verdict = Verdict::of(with_ci.iter().all(|(lo, hi, _)| !(*lo <= 1.0 && 1.0 <= *hi)));
+        }
+        out.push(c);
+    }
+    // 15. V ∝ v^α N_p^β (Eq. 8).
+    out.push(d.exponent(
+        "15a",
+        "V ∝ v^α N_p^β (Eq. 8)",
+        "α, N_p < split",
+        ("volume", "v", &joint_small),
+        1.0,
+        "1 (small N_p) [P Eq. 8, Fig. 5b]",
+    ));
+    out.push(d.exponent(
+        "15b",
+        "V ∝ v^α N_p^β (Eq. 8)",
+        "α, N_p ≥ split",
+        ("volume", "v", &joint_large),
+        4.0 / 3.0,
+        "4/3 (large N_p) [P Eq. 8]",
+    ));
+    out.push(d.exponent(
+        "15c",
+        "V ∝ v^α N_p^β (Eq. 8)",
+        "β, all runs",
+        ("volume", "np", "joint"),
+        2.0 / 3.0,
+        "2/3 (→ 1 for large, slow projectiles) [P Eq. 8, Fig. 5c]",
+    ));
+    // 16. d ∝ v^α′ N_p^β′ (Eq. 10).
+    out.push(d.exponent(
+        "16a",
+        "d ∝ v^α′ N_p^β′ (Eq. 10)",
+        "α′, N_p < split",
+        ("depth", "v", &joint_small),
+        1.0 / 3.0,
+        "1/3 (N_p < 100) [P Eq. 10, Fig. 6]",
+    ));
+    out.push(d.exponent(
+        "16b",
+        "d ∝ v^α′ N_p^β′ (Eq. 10)",
+        "α′, N_p ≥ split",
+        ("depth", "v", &joint_large),
+        4.0 / 9.0,
+        "4/9 (N_p ≥ 100) [P Eq. 10]",
+    ));
+    out.push(d.exponent(
+        "16c",
+        "d ∝ v^α′ N_p^β′ (Eq. 10)",
+        "β′, all runs",
+        ("depth", "np", "joint"),
+        1.0 / 3.0,
+        "1/3 [P Eq. 10]",
+    ));
+    // 17. Aspect ratio, exemplary.
+    out.push(d.per_cell(
+        "17",
+        "aspect ratio d/r",
+        &ex,
+        1.62,
+        0.162,
+        "1.62 (±10 %, physics.md §10) [P §3.3]",
+        Unit::Plain,
+        |x| x.row.aspect_ratio,
+    ));
+    // 18. Maximum aspect ratio over the cells.
+    {
+        let mut c = row(
+            "18",
+            "maximum aspect ratio (largest cell mean; band ±15 %)",
+            "all cells",
+            "≈ 1.6 [P §3.3, Fig. 6c]",
+            "T",
+        );
+        let mut cells: BTreeMap<(i64, u64), Vec<f64>> = BTreeMap::new();
+        for x in &d.done {
+            if let Some(a) = x.row.aspect_ratio {
+                cells.entry((x.row.np, x.row.v_m_s.to_bits())).or_default().push(a);
+            }
+        }
+        let best =
+            cells.iter().filter_map(|(k, v)| Some((*k, Estimate::of(v)?.mean))).max_by(|a, b| a.1.total_cmp(&b.1));
+        match best {
+            None => c.ours = "not yet run (no finished job)".into(),
+            Some(((np, v), m)) => {
+                c.value = Some(m);
+                c.ours = format!(
+                    "{} at {} (over {})",
+                    sig(m, 3),
+                    cell_name(np as u32, f64::from_bits(v)),
+                    plural(cells.len(), "cell")
+                );
+                c.verdict = Verdict::of((m - 1.6).abs() <= 0.24);
+            }
+        }
+        out.push(c);
+    }
+    // 19. d/r of large, slow projectiles.
+    let large_np: Vec<u32> = [100, 150, 200, 300, 500].into_iter().collect();
+    for (id, v, p) in [("19a", 10.0, 0.8), ("19b", 25.0, 1.6)] {
+        let mut cells: Vec<(u32, f64)> =
+            large_np.iter().filter(|&&np| !d.cell(np, v).is_empty()).map(|&np| (np, v)).collect();
+        if cells.is_empty() {
+            cells = large_np.iter().map(|&np| (np, v)).collect();
+        }
+        let mut c = d.per_cell(
+            id,
+            "d/r of large, slow projectiles (N_p = 100–500, pooled)",
+            &cells,
+            p,
+            0.0,
+            &format!("≈ {p} at v = {v} m/s [P §3.3]"),
+            Unit::Plain,
+            |x| x.row.aspect_ratio,
+        );
+        if c.verdict == Verdict::NotMeasured {
+            c.conditions = format!("N_p = 100–500, v = {v} m/s");
+            c.ours = format!("not yet run (no finished cell with N_p = 100–500 at v = {v} m/s)");
+        }
+        out.push(c);
+    }
+    // 20. Crater shape.
+    {
+        let cells = [(10u32, 25.0), (500u32, 200.0)];
+        for (id, (np, v), what, paper, shallow) in [
+            (
+                "20a",
+                cells[0],
+                "hemispheric or shallow: d/r ≤ 1.15 (1 + the 15 % scatter)",
+                "hemispheric (N_p = 10, v = 25) [P §3.3, Fig. 7]",
+                true,
+            ),
+            (
+                "20b",
+                cells[1],
+                "deep for large, fast projectiles: d/r > 1",
+                "deep (d > r) for large or fast projectiles [P §3.3]",
+                false,
+            ),
+        ] {
+            let mut c = row(id, &format!("crater shape: {what}"), &cell_name(np, v), paper, "Q");
+            let runs = d.cell(np, v);
+            let e = Estimate::of(&runs.iter().filter_map(|x| x.row.aspect_ratio).collect::<Vec<_>>());
+            match (runs.is_empty(), e) {
+                (true, _) => c.ours = d.not_run(&[(np, v)]),
+                (false, None) => c.ours = "not measured yet (no aspect ratio)".into(),
+                (false, Some(e)) => {
+                    c.value = Some(e.mean);
+                    c.ours = format!("d/r = {} ({})", show(&e, Unit::Plain), impacts(e.n));
+                    c.verdict = Verdict::of(if shallow { e.mean <= 1.15 } else { e.mean > 1.0 });
+                }
+            }
+            out.push(c);
+        }
+    }
+    // 21. Radius at small E.
+    {
+        let mut c = row(
+            "21",
+            "radius at small E_tot: r ≤ 5 R (\"a few grain radii\")",
+            "the cell of smallest E_tot",
+            "converges to a few grain radii [P §3.3]",
+            "Q",
+        );
+        let smallest = d
+            .done
+            .iter()
+            .filter(|x| x.row.impact_energy_j.is_some())
+            .min_by(|a, b| a.row.impact_energy_j.unwrap_or(0.0).total_cmp(&b.row.impact_energy_j.unwrap_or(0.0)));
+        match smallest {
+            None => c.ours = "not yet run (no finished job)".into(),
+            Some(s) => {
+                let runs = d.cell(s.row.np as u32, s.row.v_m_s);
+                let e = Estimate::of(&runs.iter().filter_map(|x| x.row.radius_m).collect::<Vec<_>>());
+                if let Some(e) = e {
+                    c.conditions = format!(
+                        "{} (E_tot = {} J)",
+                        cell_name(s.row.np as u32, s.row.v_m_s),
+                        sig(s.row.impact_energy_j.unwrap_or(0.0), 3)
+                    );
+                    c.value = Some(e.mean);
+                    c.ours = format!("r = {} R ({})", sig(e.mean / GRAIN_RADIUS_M, 3), impacts(e.n));
+                    c.verdict = Verdict::of(e.mean <= 5.0 * GRAIN_RADIUS_M);
+                }
+            }
+        }
+        out.push(c);
+    }
+    // 22. V vs ellipsoid.
+    {
+        let mut c = row(
+            "22",
+            "V / ((2π/3) r² d): median within [0.85, 1.15] for craters V > 2000 Ω",
+            "all runs with V > 2000 Ω",
+            "V ≈ (2π/3) r² d, except small, irregular craters [P §3.3]",
+            "Q",
+        );
+        let mut ratios: Vec<f64> = d
+            .done
+            .iter()
+            .filter(|x| x.row.volume_m3.is_some_and(|v| v > 2000.0 * x.omega_m3()))
+            .filter_map(|x| Some(x.row.volume_m3? / x.row.ellipsoid_volume_m3.filter(|e| *e > 0.0)?))
+            .collect();
+        ratios.sort_by(f64::total_cmp);
+        if ratios.is_empty() {
+            c.ours = if n_done == 0 {
+                "not yet run (no finished job)".into()
+            } else {
+                "not yet run (no crater larger than 2000 Ω)".into()
+            };
+        } else {
+            let med = ratios[ratios.len() / 2];
+            c.value = Some(med);
+            c.ours = format!(
+                "median {} (range {}–{}, {})",
+                sig(med, 3),
+                sig(ratios[0], 3),
+                sig(ratios[ratios.len() - 1], 3),
+                plural(ratios.len(), "run")
+            );
+            c.verdict = Verdict::of((0.85..=1.15).contains(&med));
+        }
+        out.push(c);
+    }
+}

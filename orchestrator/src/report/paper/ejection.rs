@@ -1,0 +1,217 @@
+//! Rows 23–31 of physics.md §10: the ejection yield — its share of the crater, its power law
+//! (Eq. 11), growth against erosion, the small projectiles at 100 m/s and the ejecta clusters of
+//! Table 1 [P §4.1].
+
+use super::{Comparison, Data, Done, TABLE1, Unit, Verdict, cell_name, judge_cell, plural, row, same_v, show, table1_verdict};
+use crate::report::stats::{Estimate, sig};
+use std::collections::BTreeMap;
+
+/// Rows 23–31, in order.
+pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
+    let n_done = d.done.len();
+    // 23. Ejected fraction of the crater.
+    {
+        let frac = |x: &Done| -> Option<f64> {
+            let v = x.row.volume_m3.filter(|v| *v > 0.0)?;
+            Some(x.row.ejecta_yield? * x.omega_m3() / v)
+        };
+        for (id, what, keep, limit, paper) in [
+            (
+                "23a",
+                "max Y/(V/Ω) ≤ 0.115 (~10 %, +15 %)",
+                Box::new(|_: &Done| true) as Box<dyn Fn(&Done) -> bool>,
+                0.115,
+                "Y < ~10 % of V/Ω (high only for N_p ≤ 10) [P §4.1, Fig. 8a]",
+            ),
+            (
+                "23b",
+                "max Y/(V/Ω) < 1 % for N_p > 10 (+15 %)",
+                Box::new(|x: &Done| x.row.np > 10),
+                0.0115,
+                "< 1 % for large N_p [P §4.1]",
+            ),
+        ] {
+            let mut c = row(
+                id,
+                &format!("ejected fraction of the crater: {what}"),
+                if id == "23a" { "all runs" } else { "runs with N_p > 10" },
+                paper,
+                "Q",
+            );
+            let best = d
+                .done
+                .iter()
+                .filter(|x| keep(x))
+                .filter_map(|x| Some((frac(x)?, x)))
+                .max_by(|a, b| a.0.total_cmp(&b.0));
+            match best {
+                None => c.ours = "not yet run (no finished run with a crater)".into(),
+                Some((f, x)) => {
+                    c.value = Some(f);
+                    c.ours = format!("{} % at {}", sig(100.0 * f, 3), cell_name(x.row.np as u32, x.row.v_m_s));
+                    c.verdict = Verdict::of(f <= limit);
+                }
+            }
+            out.push(c);
+        }
+    }
+    // 24. Y N_p^{1/3} = 0.2 V/Ω for V > 2000 Ω.
+    {
+        let mut c = row(
+            "24",
+            "Y N_p^{1/3} / (V/Ω) for V > 2000 Ω (mean over runs)",
+            "runs with V > 2000 Ω",
+            "0.2 [P Eq. 12, Fig. 8b]",
+            "C",
+        );
+        let values: Vec<f64> = d
+            .done
+            .iter()
+            .filter(|x| x.row.volume_m3.is_some_and(|v| v > 2000.0 * x.omega_m3()))
+            .filter_map(|x| Some(x.row.ejecta_yield? * (x.row.np as f64).cbrt() * x.omega_m3() / x.row.volume_m3?))
+            .collect();
+        match Estimate::of(&values) {
+            None => {
+                c.ours = if n_done == 0 {
+                    "not yet run (no finished job)".into()
+                } else {
+                    "not yet run (no crater larger than 2000 Ω)".into()
+                }
+            }
+            Some(e) => {
+                c.value = Some(e.mean);
+                c.lo = e.ci95().map(|c| c.0);
+                c.hi = e.ci95().map(|c| c.1);
+                c.ours = format!("{} ({})", show(&e, Unit::Plain), plural(e.n, "run"));
+                c.verdict = judge_cell(&e, 0.2, 0.0);
+            }
+        }
+        out.push(c);
+    }
+    // 25. Y ∝ v^ε N_p^ζ (Eq. 11).
+    out.push(d.exponent(
+        "25a",
+        "Y ∝ v^ε N_p^ζ (Eq. 11)",
+        "ε, all runs",
+        ("yield", "v", "joint"),
+        1.0,
+        "1 [P Eq. 11, Fig. 9a]",
+    ));
+    out.push(d.exponent(
+        "25b",
+        "Y ∝ v^ε N_p^ζ (Eq. 11)",
+        "ζ, all runs",
+        ("yield", "np", "joint"),
+        1.0 / 3.0,
+        "1/3 [P Eq. 11, Fig. 9b]",
+    ));
+    // 26. Growth vs erosion.
+    {
+        let mut c = row(
+            "26",
+            "net growth: mean Y < N_p in every cell with v ≤ 25 m/s and N_p ≥ 10",
+            "cells with v ≤ 25 m/s, N_p ≥ 10",
+            "Y < N_p for v ≲ 25 m/s and N_p ≳ 10 [P Fig. 9b, §5]",
+            "Q",
+        );
+        let mut cells: BTreeMap<(i64, u64), Vec<f64>> = BTreeMap::new();
+        for x in d.done.iter().filter(|x| x.row.v_m_s <= 25.0 && x.row.np >= 10) {
+            if let Some(y) = x.row.ejecta_yield {
+                cells.entry((x.row.np, x.row.v_m_s.to_bits())).or_default().push(y);
+            }
+        }
+        if cells.is_empty() {
+            c.ours = "not yet run (no finished cell with v ≤ 25 m/s and N_p ≥ 10)".into();
+        } else {
+            let growing =
+                cells.iter().filter(|((np, _), ys)| Estimate::of(ys).is_some_and(|e| e.mean < *np as f64)).count();
+            c.value = Some(growing as f64 / cells.len() as f64);
+            c.ours = format!("{growing} of {} grow", plural(cells.len(), "cell"));
+            c.verdict = Verdict::of(growing == cells.len());
+        }
+        out.push(c);
+    }
+    // 27. v = 100, N_p ≥ 20.
+    {
+        let mut c = row(
+            "27",
+            "at v = 100 m/s, N_p ≥ 20: ≤ 1 projectile grain reflected and Y > 100 in every run",
+            "v = 100 m/s, N_p ≥ 20",
+            "≤ 1 reflected; Y > 100 [P §4.1]",
+            "Q",
+        );
+        let runs: Vec<&Done> = d.done.iter().filter(|x| same_v(x.row.v_m_s, 100.0) && x.row.np >= 20).collect();
+        if runs.is_empty() {
+            c.ours = "not yet run (no finished cell with v = 100 m/s and N_p ≥ 20)".into();
+        } else {
+            let max_refl = runs.iter().filter_map(|x| x.row.from_projectile).fold(0.0, f64::max);
+            let min_y = runs.iter().filter_map(|x| x.row.ejecta_yield).fold(f64::INFINITY, f64::min);
+            c.ours = format!("at most {max_refl} reflected, Y ≥ {min_y} ({})", plural(runs.len(), "run"));
+            c.verdict = Verdict::of(max_refl <= 1.0 && min_y > 100.0);
+        }
+        out.push(c);
+    }
+    // 28. N_p = 5, v = 100.
+    let c5 = [(5u32, 100.0)];
+    out.push(d.per_cell("28a", "yield Y", &c5, 69.0, 0.0, "69 [P §4.1]", Unit::Plain, |x| x.row.ejecta_yield));
+    {
+        let mut c = d.per_cell("28b", "reflected projectile grains", &c5, 3.0, 0.0, "3 [P §4.1]", Unit::Plain, |x| {
+            x.row.from_projectile
+        });
+        if let Some(m) = c.value {
+            c.rule = "K";
+            c.verdict = Verdict::of((m - 3.0).abs() <= 2.0 * 3f64.sqrt());
+        }
+        out.push(c);
+    }
+    // 29. N_p = 1, v = 100.
+    {
+        let mut c = row(
+            "29",
+            "single grain: projectile reflected, no target grain ejected (every run)",
+            &cell_name(1, 100.0),
+            "reflected; no target grain ejected [P §4.1]",
+            "Q",
+        );
+        let runs = d.cell(1, 100.0);
+        if runs.is_empty() {
+            c.ours = d.not_run(&[(1, 100.0)]);
+        } else {
+            let ok = runs.iter().all(|x| x.row.from_projectile == Some(1.0) && x.row.from_target == Some(0.0));
+            let desc: Vec<String> = runs
+                .iter()
+                .map(|x| {
+                    format!(
+                        "{} reflected, {} target",
+                        x.row.from_projectile.map_or("?".into(), |v| v.to_string()),
+                        x.row.from_target.map_or("?".into(), |v| v.to_string())
+                    )
+                })
+                .collect();
+            c.ours = desc.join("; ");
+            c.verdict = Verdict::of(ok);
+        }
+        out.push(c);
+    }
+    // 30, 31. Table 1.
+    for (id, (cell, paper)) in ["30", "31"].into_iter().zip(TABLE1) {
+        let text = paper.iter().map(|(s, n)| format!("n = {s}: {n}")).collect::<Vec<_>>().join("; ");
+        let total: f64 = paper.iter().map(|(s, n)| *s as f64 * n).sum();
+        let mut c = row(
+            id,
+            "ejecta clusters (Table 1)",
+            &cell_name(cell.0, cell.1),
+            &format!("{text} ({total} grains) [P Table 1]"),
+            "K",
+        );
+        let runs = d.cell(cell.0, cell.1);
+        if runs.is_empty() {
+            c.ours = d.not_run(&[cell]);
+        } else {
+            let (v, t) = table1_verdict(&runs, paper);
+            c.ours = t;
+            c.verdict = v;
+        }
+        out.push(c);
+    }
+}
