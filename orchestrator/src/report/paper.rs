@@ -141,6 +141,10 @@ impl Done<'_> {
     }
 }
 
+/// One of the paper's exponents as a row: (row id, law, which exponent, (quantity, against,
+/// regime) of the fit, the paper's value, the paper's text).
+type ExponentRow<'a> = (&'a str, &'a str, &'a str, (&'a str, &'a str, &'a str), f64, &'a str);
+
 /// Everything the comparisons read.
 pub struct Data<'a> {
     /// Every job of the sweep (done or not).
@@ -282,6 +286,13 @@ impl<'a> Data<'a> {
     }
     fn large(&self) -> String {
         format!("np>={}", self.np_split)
+    }
+
+    /// [`Self::exponent`] for each row of a table of the paper's exponents.
+    fn exponents(&self, rows: &[ExponentRow], out: &mut Vec<Comparison>) {
+        for &(id, law, what, fit, paper, text) in rows {
+            out.push(self.exponent(id, law, what, fit, paper, text));
+        }
     }
 
     /// Rule E: one fitted exponent, `fit` = (quantity, against, regime), against the paper's.

@@ -16,22 +16,13 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
     let joint_large = format!("joint {large}");
     let n_done = d.done.len();
     // 14. V vs E_tot (Eq. 7).
-    out.push(d.exponent(
-        "14a",
-        "V ∝ E_tot^ν (Eq. 7)",
-        "ν, N_p < split",
-        ("volume", "energy", &small),
-        0.5,
-        "1/2 (N_p < 100) [P Eq. 7, Fig. 5a]",
-    ));
-    out.push(d.exponent(
-        "14b",
-        "V ∝ E_tot^ν (Eq. 7)",
-        "ν, N_p ≥ split",
-        ("volume", "energy", &large),
-        2.0 / 3.0,
-        "2/3 (N_p ≥ 100) [P Eq. 7]",
-    ));
+    d.exponents(
+        &[
+            ("14a", "V ∝ E_tot^ν (Eq. 7)", "ν, N_p < split", ("volume", "energy", &small), 0.5, "1/2 (N_p < 100) [P Eq. 7, Fig. 5a]"),
+            ("14b", "V ∝ E_tot^ν (Eq. 7)", "ν, N_p ≥ split", ("volume", "energy", &large), 2.0 / 3.0, "2/3 (N_p ≥ 100) [P Eq. 7]"),
+        ],
+        out,
+    );
     {
         let mut c = row(
             "14c",
@@ -57,55 +48,18 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         out.push(c);
     }
     // 15. V ∝ v^α N_p^β (Eq. 8).
-    out.push(d.exponent(
-        "15a",
-        "V ∝ v^α N_p^β (Eq. 8)",
-        "α, N_p < split",
-        ("volume", "v", &joint_small),
-        1.0,
-        "1 (small N_p) [P Eq. 8, Fig. 5b]",
-    ));
-    out.push(d.exponent(
-        "15b",
-        "V ∝ v^α N_p^β (Eq. 8)",
-        "α, N_p ≥ split",
-        ("volume", "v", &joint_large),
-        4.0 / 3.0,
-        "4/3 (large N_p) [P Eq. 8]",
-    ));
-    out.push(d.exponent(
-        "15c",
-        "V ∝ v^α N_p^β (Eq. 8)",
-        "β, all runs",
-        ("volume", "np", "joint"),
-        2.0 / 3.0,
-        "2/3 (→ 1 for large, slow projectiles) [P Eq. 8, Fig. 5c]",
-    ));
     // 16. d ∝ v^α′ N_p^β′ (Eq. 10).
-    out.push(d.exponent(
-        "16a",
-        "d ∝ v^α′ N_p^β′ (Eq. 10)",
-        "α′, N_p < split",
-        ("depth", "v", &joint_small),
-        1.0 / 3.0,
-        "1/3 (N_p < 100) [P Eq. 10, Fig. 6]",
-    ));
-    out.push(d.exponent(
-        "16b",
-        "d ∝ v^α′ N_p^β′ (Eq. 10)",
-        "α′, N_p ≥ split",
-        ("depth", "v", &joint_large),
-        4.0 / 9.0,
-        "4/9 (N_p ≥ 100) [P Eq. 10]",
-    ));
-    out.push(d.exponent(
-        "16c",
-        "d ∝ v^α′ N_p^β′ (Eq. 10)",
-        "β′, all runs",
-        ("depth", "np", "joint"),
-        1.0 / 3.0,
-        "1/3 [P Eq. 10]",
-    ));
+    d.exponents(
+        &[
+            ("15a", "V ∝ v^α N_p^β (Eq. 8)", "α, N_p < split", ("volume", "v", &joint_small), 1.0, "1 (small N_p) [P Eq. 8, Fig. 5b]"),
+            ("15b", "V ∝ v^α N_p^β (Eq. 8)", "α, N_p ≥ split", ("volume", "v", &joint_large), 4.0 / 3.0, "4/3 (large N_p) [P Eq. 8]"),
+            ("15c", "V ∝ v^α N_p^β (Eq. 8)", "β, all runs", ("volume", "np", "joint"), 2.0 / 3.0, "2/3 (→ 1 for large, slow projectiles) [P Eq. 8, Fig. 5c]"),
+            ("16a", "d ∝ v^α′ N_p^β′ (Eq. 10)", "α′, N_p < split", ("depth", "v", &joint_small), 1.0 / 3.0, "1/3 (N_p < 100) [P Eq. 10, Fig. 6]"),
+            ("16b", "d ∝ v^α′ N_p^β′ (Eq. 10)", "α′, N_p ≥ split", ("depth", "v", &joint_large), 4.0 / 9.0, "4/9 (N_p ≥ 100) [P Eq. 10]"),
+            ("16c", "d ∝ v^α′ N_p^β′ (Eq. 10)", "β′, all runs", ("depth", "np", "joint"), 1.0 / 3.0, "1/3 [P Eq. 10]"),
+        ],
+        out,
+    );
     // 17. Aspect ratio, exemplary.
     out.push(d.per_cell(
         "17",

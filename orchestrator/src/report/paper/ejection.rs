@@ -89,22 +89,13 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         out.push(c);
     }
     // 25. Y ∝ v^ε N_p^ζ (Eq. 11).
-    out.push(d.exponent(
-        "25a",
-        "Y ∝ v^ε N_p^ζ (Eq. 11)",
-        "ε, all runs",
-        ("yield", "v", "joint"),
-        1.0,
-        "1 [P Eq. 11, Fig. 9a]",
-    ));
-    out.push(d.exponent(
-        "25b",
-        "Y ∝ v^ε N_p^ζ (Eq. 11)",
-        "ζ, all runs",
-        ("yield", "np", "joint"),
-        1.0 / 3.0,
-        "1/3 [P Eq. 11, Fig. 9b]",
-    ));
+    d.exponents(
+        &[
+            ("25a", "Y ∝ v^ε N_p^ζ (Eq. 11)", "ε, all runs", ("yield", "v", "joint"), 1.0, "1 [P Eq. 11, Fig. 9a]"),
+            ("25b", "Y ∝ v^ε N_p^ζ (Eq. 11)", "ζ, all runs", ("yield", "np", "joint"), 1.0 / 3.0, "1/3 [P Eq. 11, Fig. 9b]"),
+        ],
+        out,
+    );
     // 26. Growth vs erosion.
     {
         let mut c = row(

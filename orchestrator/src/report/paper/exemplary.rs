@@ -40,23 +40,14 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         }
         out.push(c);
     }
-    // 9. Column compaction at 2 µs.
-    out.push(d.exemplary_profile(
-        row(
-            "9a",
-            "column compaction at 2 µs: peak below the crater floor (band ±5 points)",
-            &cell_name(50, 150.0),
-            "≈ +20 % [P §3.1, Fig. 3a]",
-            "T",
-        ),
-        2e-6,
-        0.20,
-        0.05,
-        Unit::Percent,
-        |x| column_compaction(x).map(|c| c.0),
-    ));
+    // 9–11. Compaction of the column below the impact point and of the shell around the crater
+    // (rule T: the paper's value within a stated band).
+    for (id, quantity, paper_text, t_s, paper, band, unit, measure) in COMPACTION_ROWS {
+        let c = row(id, quantity, &cell_name(50, 150.0), paper_text, "T");
+        out.push(d.exemplary_profile(c, t_s, paper, band, unit, measure));
+    }
     // The peak of one 1 µm bin carries the counting noise of its ~20 grains: said beside it.
-    if let (Some(c9), Ok(runs)) = (out.last_mut(), d.exemplary_at(2e-6)) {
+    if let (Some(c9), Ok(runs)) = (out.iter_mut().find(|c| c.id == "9a"), d.exemplary_at(2e-6)) {
         if let Some((sigma, n)) = runs.iter().find_map(|x| column_peak_noise(x)) {
             c9.ours.push_str(&format!(
                 "; counting noise of the peak bin ±{} points (1σ; {} grains in it before), and the highest of the column's bins is biased up by it",
@@ -65,68 +56,23 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
             ));
         }
     }
-    out.push(d.exemplary_profile(
-        row(
-            "9b",
-            "column compaction at 2 µs: layer thickness (≥ half the peak; band 10–15 µm)",
-            &cell_name(50, 150.0),
-            "10–15 µm [P §3.1]",
-            "T",
-        ),
-        2e-6,
-        12.5e-6,
-        2.5e-6,
-        Unit::Micron,
-        |x| column_compaction(x).map(|c| c.1),
-    ));
-    // 10. Compaction at 20 µs.
-    out.push(d.exemplary_profile(
-        row(
-            "10a",
-            "compaction at 20 µs: peak in the wall below the crater floor (band ±5 points)",
-            &cell_name(50, 150.0),
-            "≈ +10 % [P §3.1, Fig. 3a]",
-            "T",
-        ),
-        20e-6,
-        0.10,
-        0.05,
-        Unit::Percent,
-        |x| column_compaction(x).map(|c| c.0),
-    ));
-    out.push(d.exemplary_profile(
-        row(
-            "10b",
-            "compaction at 20 µs: affected zone (deepest bin ≥ +2 %; band ±15 %)",
-            &cell_name(50, 150.0),
-            "down to 60 µm depth [P §3.1]",
-            "T",
-        ),
-        20e-6,
-        60e-6,
-        9e-6,
-        Unit::Micron,
-        |x| column_compaction(x).map(|c| c.2),
-    ));
-    // 11. Shell compaction peak at 2 µs.
-    out.push(d.exemplary_profile(
-        row(
-            "11",
-            "shell compaction peak at 2 µs (band ±5 points)",
-            &cell_name(50, 150.0),
-            "≈ +25 % [P §3.1, Fig. 3b]",
-            "T",
-        ),
-        2e-6,
-        0.25,
-        0.05,
-        Unit::Percent,
-        shell_peak,
-    ));
     // 12. Compaction-wave speed; 13. displacement pattern.
     out.push(timeline::wave_speed(d));
     out.push(timeline::displacement(d));
 }
+
+/// A compaction row of the exemplary impact: (row id, quantity, the paper's text, time of the
+/// state (s), the paper's value, the band around it, unit, the measure of a run).
+type CompactionRow = (&'static str, &'static str, &'static str, f64, f64, f64, Unit, fn(&Done) -> Option<f64>);
+
+/// Rows 9–11 [P §3.1, Fig. 3].
+const COMPACTION_ROWS: [CompactionRow; 5] = [
+    ("9a", "column compaction at 2 µs: peak below the crater floor (band ±5 points)", "≈ +20 % [P §3.1, Fig. 3a]", 2e-6, 0.20, 0.05, Unit::Percent, |x| column_compaction(x).map(|c| c.0)),
+    ("9b", "column compaction at 2 µs: layer thickness (≥ half the peak; band 10–15 µm)", "10–15 µm [P §3.1]", 2e-6, 12.5e-6, 2.5e-6, Unit::Micron, |x| column_compaction(x).map(|c| c.1)),
+    ("10a", "compaction at 20 µs: peak in the wall below the crater floor (band ±5 points)", "≈ +10 % [P §3.1, Fig. 3a]", 20e-6, 0.10, 0.05, Unit::Percent, |x| column_compaction(x).map(|c| c.0)),
+    ("10b", "compaction at 20 µs: affected zone (deepest bin ≥ +2 %; band ±15 %)", "down to 60 µm depth [P §3.1]", 20e-6, 60e-6, 9e-6, Unit::Micron, |x| column_compaction(x).map(|c| c.2)),
+    ("11", "shell compaction peak at 2 µs (band ±5 points)", "≈ +25 % [P §3.1, Fig. 3b]", 2e-6, 0.25, 0.05, Unit::Percent, shell_peak),
+];
 
 /// (peak compaction below the crater floor, width of the layer at ≥ half the peak around it,
 /// deepest bottom of a bin compacted by ≥ 2 %) of a run's column profile.
