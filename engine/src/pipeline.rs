@@ -11,6 +11,10 @@
 //! per-grain sums run over the grain's row and then its j-incidence list in a fixed order, and reductions are either max
 //! (order-free) or chunked with a fixed chunk size. Results are bit-identical for any number of
 //! threads.
+//!
+//! One file on purpose: with the row pass and gather moved into a submodule (the same bits), one
+//! thread ran 5–9 % slower in each of 3 alternating rounds (results/bench/pipeline-split-2026-12-15.log);
+//! too few rounds to prove a cost on this noisy host, enough not to take the risk.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
