@@ -11,6 +11,9 @@
 //!   cell-to-cell scatter about the law and the run-to-run scatter enter. Seeded per fit (hash of
 //!   the study seed and the fit's name), so output is deterministic and independent of order.
 //! - Runs whose quantity is not positive cannot enter a log-log fit; they are counted as excluded.
+//! - Craters below the resolution of the measurement (see [`crater_resolved`]) have no V, d, r or
+//!   d/r to fit: the paper's laws hold "except small craters" [P §3.3]. They are counted as
+//!   excluded from the crater fits; their yield is a count like any other and stays in.
 //! - Spectrum: maximum likelihood for p(E) = 2U·E/(E+U)³, i.e. N/U = 3·Σ 1/(E_k+U)
 //!   (physics.md §9), solved by bisection in ln U; impacts of a cell pooled.
 
@@ -21,6 +24,19 @@ use sha2::{Digest, Sha256};
 
 /// The quantities that are fitted, with their column in the results.
 pub const QUANTITIES: [&str; 5] = ["volume", "depth", "radius", "aspect_ratio", "yield"];
+
+/// The quantities that describe the crater, measured only where it is resolved.
+pub const CRATER_QUANTITIES: [&str; 4] = ["volume", "depth", "radius", "aspect_ratio"];
+
+/// Whether an impact left a crater that the measurement of physics.md §9 resolves: its top
+/// opening was found (r > 0) and its floor lies at or below the height at which r is measured,
+/// z_s − 2R, i.e. below the surface roughness [physics.md §9, "Radius r"]. A shallower dent is
+/// part of the rough surface: z_s is a mean over columns, so its depth and volume are the
+/// roughness and the re-deposited grains, not a crater (N_p = 1 at 5 m/s: V = 2 Ω, d = 0.4 R,
+/// no opening). The paper's crater laws likewise hold "except small craters" [P §3.3].
+pub fn crater_resolved(depth_m: f64, radius_m: f64) -> bool {
+    radius_m > 0.0 && depth_m >= 2.0 * crate::identity::GRAIN_RADIUS_M
+}
 
 /// One finished run, as the fits see it.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,8 +66,17 @@ pub struct Run {
 }
 
 impl Run {
-    /// The value of a quantity (see [`QUANTITIES`]).
+    /// Whether the run's crater is resolved ([`crater_resolved`]).
+    pub fn crater_resolved(&self) -> bool {
+        crater_resolved(self.depth_m, self.radius_m)
+    }
+
+    /// The value of a quantity (see [`QUANTITIES`]); NaN for a crater quantity of a crater that
+    /// is not resolved, so that fits and plots leave it out.
     pub fn quantity(&self, q: &str) -> f64 {
+        if CRATER_QUANTITIES.contains(&q) && !self.crater_resolved() {
+            return f64::NAN;
+        }
         match q {
             "volume" => self.volume_m3,
             "depth" => self.depth_m,

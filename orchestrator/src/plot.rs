@@ -176,7 +176,9 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         let color = s.color;
         let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(positive).collect();
         let drawn = chart.draw_series(pts.iter().map(|&pt| Circle::new(pt, 3, color.filled()))).map_err(e)?;
-        if !s.label.is_empty() {
+        // A series with nothing to draw (e.g. N_p = 1 when its only crater is unresolved) keeps
+        // its colour but gets no legend entry.
+        if !s.label.is_empty() && !(pts.is_empty() && s.curve.is_empty()) {
             drawn.label(s.label.clone()).legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
         }
         chart
@@ -382,7 +384,7 @@ pub fn plot_all(
     .enumerate()
     {
         let mut s = Series::new(regime.replace("np", "N_p "), COLORS[i * 3]);
-        s.points = runs.iter().filter(|r| keep(r)).map(|r| (r.energy_j, um3 * r.volume_m3)).collect();
+        s.points = runs.iter().filter(|r| keep(r)).map(|r| (r.energy_j, um3 * r.quantity("volume"))).collect();
         s.law = find_fit(fits, "volume", "energy", &regime).map(|f| (um3 * f.prefactor, f.exponent));
         a.series.push(s);
     }
@@ -420,8 +422,8 @@ pub fn plot_all(
         let mut sa = Series::new(format!("N_p = {np}"), color);
         let mut sb = Series::new(format!("N_p = {np}"), color);
         for r in runs.iter().filter(|r| r.np == np) {
-            sa.points.push((r.volume_m3 / omega, r.ejecta_yield));
-            sb.points.push((r.volume_m3 / omega, r.ejecta_yield * f64::from(np).cbrt()));
+            sa.points.push((r.quantity("volume") / omega, r.ejecta_yield));
+            sb.points.push((r.quantity("volume") / omega, r.ejecta_yield * f64::from(np).cbrt()));
         }
         a.series.push(sa);
         b.series.push(sb);

@@ -22,7 +22,8 @@ const NPS: [u32; 11] = [1, 5, 10, 20, 30, 50, 100, 150, 200, 300, 500];
 
 /// The paper's laws (Eqs. 8, 10, 11): V ∝ v^α N_p^(2/3) with α = 1 → 4/3 across N_p = 100,
 /// d ∝ v^α′ N_p^(1/3) with α′ = 1/3 → 4/9, Y ∝ v N_p^(1/3); per-run lognormal noise `sigma` and a
-/// per-cell offset `cell_sigma` (cells scatter about the law, as real ones do).
+/// per-cell offset `cell_sigma` (cells scatter about the law, as real ones do). Every crater is
+/// resolved (d ≥ 2R: the smallest, N_p = 1 at 5 m/s, is 3.4 µm deep).
 fn synthetic(seed: u64, impacts: usize, sigma: f64, cell_sigma: f64) -> Vec<Run> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut runs = Vec::new();
@@ -34,7 +35,7 @@ fn synthetic(seed: u64, impacts: usize, sigma: f64, cell_sigma: f64) -> Vec<Run>
             for _ in 0..impacts {
                 let e = |k: usize, rng: &mut ChaCha8Rng| (cell[k] + sigma * normal(rng)).exp();
                 let volume = 1e-17 * v.powf(if large { 4.0 / 3.0 } else { 1.0 }) * n.powf(2.0 / 3.0) * e(0, &mut rng);
-                let depth = 1e-6 * v.powf(if large { 4.0 / 9.0 } else { 1.0 / 3.0 }) * n.cbrt() * e(1, &mut rng);
+                let depth = 2e-6 * v.powf(if large { 4.0 / 9.0 } else { 1.0 / 3.0 }) * n.cbrt() * e(1, &mut rng);
                 let radius = (3.0 * volume / (2.0 * std::f64::consts::PI * depth)).sqrt();
                 runs.push(Run {
                     np,
@@ -183,6 +184,34 @@ fn fits_are_deterministic_and_skip_non_positive_values() {
     let yc = row(&c, "yield", "v", "all");
     assert_eq!(yc.exponent, y.exponent);
     assert_ne!(yc.ci_lo, y.ci_lo);
+}
+
+/// A crater below the resolution of physics.md §9 (no opening at z_s − 2R, or a floor above it)
+/// leaves the crater fits, counted as excluded, and changes none of their numbers; its yield stays.
+#[test]
+fn unresolved_craters_leave_the_crater_fits_but_not_the_yield_fits() {
+    let runs = synthetic(8, 1, 0.05, 0.0);
+    let (clean, _) = compute_fits(&runs, 100, 200, 4);
+    let mut with = runs.clone();
+    // The N_p = 1, 5 m/s impact of the paper grid: V = 2 Ω, d = 0.30 µm, no opening, Y = 1.
+    let flat = Run { volume_m3: 1.1e-17, depth_m: 0.3e-6, radius_m: 0.0, aspect_ratio: f64::NAN, ejecta_yield: 1.0, ..runs[0].clone() };
+    // Found an opening but its floor is above z_s − 2R = 1.52 µm: still the rough surface.
+    let shallow = Run { depth_m: 1.4e-6, radius_m: 4e-6, aspect_ratio: 0.35, ejecta_yield: 2.0, ..runs[0].clone() };
+    assert!(!flat.crater_resolved() && !shallow.crater_resolved() && runs.iter().all(Run::crater_resolved));
+    assert!(flat.quantity("volume").is_nan() && flat.quantity("yield") == 1.0);
+    with.push(flat);
+    with.push(shallow);
+    let (fits, _) = compute_fits(&with, 100, 200, 4);
+    for q in ["volume", "depth", "radius", "aspect_ratio"] {
+        for (against, regime) in [("energy", "np<100"), ("v", "joint np<100"), ("np", "joint"), ("v", "np=1")] {
+            let (a, b) = (row(&clean, q, against, regime), row(&fits, q, against, regime));
+            assert_eq!((b.exponent, b.ci_lo, b.ci_hi, b.points), (a.exponent, a.ci_lo, a.ci_hi, a.points), "{q} {against} {regime}");
+            assert_eq!(b.excluded, a.excluded + 2, "{q} {against} {regime}");
+        }
+    }
+    let (y0, y1) = (row(&clean, "yield", "v", "joint"), row(&fits, "yield", "v", "joint"));
+    assert_eq!((y1.points, y1.excluded), (y0.points + 2, y0.excluded));
+    assert_ne!(y1.exponent, y0.exponent);
 }
 
 #[test]

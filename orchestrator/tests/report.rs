@@ -356,3 +356,37 @@ fn monomer_runs_fill_row_40_and_stay_out_of_the_grid() {
     assert_eq!(lines[1..].iter().filter(|f| f[col] == "3").count(), 3);
     assert_eq!(lines[1..].iter().filter(|f| f[col].is_empty()).count(), 4, "the 2 × 2 grid");
 }
+
+/// An impact too weak for a resolved crater (the fake's N_p = 1 at 1 m/s: d = 1 µm < 2R, no
+/// opening) leaves the crater fits and rows 21 and 23, is named in the report, and its yield
+/// stays in the yield fits.
+#[test]
+fn an_unresolved_crater_stays_out_of_the_crater_quantities() {
+    let study = Study::new(&spec_text("flat", &[1.0, 25.0, 100.0], &[1, 5, 30], 100, 50, ""));
+    let out = study.run(&[]);
+    assert!(out.status.success(), "sweep run: {}", String::from_utf8_lossy(&out.stderr));
+    let dir = study.dir.path().join("rep");
+    let o = report(&study, &dir, &["--no-plot", "--two-grain", "stored"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (md, fits) = (read(&dir.join("REPORT.md")), read(&dir.join("fits.csv")));
+    let lines: Vec<Vec<String>> = fits.lines().map(csv_fields).collect();
+    let col = |name: &str| lines[0].iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
+    let fit = |q: &str, against: &str, regime: &str| {
+        lines[1..]
+            .iter()
+            .find(|f| f[col("quantity")] == q && f[col("against")] == against && f[col("regime")] == regime)
+            .unwrap_or_else(|| panic!("no fit {q} {against} {regime}"))
+    };
+    for q in ["volume", "depth", "radius", "aspect_ratio"] {
+        let f = fit(q, "energy", "all");
+        assert_eq!((f[col("points")].as_str(), f[col("excluded")].as_str()), ("8", "1"), "{q}: {f:?}");
+    }
+    let y = fit("yield", "energy", "all");
+    let flat_yield_is_zero = y[col("excluded")] == "1";
+    assert_eq!(y[col("points")], if flat_yield_is_zero { "8" } else { "9" }, "{y:?}");
+    assert!(md.contains("Left out of the crater quantities: N_p = 1, v = 1 m/s (d = "), "no list of unresolved runs");
+    let r21 = table_row(&md, "21");
+    assert!(r21[2].starts_with("N_p = 5, v = 1 m/s") && r21[4].contains("1 run of smaller E_tot left no resolved crater"), "{r21:?}");
+    assert!(!table_row(&md, "23a")[4].ends_with("N_p = 1, v = 1 m/s"), "{:?}", table_row(&md, "23a"));
+    assert!(table_row(&md, "14a")[4].contains("1 run without a resolved crater left out"), "{:?}", table_row(&md, "14a"));
+}

@@ -11,7 +11,8 @@
 //! result of an uninterrupted one):
 //!
 //! - V = 1e-17 m³ · v^α · N_p^(2/3), α = 1 for N_p < 100 and 4/3 for N_p ≥ 100 (paper Eq. 8);
-//! - d = 1e-6 m · v^α′ · N_p^(1/3), α′ = 1/3 and 4/9 (Eq. 10); r from V = (2π/3)·r²·d;
+//! - d = 1e-6 m · v^α′ · N_p^(1/3), α′ = 1/3 and 4/9 (Eq. 10); r from V = (2π/3)·r²·d, or
+//!   r = 0 (no opening) where d < 2R, as for the engine's unresolved craters;
 //! - Y = 0.527 · v · N_p^(1/3) (Eq. 11), ejecta energies drawn from p(E) = 2U·E/(E+U)³ with
 //!   U = 1.4e-15 J · (v/25)^0.75 (Eq. 13);
 //! - each multiplied by exp(σ·z), z standard normal from the hash, σ = `FAKE_IMPACT_NOISE`
@@ -255,7 +256,10 @@ fn run(args: &[String]) -> Result<(), Fail> {
     let fast = bare.iter().any(|b| b == "--fast");
     let volume = 1e-17 * v.powf(if large { 4.0 / 3.0 } else { 1.0 }) * npf.powf(2.0 / 3.0) * noise("volume") * if fast { 1.03 } else { 1.0 };
     let depth = 1e-6 * v.powf(if large { 4.0 / 9.0 } else { 1.0 / 3.0 }) * npf.cbrt() * noise("depth");
-    let radius = (3.0 * volume / (2.0 * std::f64::consts::PI * depth)).sqrt();
+    // A floor above the height where r is measured (z_s − 2R) has no opening there: the engine
+    // reports r = 0 (physics.md §9), and so does the double, e.g. for N_p = 1 at 1 m/s.
+    let radius = if depth < 2.0 * GRAIN_RADIUS_M { 0.0 } else { (3.0 * volume / (2.0 * std::f64::consts::PI * depth)).sqrt() };
+    let aspect_ratio = (radius > 0.0).then(|| depth / radius);
     let yield_n = (0.527 * v * npf.cbrt() * noise("yield") * if fast { 1.06 } else { 1.0 }).round() as u64;
     let u = 1.4e-15 * (v / 25.0).powf(0.75);
     let mut rng = hash_rng(&key, "energies");
@@ -271,7 +275,7 @@ fn run(args: &[String]) -> Result<(), Fail> {
         "np": np, "v_m_s": v, "shift_m": [sx, sy], "seed": seed,
         "impact_energy_j": energy,
         "target": {"grains": grains, "filling_factor": 0.36, "mean_coordination": 2.75, "surface_z_m": 0.0},
-        "crater": {"volume_m3": volume, "depth_m": depth, "radius_m": radius, "aspect_ratio": depth / radius,
+        "crater": {"volume_m3": volume, "depth_m": depth, "radius_m": radius, "aspect_ratio": aspect_ratio,
                    "ellipsoid_volume_m3": 2.0 / 3.0 * std::f64::consts::PI * radius * radius * depth},
         "ejecta": {"yield": yield_n, "from_projectile": from_projectile, "from_target": yield_n - from_projectile,
                    "cluster_sizes": {"1": yield_n}, "energies_j": energies, "spectrum_u_j": u,

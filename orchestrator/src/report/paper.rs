@@ -329,8 +329,13 @@ impl<'a> Data<'a> {
                 c.hi = f.ci_hi;
                 match (f.ci_lo, f.ci_hi) {
                     (Some(lo), Some(hi)) => {
+                        let left_out = match f.excluded {
+                            0 => String::new(),
+                            n if q == "yield" => format!("; {} with Y = 0 left out", plural(n as usize, "run")),
+                            n => format!("; {} without a resolved crater left out", plural(n as usize, "run")),
+                        };
                         c.ours = format!(
-                            "{:.3} [{lo:.3}, {hi:.3}] ({}, {})",
+                            "{:.3} [{lo:.3}, {hi:.3}] ({}, {}{left_out})",
                             f.exponent,
                             plural(f.cells as usize, "cell"),
                             plural(f.points as usize, "run")

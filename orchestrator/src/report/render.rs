@@ -214,6 +214,7 @@ pub fn report_md(input: &Input, rows: &[Comparison]) -> String {
         let _ = writeln!(o, "- **{k}** — {text}.");
     }
     o.push('\n');
+    resolved_craters(&mut o, input);
 
     // The table.
     let _ = writeln!(o, "## The paper's results and ours (physics.md §10)\n");
@@ -263,6 +264,28 @@ fn find<'a>(rows: &'a [Comparison], id: &str) -> Option<&'a Comparison> {
     rows.iter().find(|c| c.id == id)
 }
 
+/// The rule for small craters and the grid runs it leaves out ([`crate::fit::crater_resolved`]).
+fn resolved_craters(o: &mut String, input: &Input) {
+    let _ = writeln!(
+        o,
+        "Crater quantities (V, d, r, d/r) enter the fits and rows 14–23 only where the crater is resolved: its top opening was found at the height where r is measured, z_s − 2R, and its floor lies at or below it (d ≥ 2R). A shallower dent is part of the rough surface, not a crater; the paper's laws likewise hold \"except small craters\" [P §3.3]. Such a run's yield still counts (rows 24–29, `yield` fits).\n"
+    );
+    let flat: Vec<String> = input
+        .rows
+        .iter()
+        .filter(|r| r.state == "done" && r.is_grid_impact() && !r.crater_resolved())
+        .map(|r| {
+            let (d, rad) = (r.depth_m.unwrap_or(f64::NAN), r.radius_m.unwrap_or(f64::NAN));
+            let opening = if rad > 0.0 { format!("r = {} R", sig(rad / GRAIN_RADIUS_M, 3)) } else { "no opening".into() };
+            format!("{} (d = {} R, {opening}, Y = {})", cell_name(r.np as u32, r.v_m_s), sig(d / GRAIN_RADIUS_M, 2), r.ejecta_yield.unwrap_or(f64::NAN))
+        })
+        .collect();
+    if flat.is_empty() {
+        let _ = writeln!(o, "Every finished grid run left a resolved crater.\n");
+    } else {
+        let _ = writeln!(o, "Left out of the crater quantities: {}.\n", flat.join("; "));
+    }
+}
 /// The exemplary case: each impact, the mean, and the paper.
 fn exemplary(o: &mut String, data: &Data, rows: &[Comparison]) {
     let (np, v) = EXEMPLARY;

@@ -83,6 +83,12 @@ impl JobRow {
     pub fn is_grid_impact(&self) -> bool {
         !self.snapshot && self.monomer_radius_factor().is_none()
     }
+
+    /// Whether the run left a crater that the measurement resolves ([`crate::fit::crater_resolved`]):
+    /// only then do its V, d, r and d/r describe a crater.
+    pub fn crater_resolved(&self) -> bool {
+        matches!((self.depth_m, self.radius_m), (Some(d), Some(r)) if crate::fit::crater_resolved(d, r))
+    }
 }
 
 /// One attempt of a job.

@@ -1,11 +1,17 @@
 //! Rows 14–22 of physics.md §10: the crater — the power laws of its volume and depth (Eqs. 7, 8,
 //! 10) and its shape (aspect ratio, radius, the ellipsoid volume) [P §3.2, §3.3].
 
-use super::{Comparison, Data, EXEMPLARY, Unit, Verdict, cell_name, impacts, plural, row, show};
+use super::{Comparison, Data, Done, EXEMPLARY, Unit, Verdict, cell_name, impacts, plural, row, show};
 use crate::identity::GRAIN_RADIUS_M;
 use crate::report::stats::{Estimate, sig};
 use crate::store::FitRow;
 use std::collections::BTreeMap;
+
+/// d/r of a run whose crater is resolved; a dent in the rough surface has no shape to compare
+/// ([`crate::fit::crater_resolved`]).
+fn aspect_ratio(x: &Done) -> Option<f64> {
+    x.row.aspect_ratio.filter(|_| x.row.crater_resolved())
+}
 
 /// Rows 14–22, in order.
 pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
@@ -69,7 +75,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         0.162,
         "1.62 (±10 %, physics.md §10) [P §3.3]",
         Unit::Plain,
-        |x| x.row.aspect_ratio,
+        aspect_ratio,
     ));
     // 18. Maximum aspect ratio over the cells.
     {
@@ -82,7 +88,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         );
         let mut cells: BTreeMap<(i64, u64), Vec<f64>> = BTreeMap::new();
         for x in &d.done {
-            if let Some(a) = x.row.aspect_ratio {
+            if let Some(a) = aspect_ratio(x) {
                 cells.entry((x.row.np, x.row.v_m_s.to_bits())).or_default().push(a);
             }
         }
@@ -119,7 +125,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
             0.0,
             &format!("≈ {p} at v = {v} m/s [P §3.3]"),
             Unit::Plain,
-            |x| x.row.aspect_ratio,
+            aspect_ratio,
         );
         if c.verdict == Verdict::NotMeasured {
             c.conditions = format!("N_p = 100–500, v = {v} m/s");
@@ -148,7 +154,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         ] {
             let mut c = row(id, &format!("crater shape: {what}"), &cell_name(np, v), paper, "Q");
             let runs = d.cell(np, v);
-            let e = Estimate::of(&runs.iter().filter_map(|x| x.row.aspect_ratio).collect::<Vec<_>>());
+            let e = Estimate::of(&runs.iter().filter_map(|x| aspect_ratio(x)).collect::<Vec<_>>());
             match (runs.is_empty(), e) {
                 (true, _) => c.ours = d.not_run(&[(np, v)]),
                 (false, None) => c.ours = "not measured yet (no aspect ratio)".into(),
@@ -161,25 +167,25 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
             out.push(c);
         }
     }
-    // 21. Radius at small E.
+    // 21. Radius at small E: the cell of smallest E_tot among the resolved craters (a smaller
+    // impact that left no resolved crater has no radius to converge).
     {
         let mut c = row(
             "21",
             "radius at small E_tot: r ≤ 5 R (\"a few grain radii\")",
-            "the cell of smallest E_tot",
+            "the cell of smallest E_tot with a resolved crater",
             "converges to a few grain radii [P §3.3]",
             "Q",
         );
-        let smallest = d
-            .done
-            .iter()
-            .filter(|x| x.row.impact_energy_j.is_some())
-            .min_by(|a, b| a.row.impact_energy_j.unwrap_or(0.0).total_cmp(&b.row.impact_energy_j.unwrap_or(0.0)));
+        let energy = |x: &&Done| x.row.impact_energy_j.unwrap_or(0.0);
+        let smallest =
+            d.done.iter().filter(|x| x.row.impact_energy_j.is_some() && x.row.crater_resolved()).min_by(|a, b| energy(a).total_cmp(&energy(b)));
         match smallest {
-            None => c.ours = "not yet run (no finished job)".into(),
+            None if n_done == 0 => c.ours = "not yet run (no finished job)".into(),
+            None => c.ours = "not measured yet (no resolved crater)".into(),
             Some(s) => {
                 let runs = d.cell(s.row.np as u32, s.row.v_m_s);
-                let e = Estimate::of(&runs.iter().filter_map(|x| x.row.radius_m).collect::<Vec<_>>());
+                let e = Estimate::of(&runs.iter().filter(|x| x.row.crater_resolved()).filter_map(|x| x.row.radius_m).collect::<Vec<_>>());
                 if let Some(e) = e {
                     c.conditions = format!(
                         "{} (E_tot = {} J)",
@@ -188,6 +194,10 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
                     );
                     c.value = Some(e.mean);
                     c.ours = format!("r = {} R ({})", sig(e.mean / GRAIN_RADIUS_M, 3), impacts(e.n));
+                    let below = d.done.iter().filter(|x| x.row.impact_energy_j.is_some() && energy(x) < energy(&s) && !x.row.crater_resolved()).count();
+                    if below > 0 {
+                        c.ours += &format!("; {} of smaller E_tot left no resolved crater", plural(below, "run"));
+                    }
                     c.verdict = Verdict::of(e.mean <= 5.0 * GRAIN_RADIUS_M);
                 }
             }
@@ -206,7 +216,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         let mut ratios: Vec<f64> = d
             .done
             .iter()
-            .filter(|x| x.row.volume_m3.is_some_and(|v| v > 2000.0 * x.omega_m3()))
+            .filter(|x| x.row.crater_resolved() && x.row.volume_m3.is_some_and(|v| v > 2000.0 * x.omega_m3()))
             .filter_map(|x| Some(x.row.volume_m3? / x.row.ellipsoid_volume_m3.filter(|e| *e > 0.0)?))
             .collect();
         ratios.sort_by(f64::total_cmp);

@@ -11,8 +11,9 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
     let n_done = d.done.len();
     // 23. Ejected fraction of the crater.
     {
+        // Only a resolved crater has a volume to compare with (crate::fit::crater_resolved).
         let frac = |x: &Done| -> Option<f64> {
-            let v = x.row.volume_m3.filter(|v| *v > 0.0)?;
+            let v = x.row.volume_m3.filter(|v| *v > 0.0 && x.row.crater_resolved())?;
             Some(x.row.ejecta_yield? * x.omega_m3() / v)
         };
         for (id, what, keep, limit, paper) in [
@@ -45,7 +46,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
                 .filter_map(|x| Some((frac(x)?, x)))
                 .max_by(|a, b| a.0.total_cmp(&b.0));
             match best {
-                None => c.ours = "not yet run (no finished run with a crater)".into(),
+                None => c.ours = "not yet run (no finished run with a resolved crater)".into(),
                 Some((f, x)) => {
                     c.value = Some(f);
                     c.ours = format!("{} % at {}", sig(100.0 * f, 3), cell_name(x.row.np as u32, x.row.v_m_s));
