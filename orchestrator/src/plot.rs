@@ -178,7 +178,8 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         let drawn = chart.draw_series(pts.iter().map(|&pt| Circle::new(pt, 3, color.filled()))).map_err(e)?;
         // A series with nothing to draw (e.g. N_p = 1 when its only crater is unresolved) keeps
         // its colour but gets no legend entry.
-        if !s.label.is_empty() && !(pts.is_empty() && s.curve.is_empty()) {
+        let drawable = !pts.is_empty() || !s.curve.is_empty();
+        if !s.label.is_empty() && drawable {
             drawn.label(s.label.clone()).legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
         }
         chart

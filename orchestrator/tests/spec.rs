@@ -41,7 +41,9 @@ fn paper_toml_is_the_papers_grid() {
     let all = spec.impacts();
     // First the three monomer runs of row 40 (one 3R sphere at 10, 20, 30 m/s, reference mode).
     let (mono, all) = all.split_at(3);
-    assert!(mono.iter().zip([10.0, 20.0, 30.0]).all(|(m, v)| m.np == 1 && m.v_m_s == v && m.extra_args == ["--monomer-radius", "3"]));
+    let mut monomer_args = vec!["--monomer-radius".to_string(), "3".to_string()];
+    monomer_args.extend(SLIDING_READING.iter().map(|a| a.to_string()));
+    assert!(mono.iter().zip([10.0, 20.0, 30.0]).all(|(m, v)| m.np == 1 && m.v_m_s == v && m.extra_args == monomer_args));
     let impacts: Vec<Impact> = all.iter().filter(|i| !i.snapshot).cloned().collect();
     assert_eq!(impacts.len(), 114);
     let snaps: Vec<&Impact> = all.iter().filter(|i| i.snapshot).collect();
@@ -49,7 +51,7 @@ fn paper_toml_is_the_papers_grid() {
         snaps.iter().map(|i| i.steps).collect::<Vec<_>>(),
         [10_000, 20_000, 40_000, 60_000, 100_000, 150_000, 200_000, 400_000, 1_000_000]
     );
-    assert!(snaps.iter().all(|i| (i.np, i.v_m_s, i.index, i.seed) == (50, 150.0, 0, 1) && i.extra_args.is_empty()));
+    assert!(snaps.iter().all(|i| (i.np, i.v_m_s, i.index, i.seed) == (50, 150.0, 0, 1) && i.extra_args == SLIDING_READING));
     assert!(snaps.iter().all(|i| !i.spectrum), "a snapshot's ejecta are not pooled into its cell's spectrum");
     assert_eq!(all[1..10].iter().collect::<Vec<_>>(), snaps, "queued right after the exemplary impact");
     // Impact k of a cell: shift k and seed + k.
@@ -58,8 +60,17 @@ fn paper_toml_is_the_papers_grid() {
     assert_eq!(k4[4].shift_m, [0.0, -3e-6]);
     assert_eq!(k4[4].seed, spec.run.seed + 4);
     assert_eq!(spec.fit.np_split, 100);
-    assert_eq!(spec.run.extra_args, ["--fast"]);
+    assert_eq!(spec.run.extra_args[0], "--fast");
+    assert_eq!(spec.run.extra_args[1..], SLIDING_READING);
+    // One model for the whole study: every job reads Eq. 3 the same way (README, physics choices).
+    let reading = |args: &[String]| args.iter().position(|a| a == "--contact-options").map(|k| args[k + 1].clone());
+    assert!(spec.impacts().iter().all(|i| reading(&i.extra_args).as_deref() == Some(SLIDING_READING[1])));
+    let factor: serde_json::Value = serde_json::from_str(SLIDING_READING[1]).unwrap();
+    assert_eq!(factor["sliding_yield_factor"].as_f64(), Some(1.0 / std::f64::consts::PI.powi(2)), "G a²/(2π) ÷ ½Gπa² = 1/π²");
 }
+
+/// The paper study's reading of the sliding limit, f_slide = G a²/(2π) (physics.md §11 #4).
+const SLIDING_READING: [&str; 2] = ["--contact-options", "{\"sliding_yield_factor\": 0.10132118364233778}"];
 
 #[test]
 fn coarse_first_queues_every_cells_first_impact_first_spread_over_the_grid() {

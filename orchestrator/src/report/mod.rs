@@ -12,7 +12,9 @@
 //!   them (tables of `migrations/20261214000000_two_grain.sql`) so that a later report needs the
 //!   database only.
 //! - [`stats`]: mean ± standard error, Student-t intervals, number formatting.
+//! - [`causes`]: the measured causes of disagreement, printed for the rows that disagree.
 
+pub mod causes;
 pub mod paper;
 pub mod render;
 pub mod stats;

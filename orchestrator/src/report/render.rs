@@ -234,6 +234,7 @@ pub fn report_md(input: &Input, rows: &[Comparison]) -> String {
         );
     }
     o.push('\n');
+    o.push_str(&super::causes::section(rows));
 
     exemplary(&mut o, &data, rows);
     exponents(&mut o, input, rows);

@@ -1,0 +1,141 @@
+//! Why ours differs: the causes of disagreement that a measurement has shown, each with the rows
+//! it explains and the committed logs that hold the measurement (issue 9: the report "says
+//! plainly where they agree, where they do not, and why").
+//!
+//! The report prints a cause only while one of its rows disagrees, and lists the disagreeing
+//! rows that no measured cause covers, so that an open question is never dressed as an answer.
+//! The texts quote the logs' numbers; the logs carry the commands that reproduce them.
+
+use super::paper::{Comparison, Verdict};
+use std::fmt::Write as _;
+
+/// One measured cause of disagreement.
+#[derive(Debug, Clone, Copy)]
+pub struct Cause {
+    /// The §10 rows it explains (ids as in the report: "6", "35a").
+    pub rows: &'static [&'static str],
+    /// What was measured, and what it means for these rows.
+    pub text: &'static str,
+    /// Committed files, relative to the repository root, that hold the measurement.
+    pub evidence: &'static [&'static str],
+}
+
+/// The measured causes, roughly in the order of the rows they explain.
+pub const CAUSES: &[Cause] = &[
+    Cause {
+        rows: &["2"],
+        text: "the study's grid is not finished yet (its coverage is listed below); `sweep run` resumes it",
+        evidence: &[],
+    },
+    Cause {
+        rows: &["5"],
+        text: "Ω here is the box volume over the grains, which counts the less dense layers at the rough top and against the bottom; \
+               the interior's filling factor 0.3600 (target construction, in the model choices below) gives (4/3)πR³/φ = 5.11 µm³, the paper's value",
+        evidence: &[],
+    },
+    Cause {
+        rows: &["6", "17", "23a", "23b", "24", "25a", "26", "36", "40c"],
+        text: "the yield and the ejecta's energy are where the reading of the paper's Eq. 3 shows (the study's reading is in the model choices below, \
+               contact options). As printed, f_slide = ½Gπa² (physics.md §11 #4), the exemplary impact gives Y = 585, d/r = 1.43 and an energy fraction of 0.81 %; \
+               read as G a²/(2π), the typo physics.md suspects (`--contact-options '{\"sliding_yield_factor\": 0.10132118364233778}'`, 1/π²), it gives 338, 1.61 and 0.28 % \
+               against the paper's 291, 1.62 and 0.3 %, with a crater volume 14 % smaller; at 25 m/s the yield of N_p = 50 goes from 72 to 51, of N_p = 150 from 131 to 76, \
+               against ≈ 48 and ≈ 70 of the paper's Eq. 11 scaled to its 291 (the fitted U does not move closer either way). Brilliantov's damping factor 3/2 (§11 #5) gives 372, 1.54, 0.59 %. \
+               On a 30 µm box (N_p = 20, 150 m/s, two impact points) the crater volume hardly moves with any open choice while the yield does: \
+               ×0.57 for the G a²/(2π) reading, ×0.61 for the 3/2 damping, ×1.70 for the halved f_adh of `dmt-reduced`",
+        evidence: &[
+            "results/bench/yield-paper-choices-2026-12-14.log",
+            "results/bench/slide-reading-2026-12-22.log",
+            "results/bench/yield-sensitivity-2026-12-14.log",
+        ],
+    },
+    Cause {
+        rows: &["35a", "35b"],
+        text: "the depth of origin is measured below z_s, the mean height of the probe-accessible surface, which lies 0.92 µm below the highest grain centre of the \
+               target: many ejecta stood out of that mean surface. Measured below the highest grain instead (rows 35c, 35d) both cells agree with the paper, \
+               and the yield hardly depends on the choice (541 → 536 at the exemplary case)",
+        evidence: &["results/bench/surface-reading-2026-12-14.log"],
+    },
+];
+
+/// The section "Why ours differs" for the rows of the table.
+pub fn section(rows: &[Comparison]) -> String {
+    let mut o = String::from("## Why ours differs (measured causes)\n\n");
+    let disagrees = |id: &str| rows.iter().any(|c| c.id == id && c.verdict == Verdict::Disagrees);
+    let mut explained: Vec<&str> = Vec::new();
+    for cause in CAUSES {
+        let shown: Vec<&str> = cause.rows.iter().copied().filter(|id| disagrees(id)).collect();
+        if shown.is_empty() {
+            continue;
+        }
+        explained.extend(&shown);
+        let what = if shown.len() == 1 { "Row" } else { "Rows" };
+        let evidence = if cause.evidence.is_empty() {
+            String::new()
+        } else {
+            format!(" Measured in {}.", cause.evidence.iter().map(|e| format!("`{e}`")).collect::<Vec<_>>().join(", "))
+        };
+        let _ = writeln!(o, "- **{what} {}**: {}.{evidence}", shown.join(", "), cause.text);
+    }
+    let open: Vec<&str> =
+        rows.iter().filter(|c| c.verdict == Verdict::Disagrees && !explained.contains(&c.id.as_str())).map(|c| c.id.as_str()).collect();
+    if explained.is_empty() && open.is_empty() {
+        o.push_str("No row disagrees.\n");
+    } else if open.is_empty() {
+        o.push_str("\nEvery disagreeing row has a measured cause above.\n");
+    } else {
+        let _ = writeln!(
+            o,
+            "\nNo cause measured yet for rows {} (rows whose fits or counts rest on part of the grid may still move as it fills; see the coverage below).",
+            open.join(", ")
+        );
+    }
+    o.push('\n');
+    o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn comparison(id: &str, verdict: Verdict) -> Comparison {
+        Comparison {
+            id: id.into(),
+            quantity: String::new(),
+            conditions: String::new(),
+            paper: String::new(),
+            ours: String::new(),
+            verdict,
+            rule: "Q",
+            value: None,
+            lo: None,
+            hi: None,
+        }
+    }
+
+    #[test]
+    fn every_cited_log_is_committed() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        for cause in CAUSES {
+            for e in cause.evidence {
+                assert!(root.join(e).is_file(), "{e} is cited but not in the repository");
+            }
+        }
+    }
+
+    #[test]
+    fn a_cause_is_shown_only_for_disagreeing_rows_and_the_rest_are_listed_as_open() {
+        let rows = [
+            comparison("5", Verdict::Agrees),
+            comparison("6", Verdict::Disagrees),
+            comparison("36", Verdict::Disagrees),
+            comparison("35a", Verdict::NotMeasured),
+            comparison("12", Verdict::Disagrees),
+        ];
+        let s = section(&rows);
+        assert!(s.contains("- **Rows 6, 36**: the yield"), "{s}");
+        assert!(!s.contains("Ω here is") && !s.contains("depth of origin is measured"), "{s}");
+        assert!(s.contains("No cause measured yet for rows 12 ("), "{s}");
+        let none = section(&[comparison("6", Verdict::Agrees)]);
+        assert!(none.contains("No row disagrees."), "{none}");
+    }
+}
