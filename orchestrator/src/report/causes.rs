@@ -18,6 +18,29 @@ pub struct Cause {
     pub text: &'static str,
     /// Committed files, relative to the repository root, that hold the measurement.
     pub evidence: &'static [&'static str],
+    /// Whether it explains anything for a study whose runs had these engine arguments.
+    pub applies: fn(&[Vec<String>]) -> bool,
+}
+
+fn always(_: &[Vec<String>]) -> bool {
+    true
+}
+
+/// The sliding-limit factor of one run's engine arguments (`--contact-options`'s
+/// `sliding_yield_factor`; 1 = Eq. 3 as printed, the engine default).
+fn sliding_factor(args: &[String]) -> f64 {
+    args.iter()
+        .position(|a| a == "--contact-options")
+        .and_then(|k| args.get(k + 1))
+        .and_then(|j| serde_json::from_str::<serde_json::Value>(j).ok())
+        .and_then(|v| v.get("sliding_yield_factor").and_then(serde_json::Value::as_f64))
+        .unwrap_or(1.0)
+}
+
+/// The reading of Eq. 3 explains a disagreement only where some run read it as printed: a study
+/// run entirely with G a²/(2π) that still disagrees needs another cause.
+fn some_run_reads_eq3_as_printed(runs: &[Vec<String>]) -> bool {
+    runs.iter().any(|a| sliding_factor(a) == 1.0)
 }
 
 /// The measured causes, roughly in the order of the rows they explain.
@@ -26,12 +49,14 @@ pub const CAUSES: &[Cause] = &[
         rows: &["2"],
         text: "the study's grid is not finished yet (its coverage is listed below); `sweep run` resumes it",
         evidence: &[],
+        applies: always,
     },
     Cause {
         rows: &["5"],
         text: "Ω here is the box volume over the grains, which counts the less dense layers at the rough top and against the bottom; \
                the interior's filling factor 0.3600 (target construction, in the model choices below) gives (4/3)πR³/φ = 5.11 µm³, the paper's value",
         evidence: &[],
+        applies: always,
     },
     Cause {
         rows: &["6", "17", "23a", "23b", "24", "25a", "26", "36", "40c"],
@@ -47,6 +72,7 @@ pub const CAUSES: &[Cause] = &[
             "results/bench/slide-reading-2026-12-22.log",
             "results/bench/yield-sensitivity-2026-12-14.log",
         ],
+        applies: some_run_reads_eq3_as_printed,
     },
     Cause {
         rows: &["35a", "35b"],
@@ -54,15 +80,17 @@ pub const CAUSES: &[Cause] = &[
                target: many ejecta stood out of that mean surface. Measured below the highest grain instead (rows 35c, 35d) both cells agree with the paper, \
                and the yield hardly depends on the choice (541 → 536 at the exemplary case)",
         evidence: &["results/bench/surface-reading-2026-12-14.log"],
+        applies: always,
     },
 ];
 
-/// The section "Why ours differs" for the rows of the table.
-pub fn section(rows: &[Comparison]) -> String {
+/// The section "Why ours differs" for the rows of the table, of a study whose finished runs had
+/// the engine arguments `runs`.
+pub fn section(rows: &[Comparison], runs: &[Vec<String>]) -> String {
     let mut o = String::from("## Why ours differs (measured causes)\n\n");
     let disagrees = |id: &str| rows.iter().any(|c| c.id == id && c.verdict == Verdict::Disagrees);
     let mut explained: Vec<&str> = Vec::new();
-    for cause in CAUSES {
+    for cause in CAUSES.iter().filter(|c| (c.applies)(runs)) {
         let shown: Vec<&str> = cause.rows.iter().copied().filter(|id| disagrees(id)).collect();
         if shown.is_empty() {
             continue;
@@ -83,9 +111,11 @@ pub fn section(rows: &[Comparison]) -> String {
     } else if open.is_empty() {
         o.push_str("\nEvery disagreeing row has a measured cause above.\n");
     } else {
+        let gap = if explained.is_empty() { "" } else { "\n" };
+        let what = if open.len() == 1 { "row" } else { "rows" };
         let _ = writeln!(
             o,
-            "\nNo cause measured yet for rows {} (rows whose fits or counts rest on part of the grid may still move as it fills; see the coverage below).",
+            "{gap}No cause measured yet for {what} {} (rows whose fits or counts rest on part of the grid may still move as it fills; see the coverage below).",
             open.join(", ")
         );
     }
@@ -131,11 +161,16 @@ mod tests {
             comparison("35a", Verdict::NotMeasured),
             comparison("12", Verdict::Disagrees),
         ];
-        let s = section(&rows);
+        let printed = [vec!["--fast".to_string()]];
+        let s = section(&rows, &printed);
         assert!(s.contains("- **Rows 6, 36**: the yield"), "{s}");
         assert!(!s.contains("Ω here is") && !s.contains("depth of origin is measured"), "{s}");
-        assert!(s.contains("No cause measured yet for rows 12 ("), "{s}");
-        let none = section(&[comparison("6", Verdict::Agrees)]);
+        assert!(s.contains("No cause measured yet for row 12 ("), "{s}");
+        let none = section(&[comparison("6", Verdict::Agrees)], &printed);
         assert!(none.contains("No row disagrees."), "{none}");
+        // A study run with f_slide = G a²/(2π) throughout: its yield disagreement is not explained by that reading.
+        let read = [vec!["--contact-options".to_string(), "{\"sliding_yield_factor\": 0.10132118364233778}".to_string()]];
+        let s = section(&rows, &read);
+        assert!(!s.contains("the yield and the ejecta") && s.contains("No cause measured yet for rows 6, 36, 12 ("), "{s}");
     }
 }

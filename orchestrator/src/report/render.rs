@@ -234,7 +234,13 @@ pub fn report_md(input: &Input, rows: &[Comparison]) -> String {
         );
     }
     o.push('\n');
-    o.push_str(&super::causes::section(rows));
+    let run_args: Vec<Vec<String>> = input
+        .rows
+        .iter()
+        .filter(|r| r.state == "done")
+        .filter_map(|r| crate::identity::parse_job_json(&r.params_json).ok().map(|(_, p)| p.extra_args))
+        .collect();
+    o.push_str(&super::causes::section(rows, &run_args));
 
     exemplary(&mut o, &data, rows);
     exponents(&mut o, input, rows);
@@ -287,6 +293,7 @@ fn resolved_craters(o: &mut String, input: &Input) {
         let _ = writeln!(o, "Left out of the crater quantities: {}.\n", flat.join("; "));
     }
 }
+
 /// The exemplary case: each impact, the mean, and the paper.
 fn exemplary(o: &mut String, data: &Data, rows: &[Comparison]) {
     let (np, v) = EXEMPLARY;
