@@ -258,7 +258,13 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
             cfg.threads_per_job,
             if cfg.threads_per_job == 1 { "" } else { "s" }
         ),
-        None => format!("{} workers × {} threads", cfg.workers, cfg.threads_per_job),
+        None => format!(
+            "{} worker{} × {} thread{}",
+            cfg.workers,
+            if cfg.workers == 1 { "" } else { "s" },
+            cfg.threads_per_job,
+            if cfg.threads_per_job == 1 { "" } else { "s" }
+        ),
     };
     let mut r = Runner {
         backend,

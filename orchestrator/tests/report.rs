@@ -318,6 +318,19 @@ fn the_report_measures_fast_mode_against_its_reference_run() {
     // Y is a whole number of grains (≈ 0.527 · 100 · 30^(1/3) ≈ 164): +6 % to within one grain.
     assert!((y - 6.0).abs() < 1.0, "{row}");
     assert_eq!(row.matches("fast against its reference run").count(), 1, "one impact has a reference: {row}");
+
+    // The section sets each check of the fast run against the reference: the fake engine's
+    // halfway check has 0.9 of the fast run's V (1.03 × 0.9 = 0.927 of the reference), its
+    // quarter check measured nothing, its last check is the stop and the result.
+    let section = md.split("## Fast mode's error in this study").nth(1).expect("the section");
+    let section = section.split("\n## ").next().unwrap();
+    assert!(section.contains("### N_p = 30, v = 100 m/s, impact 0: stopped at 0.005 µs, reference run to 0.005 µs"), "{section}");
+    let table: Vec<&str> = section.lines().filter(|l| l.starts_with("| 0.")).collect();
+    assert_eq!(table.len(), 2, "the two checks that measured a crater: {section}");
+    assert!(table[0].starts_with("| 0.0025 | 3.00e-3 | -7.3 % | +0.0 % | +1.5 % |"), "{}", table[0]);
+    assert!(table[0].ends_with("| no |"), "V −7.3 % is outside 3 %: {}", table[0]);
+    assert!(table[1].starts_with("| 0.005 (stop) | 1.00e-3 | +3.0 % | +0.0 % | +1.5 % |"), "{}", table[1]);
+    assert!(!section.contains("Waiting:"), "the one pair is finished: {section}");
 }
 
 /// Monomer runs (`[[monomers]]`, physics.md §10 #40): rows 40a–c read them (the fake engine's

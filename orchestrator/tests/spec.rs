@@ -37,7 +37,8 @@ fn paper_toml_is_the_papers_grid() {
     assert_eq!(cell(500, 200.0).impacts, 1);
     // 88 cells, 9 error cells with 3 impacts (2 of which are also spectrum cells → 5), and the
     // spectrum cell (150, 25) with 5: 88 + 7·2 + 2·4 + 4 = 114; and 9 snapshots of the exemplary
-    // impact (0.5–10 µs, and 20 and 50 µs for the run-length check; without fast mode).
+    // impact (0.5–10 µs, and 20 and 50 µs for the run-length check; without fast mode), and one
+    // of N_p = 50 at 25 m/s.
     let all = spec.impacts();
     // First the three monomer runs of row 40 (one 3R sphere at 10, 20, 30 m/s, reference mode).
     let (mono, all) = all.split_at(3);
@@ -46,7 +47,7 @@ fn paper_toml_is_the_papers_grid() {
     assert!(mono.iter().zip([10.0, 20.0, 30.0]).all(|(m, v)| m.np == 1 && m.v_m_s == v && m.extra_args == monomer_args));
     let impacts: Vec<Impact> = all.iter().filter(|i| !i.snapshot).cloned().collect();
     assert_eq!(impacts.len(), 114);
-    let snaps: Vec<&Impact> = all.iter().filter(|i| i.snapshot).collect();
+    let snaps: Vec<&Impact> = all.iter().filter(|i| i.snapshot && i.v_m_s == 150.0).collect();
     assert_eq!(
         snaps.iter().map(|i| i.steps).collect::<Vec<_>>(),
         [10_000, 20_000, 40_000, 60_000, 100_000, 150_000, 200_000, 400_000, 1_000_000]
@@ -54,6 +55,14 @@ fn paper_toml_is_the_papers_grid() {
     assert!(snaps.iter().all(|i| (i.np, i.v_m_s, i.index, i.seed) == (50, 150.0, 0, 1) && i.extra_args == SLIDING_READING));
     assert!(snaps.iter().all(|i| !i.spectrum), "a snapshot's ejecta are not pooled into its cell's spectrum");
     assert_eq!(all[1..10].iter().collect::<Vec<_>>(), snaps, "queued right after the exemplary impact");
+    // And the reference of fast mode at a slow cell: N_p = 50 at 25 m/s, impact 0, to 20 µs
+    // without fast mode, queued right after the impact it replays.
+    let slow: Vec<usize> = (0..all.len()).filter(|&k| all[k].snapshot && all[k].v_m_s != 150.0).collect();
+    assert_eq!(slow.len(), 1);
+    let (s, before) = (&all[slow[0]], &all[slow[0] - 1]);
+    assert_eq!((s.np, s.v_m_s, s.index, s.seed, s.steps), (50, 25.0, 0, 1, 400_000));
+    assert_eq!(s.extra_args, SLIDING_READING);
+    assert_eq!((before.np, before.v_m_s, before.index, before.snapshot), (50, 25.0, 0, false));
     // Impact k of a cell: shift k and seed + k.
     let k4: Vec<_> = impacts.iter().filter(|i| i.np == 50 && i.v_m_s == 150.0).collect();
     assert_eq!(k4.len(), 5);

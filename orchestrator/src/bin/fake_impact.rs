@@ -17,7 +17,9 @@
 //!   U = 1.4e-15 J · (v/25)^0.75 (Eq. 13);
 //! - each multiplied by exp(σ·z), z standard normal from the hash, σ = `FAKE_IMPACT_NOISE`
 //!   (default 0.05);
-//! - with `--fast`, V × 1.03 and Y × 1.06 (a fast-mode error for the report to measure).
+//! - with `--fast`, V × 1.03 and Y × 1.06 (a fast-mode error for the report to measure), and
+//!   early-stop checks (`run.early_stop_probes`) at a quarter (nothing measured), half (0.9 V,
+//!   0.95 Y) and the end of the run.
 //!
 //! A `collide` answers with a physically shaped head-on collision: stuck below the sticking
 //! velocity of physics.md §7 at 50 ps (0.4167 m/s for `eq2`, 0.212 m/s for `dmt-reduced`), above it
@@ -290,6 +292,19 @@ fn run(args: &[String]) -> Result<(), Fail> {
         "run": {"steps": steps, "dt_s": dt, "simulated_s": steps as f64 * dt, "wall_s": started.elapsed().as_secs_f64(),
                 "particle_steps_per_s": 1e6, "engine_version": "fake-0.1.0"},
     });
+    let mut result = result;
+    if fast {
+        // The early-stop checks of the engine's fast mode: one halfway with 90 % of the final
+        // volume and 95 % of the yield, and the stop at the last step (the result itself).
+        let probes = serde_json::json!([
+            {"step": steps / 4, "bed_kinetic_fraction": 9e-3, "crater": null, "yield_grains": null},
+            {"step": steps / 2, "bed_kinetic_fraction": 3e-3, "crater": [0.9 * volume, depth, radius],
+             "yield_grains": (0.95 * yield_n as f64).round()},
+            {"step": steps, "bed_kinetic_fraction": 1e-3, "crater": [volume, depth, radius], "yield_grains": yield_n},
+        ]);
+        result["run"]["early_stop"] = serde_json::json!({"step": steps, "reason": "settled (fake)", "projected_to_s": steps as f64 * dt, "probes": probes});
+        result["run"]["early_stop_probes"] = probes;
+    }
     std::fs::write(out.join("initial.dump"), &dump).map_err(|e| Fail(1, e.to_string()))?;
     std::fs::write(out.join("final.dump"), &dump).map_err(|e| Fail(1, e.to_string()))?;
     write_atomic(&out.join("result.json"), serde_json::to_string_pretty(&result).expect("json").as_bytes())?;

@@ -11,7 +11,7 @@ use super::two_grain::{
 };
 use super::{Input, TwoGrain};
 use crate::fit::paper_exponent;
-use crate::identity::{GRAIN_RADIUS_M, JobParams, parse_target_json};
+use crate::identity::{GRAIN_RADIUS_M, parse_target_json};
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -248,6 +248,7 @@ pub fn report_md(input: &Input, rows: &[Comparison]) -> String {
     spectra(&mut o, input, rows);
     two_grain(&mut o, input);
     model_choices(&mut o, input, &data);
+    o.push_str(&super::fast_mode::section(input.rows, &data));
     coverage(&mut o, input, &data);
     figures(&mut o, input);
     o
@@ -656,68 +657,6 @@ fn frame_row(o: &mut String, data: &Data) {
     );
 }
 
-/// Engine arguments that make a run a fast-mode run (issue 7), with the number of values each takes.
-const FAST_ARGS: [(&str, usize); 3] = [("--fast", 0), ("--early-stop", 0), ("--early-stop-options", 1)];
-
-/// Whether the arguments run fast mode.
-fn is_fast(args: &[String]) -> bool {
-    without_fast(args).len() != args.len()
-}
-
-/// The arguments without those of fast mode.
-fn without_fast(args: &[String]) -> Vec<&str> {
-    let mut out = Vec::new();
-    let mut skip = 0;
-    for a in args {
-        if skip > 0 {
-            skip -= 1;
-        } else if let Some((_, values)) = FAST_ARGS.iter().find(|(f, _)| f == a) {
-            skip = *values;
-        } else {
-            out.push(a.as_str());
-        }
-    }
-    out
-}
-
-/// Fast mode's error measured in the study itself: each finished fast-mode impact of the grid
-/// whose snapshot run to the same end time without fast mode (the same impact, run in full:
-/// its reference) is done too, as "; fast against its reference run …: V ±x %, d, r, Y".
-fn fast_against_reference(data: &Data) -> String {
-    let mut out = String::new();
-    for d in &data.done {
-        let Some(p) = &d.params else { continue };
-        if !is_fast(&p.extra_args) {
-            continue;
-        }
-        // The same impact (every parameter but the engine arguments), without fast mode.
-        let reference = data.snapshots.iter().find(|s| {
-            s.params.as_ref().is_some_and(|q| {
-                q.extra_args.iter().map(String::as_str).eq(without_fast(&p.extra_args))
-                    && JobParams { extra_args: p.extra_args.clone(), ..q.clone() } == *p
-            })
-        });
-        let Some(s) = reference else { continue };
-        let rel = |a: Option<f64>, b: Option<f64>| match (a, b) {
-            (Some(a), Some(b)) if b != 0.0 => format!("{:+.1} %", 100.0 * (a / b - 1.0)),
-            _ => "–".into(),
-        };
-        let (f, r) = (d.row, s.row);
-        let _ = write!(
-            out,
-            "; fast against its reference run in this study ({}, impact {}, stopped at {} µs): V {}, d {}, r {}, Y {}",
-            cell_name(p.np, p.v_m_s),
-            f.impact_index,
-            sig(d.simulated_s() * 1e6, 3),
-            rel(f.volume_m3, r.volume_m3),
-            rel(f.depth_m, r.depth_m),
-            rel(f.radius_m, r.radius_m),
-            rel(f.ejecta_yield, r.ejecta_yield)
-        );
-    }
-    out
-}
-
 fn model_choices(o: &mut String, input: &Input, data: &Data) {
     let _ = writeln!(o, "## Model choices (physics.md §6, §11), as the database records them\n");
     let _ = writeln!(o, "| choice | used in this study | source in the database | physics.md recommendation |");
@@ -807,7 +746,7 @@ fn model_choices(o: &mut String, input: &Input, data: &Data) {
     let _ = writeln!(o, "| ejection height (§9) | {cut} | `analysis.ejecta.cut_z_m` | z_s + 3.5 µm [P §4.1] |");
     frame_row(o, data);
     let modes = distinct(extra.iter().map(|a| {
-        if is_fast(a) {
+        if super::fast_mode::is_fast(a) {
             "fast mode: early termination, free clusters carried ballistically and the bed with its drift to the end time (issue 7)".to_string()
         } else {
             "reference: every step to the end time".to_string()
@@ -826,7 +765,7 @@ fn model_choices(o: &mut String, input: &Input, data: &Data) {
         let min = stops.iter().copied().fold(f64::INFINITY, f64::min);
         format!("; simulated time {}–{} µs (mean {})", sig(min, 3), sig(max, 3), sig(e.mean, 3))
     });
-    let checks = fast_against_reference(data);
+    let checks = super::fast_mode::summary(data);
     let _ = writeln!(
         o,
         "| run mode | {modes}{stop_note}{checks} | `--fast` in the jobs' engine arguments; `run.simulated_s`, `run.early_stop` of the results; a snapshot run of a fast impact to its end time without fast mode is its reference | the paper's 20 µs; fast mode's error is measured in results/bench/fast-vs-reference-*.log |"
