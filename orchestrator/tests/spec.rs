@@ -54,7 +54,10 @@ fn paper_toml_is_the_papers_grid() {
     );
     assert!(snaps.iter().all(|i| (i.np, i.v_m_s, i.index, i.seed) == (50, 150.0, 0, 1) && i.extra_args == SLIDING_READING));
     assert!(snaps.iter().all(|i| !i.spectrum), "a snapshot's ejecta are not pooled into its cell's spectrum");
-    assert_eq!(all[1..10].iter().collect::<Vec<_>>(), snaps, "queued right after the exemplary impact");
+    // The slow cell and its reference first (they measure fast mode's error in this model), then
+    // the exemplary impact and its snapshots, queued right after it.
+    assert_eq!((all[2].np, all[2].v_m_s, all[2].index, all[2].snapshot), (50, 150.0, 0, false));
+    assert_eq!(all[3..12].iter().collect::<Vec<_>>(), snaps, "queued right after the exemplary impact");
     // And the reference of fast mode at a slow cell: N_p = 50 at 25 m/s, impact 0, to 20 µs
     // without fast mode, queued right after the impact it replays.
     let slow: Vec<usize> = (0..all.len()).filter(|&k| all[k].snapshot && all[k].v_m_s != 150.0).collect();
@@ -62,6 +65,7 @@ fn paper_toml_is_the_papers_grid() {
     let (s, before) = (&all[slow[0]], &all[slow[0] - 1]);
     assert_eq!((s.np, s.v_m_s, s.index, s.seed, s.steps), (50, 25.0, 0, 1, 400_000));
     assert_eq!(s.extra_args, SLIDING_READING);
+    assert_eq!(slow[0], 1, "the reference of the slow cell is the second grid job");
     assert_eq!((before.np, before.v_m_s, before.index, before.snapshot), (50, 25.0, 0, false));
     // Impact k of a cell: shift k and seed + k.
     let k4: Vec<_> = impacts.iter().filter(|i| i.np == 50 && i.v_m_s == 150.0).collect();
@@ -99,16 +103,18 @@ fn coarse_first_queues_every_cells_first_impact_first_spread_over_the_grid() {
     // Every first impact (88 cells) before any second one; index order across passes.
     assert!(queued[..88].iter().all(|i| i.index == 0));
     assert!(queued.windows(2).all(|w| w[0].index <= w[1].index));
-    // The [[cells]] tables in file order: the exemplary case, the two other spectrum cells, then
+    // The [[cells]] tables in file order: the slow spectrum cell whose reference checks fast mode,
+    // the exemplary case, the other spectrum cell, then
     // the 9 error cells less the 2 already named.
     let cell = |i: &Impact| (i.np, i.v_m_s);
-    assert_eq!(queued[..3].iter().map(cell).collect::<Vec<_>>(), [(50, 150.0), (50, 25.0), (150, 25.0)]);
+    assert_eq!(queued[..3].iter().map(cell).collect::<Vec<_>>(), [(50, 25.0), (50, 150.0), (150, 25.0)]);
     assert!(queued[3..10].iter().all(|i| [10, 50, 200].contains(&i.np) && [25.0, 100.0, 150.0].contains(&i.v_m_s)));
     // Then the coarse lattice (every 4th index of v and N_p: v 5, 75 × N_p 1, 30, 200).
     let coarse: Vec<_> = queued[10..16].iter().map(cell).collect();
     assert_eq!(coarse, [(1, 5.0), (30, 5.0), (200, 5.0), (1, 75.0), (30, 75.0), (200, 75.0)]);
-    // Later passes: the cells with more impacts, the exemplary case's second impact first.
-    assert_eq!((queued[88].np, queued[88].v_m_s, queued[88].index), (50, 150.0, 1));
+    // Later passes: the cells with more impacts, in the same file order.
+    assert_eq!((queued[88].np, queued[88].v_m_s, queued[88].index), (50, 25.0, 1));
+    assert_eq!((queued[89].np, queued[89].v_m_s, queued[89].index), (50, 150.0, 1));
     assert_eq!(grid.len(), 114);
 }
 
