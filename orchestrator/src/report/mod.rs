@@ -13,10 +13,12 @@
 //!   database only.
 //! - [`stats`]: mean ± standard error, Student-t intervals, number formatting.
 //! - [`causes`]: the measured causes of disagreement, printed for the rows that disagree.
+//! - [`coverage`]: which cells have run, as a table of N_p against v.
 //! - [`fast_mode`]: fast mode's error in the study itself, each check of a fast run against the
 //!   same impact run without fast mode.
 
 pub mod causes;
+mod coverage;
 pub mod fast_mode;
 pub mod paper;
 pub mod render;

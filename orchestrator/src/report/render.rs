@@ -249,7 +249,7 @@ pub fn report_md(input: &Input, rows: &[Comparison]) -> String {
     two_grain(&mut o, input);
     model_choices(&mut o, input, &data);
     o.push_str(&super::fast_mode::section(input.rows, &data));
-    coverage(&mut o, input, &data);
+    o.push_str(&super::coverage::section(input.rows));
     figures(&mut o, input);
     o
 }
@@ -828,39 +828,6 @@ fn model_choices(o: &mut String, input: &Input, data: &Data) {
     let steps =
         distinct(data.done.iter().map(|d| format!("Δt = {} ps, {} steps", short(d.row.dt_s * 1e12, 3), d.row.steps)));
     let _ = writeln!(o, "| integration (§4) | {steps} | `jobs.dt_s`, `jobs.steps` | 50 ps, 4e5 steps |\n");
-}
-
-/// What has run and what has not.
-fn coverage(o: &mut String, input: &Input, data: &Data) {
-    let _ = writeln!(o, "## Coverage of the grid\n");
-    let mut cells: BTreeMap<(i64, u64), (usize, usize)> = BTreeMap::new();
-    let grid: Vec<_> = input.rows.iter().filter(|r| r.is_grid_impact()).collect();
-    for r in &grid {
-        let e = cells.entry((r.np, r.v_m_s.to_bits())).or_default();
-        e.0 += 1;
-        if r.state == "done" {
-            e.1 += 1;
-        }
-    }
-    let complete = cells.values().filter(|(n, d)| n == d).count();
-    let _ = writeln!(
-        o,
-        "{} of {} cells complete ({} of {} jobs done).",
-        complete,
-        cells.len(),
-        data.done.len(),
-        grid.len()
-    );
-    let open: Vec<String> = cells
-        .iter()
-        .filter(|(_, (n, d))| n != d)
-        .map(|((np, v), (n, d))| format!("{} ({d}/{n})", cell_name(*np as u32, f64::from_bits(*v))))
-        .collect();
-    if open.is_empty() {
-        o.push('\n');
-    } else {
-        let _ = writeln!(o, "\nNot complete (done/jobs): {}.\n", open.join("; "));
-    }
 }
 
 fn figures(o: &mut String, input: &Input) {
