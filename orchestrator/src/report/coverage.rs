@@ -102,47 +102,9 @@ fn table(cells: &BTreeMap<(i64, u64), Tally>) -> String {
 mod tests {
     use super::*;
 
-    fn row(np: i64, v: f64, state: &str, snapshot: bool) -> JobRow {
-        JobRow {
-            hash: format!("{np}-{v}-{state}-{snapshot}"),
-            params_json: "{}".into(),
-            np,
-            v_m_s: v,
-            shift_x_m: 0.0,
-            shift_y_m: 0.0,
-            seed: 1,
-            steps: 400_000,
-            dt_s: 5e-11,
-            state: state.into(),
-            attempt: 0,
-            failures: 0,
-            last_error: None,
-            position: 0,
-            impact_index: 0,
-            spectrum: false,
-            snapshot,
-            impact_energy_j: None,
-            volume_m3: None,
-            depth_m: None,
-            radius_m: None,
-            aspect_ratio: None,
-            ellipsoid_volume_m3: None,
-            ejecta_yield: None,
-            from_projectile: None,
-            from_target: None,
-            spectrum_u_j: None,
-            mean_origin_depth_m: None,
-            energy_fraction: None,
-            target_grains: None,
-            target_filling_factor: None,
-            target_mean_coordination: None,
-            surface_z_m: None,
-            wall_s: None,
-            particle_steps_per_s: None,
-            engine_version: None,
-            ingestions: None,
-            result_json: None,
-        }
+    fn row(np: i64, v_m_s: f64, state: &str, snapshot: bool) -> JobRow {
+        let hash = format!("{np}-{v_m_s}-{state}-{snapshot}");
+        JobRow { hash, params_json: "{}".into(), np, v_m_s, steps: 400_000, state: state.into(), snapshot, ..JobRow::default() }
     }
 
     /// The counts, the table's layout and marks, and that snapshot runs stay out of the cells.

@@ -27,7 +27,7 @@ pub struct StatusCounts {
 }
 
 /// One job of a sweep with its result, if any (`sweep results`).
-#[derive(Debug, Clone, PartialEq, sqlx::FromRow)]
+#[derive(Debug, Clone, Default, PartialEq, sqlx::FromRow)]
 #[allow(missing_docs)]
 pub struct JobRow {
     pub hash: String,
