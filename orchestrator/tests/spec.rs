@@ -50,7 +50,8 @@ fn paper_toml_is_the_papers_grid() {
     let snaps: Vec<&Impact> = all.iter().filter(|i| i.snapshot && i.v_m_s == 150.0).collect();
     assert_eq!(
         snaps.iter().map(|i| i.steps).collect::<Vec<_>>(),
-        [10_000, 20_000, 40_000, 60_000, 100_000, 150_000, 200_000, 400_000, 1_000_000]
+        [400_000, 10_000, 20_000, 40_000, 60_000, 100_000, 150_000, 200_000, 1_000_000],
+        "the 20 µs reference of the fast run first, the 50 µs run of the run-length check last"
     );
     assert!(snaps.iter().all(|i| (i.np, i.v_m_s, i.index, i.seed) == (50, 150.0, 0, 1) && i.extra_args == SLIDING_READING));
     assert!(snaps.iter().all(|i| !i.spectrum), "a snapshot's ejecta are not pooled into its cell's spectrum");
