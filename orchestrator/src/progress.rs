@@ -13,8 +13,10 @@ pub struct Progress {
     failed: u64,
     running: u64,
     started: Instant,
-    /// Jobs finished by this invocation (the ETA uses only these).
-    finished_here: u64,
+    /// Planned steps of the jobs not yet finished or failed.
+    steps_left: u64,
+    /// Planned steps of the jobs finished by this invocation (the ETA uses only these).
+    steps_here: u64,
 }
 
 /// "1h02m", "3m05s", "12s".
@@ -32,8 +34,9 @@ pub fn human(d: Duration) -> String {
 }
 
 impl Progress {
-    /// Starts the display with the counts found in the database.
-    pub fn new(total: u64, done: u64, failed: u64) -> Progress {
+    /// Starts the display with the counts found in the database and the planned steps of the
+    /// jobs left.
+    pub fn new(total: u64, done: u64, failed: u64, steps_left: u64) -> Progress {
         let bar = std::io::stderr().is_terminal().then(|| {
             let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
             bar.set_style(
@@ -52,7 +55,8 @@ impl Progress {
             failed,
             running: 0,
             started: Instant::now(),
-            finished_here: 0,
+            steps_left,
+            steps_here: 0,
         };
         p.refresh();
         p
@@ -63,11 +67,16 @@ impl Progress {
         if left == 0 {
             return "0s".into();
         }
-        if self.finished_here == 0 {
-            return "--".into();
+        match eta_s(self.started.elapsed().as_secs_f64(), self.steps_here, self.steps_left) {
+            Some(s) => human(Duration::from_secs_f64(s)),
+            None => "--".into(),
         }
-        let per_job = self.started.elapsed().as_secs_f64() / self.finished_here as f64;
-        human(Duration::from_secs_f64(per_job * left as f64))
+    }
+
+    /// The planned steps left, recounted (after jobs failed together).
+    pub fn set_steps_left(&mut self, steps: u64) {
+        self.steps_left = steps;
+        self.refresh();
     }
 
     fn summary(&self) -> String {
@@ -95,10 +104,13 @@ impl Progress {
         self.refresh();
     }
 
-    /// A job finished.
-    pub fn job_done(&mut self, label: &str, wall: Duration, adopted: bool) {
+    /// A job of `steps` planned steps finished.
+    pub fn job_done(&mut self, label: &str, steps: u64, wall: Duration, adopted: bool) {
         self.done += 1;
-        self.finished_here += u64::from(!adopted);
+        self.steps_left = self.steps_left.saturating_sub(steps);
+        if !adopted {
+            self.steps_here += steps;
+        }
         let how = if adopted { "found done".to_string() } else { format!("in {}", human(wall)) };
         let line = format!("[{}/{}] done {label} {how} · {}", self.done, self.total, self.summary());
         match &self.bar {
@@ -113,9 +125,10 @@ impl Progress {
         self.refresh();
     }
 
-    /// A job failed for good.
-    pub fn job_failed(&mut self, label: &str, why: &str) {
+    /// A job of `steps` planned steps failed for good.
+    pub fn job_failed(&mut self, label: &str, steps: u64, why: &str) {
         self.failed += 1;
+        self.steps_left = self.steps_left.saturating_sub(steps);
         self.note(&format!("FAILED {label}: {why}"));
         self.refresh();
     }
@@ -125,5 +138,39 @@ impl Progress {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         }
+    }
+}
+
+/// Seconds left: the wall time this invocation took per planned step of the jobs it finished,
+/// times the planned steps left (`None` before its first job). By steps, not by jobs: a study's
+/// first jobs may be snapshot runs of 1e4 steps before impacts of 4e5, and a count of jobs then
+/// promised a fraction of the real time. Parallel workers are in the measured rate already.
+fn eta_s(elapsed_s: f64, steps_here: u64, steps_left: u64) -> Option<f64> {
+    (steps_here > 0).then(|| elapsed_s / steps_here as f64 * steps_left as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_eta_scales_with_the_planned_steps_left() {
+        assert_eq!(eta_s(60.0, 0, 400_000), None);
+        // A 1e4-step snapshot in 60 s, then 4e5 + 1e4 steps left: 2460 s (by jobs it would have
+        // said 2 × 60 s).
+        assert_eq!(eta_s(60.0, 10_000, 410_000), Some(2460.0));
+        assert_eq!(eta_s(60.0, 10_000, 0), Some(0.0));
+    }
+
+    #[test]
+    fn finished_and_failed_jobs_leave_the_steps_left() {
+        let mut p = Progress::new(3, 0, 0, 900);
+        p.job_done("a", 100, Duration::ZERO, true);
+        assert_eq!((p.steps_left, p.steps_here), (800, 0), "an adopted job is not timed here");
+        p.job_done("b", 300, Duration::ZERO, false);
+        assert_eq!((p.steps_left, p.steps_here), (500, 300));
+        p.job_failed("c", 500, "bad input");
+        assert_eq!((p.steps_left, p.done, p.failed), (0, 2, 1));
+        assert_eq!(p.eta(), "0s");
     }
 }

@@ -243,6 +243,7 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
     }
 
     let status = store.status(sweep_id).await?;
+    let steps_left = store.steps_left(sweep_id).await?;
     let sweep_exe = std::env::current_exe().context("cannot locate the sweep executable")?;
     let mut heartbeat = tokio::time::interval(Duration::from_secs(5));
     heartbeat.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
@@ -268,7 +269,7 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
     };
     let mut r = Runner {
         backend,
-        progress: Progress::new(status.total as u64, status.done as u64, status.failed as u64),
+        progress: Progress::new(status.total as u64, status.done as u64, status.failed as u64, steps_left),
         cfg,
         store,
         engine,
@@ -449,7 +450,7 @@ impl Runner {
         let Ok((obs, _)) = parse_result(&text, params) else { return Ok(false) };
         self.store.begin_attempt(hash, attempt, &self.owner, self.backend.name(), false).await?;
         self.store.complete_job(hash, attempt, Outcome::Adopted, None, &obs, &text).await?;
-        self.progress.job_done(&label(params), Duration::ZERO, true);
+        self.progress.job_done(&label(params), params.steps, Duration::ZERO, true);
         Ok(true)
     }
 
@@ -577,6 +578,7 @@ impl Runner {
                 let msg = format!("{} failed ({why})", flight.label);
                 let n = self.store.fail_target_jobs(self.sweep_id, &hash, &msg).await?;
                 self.progress.add_failed(n);
+                self.progress.set_steps_left(self.store.steps_left(self.sweep_id).await?);
                 self.progress.note(&format!("FAILED {msg}; {n} jobs cannot run"));
             }
             Ok(None)
@@ -601,7 +603,7 @@ impl Runner {
                     self.store.begin_attempt(&job.hash, job.attempt, &self.owner, self.backend.name(), false).await?;
                     self.store.finish_attempt(&job.hash, job.attempt, None, Outcome::Fatal, Some(&why)).await?;
                     self.store.fail_job(&job.hash, false, &why).await?;
-                    self.progress.job_failed(&label(&params), &why);
+                    self.progress.job_failed(&label(&params), params.steps, &why);
                     continue;
                 }
                 if let Err(e) = self.start_job(&job.hash, params, job.attempt, job.failures, job.max_attempts, &target).await {
@@ -695,7 +697,7 @@ impl Runner {
             match ingested {
                 Ok((obs, text)) => {
                     self.store.complete_job(hash, attempt, Outcome::Done, rec.exit_code, &obs, &text).await?;
-                    self.progress.job_done(&name, wall, false);
+                    self.progress.job_done(&name, params.steps, wall, false);
                     return Ok(());
                 }
                 Err(e) => {
@@ -739,7 +741,7 @@ impl Runner {
             };
             self.store.finish_attempt(hash, attempt, rec.exit_code, Outcome::Fatal, Some(&why)).await?;
             self.store.fail_job(hash, true, &msg).await?;
-            self.progress.job_failed(&name, &msg);
+            self.progress.job_failed(&name, params.steps, &msg);
         } else {
             let outcome = if lost { Outcome::Lost } else { Outcome::Retryable };
             self.store.finish_attempt(hash, attempt, rec.exit_code, outcome, Some(&why)).await?;

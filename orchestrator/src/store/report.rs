@@ -175,6 +175,12 @@ impl Store {
         Ok(s)
     }
 
+    /// Planned steps of the sweep's jobs that are pending or running (`queries/steps_left.sql`).
+    pub async fn steps_left(&self, sweep_id: i64) -> Result<u64, StoreError> {
+        let (n,): (i64,) = sqlx::query_as(include_str!("../../queries/steps_left.sql")).bind(sweep_id).fetch_one(&self.pool).await?;
+        Ok(n.max(0) as u64)
+    }
+
     /// (path, text) of the study file a sweep was last run from.
     pub async fn sweep_spec(&self, sweep_id: i64) -> Result<(String, String), StoreError> {
         Ok(sqlx::query_as(include_str!("../../queries/sweep_spec.sql")).bind(sweep_id).fetch_one(&self.pool).await?)
