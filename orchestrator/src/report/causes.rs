@@ -29,10 +29,8 @@ fn always(_: &[Vec<String>]) -> bool {
 /// The sliding-limit factor of one run's engine arguments (`--contact-options`'s
 /// `sliding_yield_factor`; 1 = Eq. 3 as printed, the engine default).
 fn sliding_factor(args: &[String]) -> f64 {
-    args.iter()
-        .position(|a| a == "--contact-options")
-        .and_then(|k| args.get(k + 1))
-        .and_then(|j| serde_json::from_str::<serde_json::Value>(j).ok())
+    super::arg_value(args, "--contact-options")
+        .and_then(|j| serde_json::from_str::<serde_json::Value>(&j).ok())
         .and_then(|v| v.get("sliding_yield_factor").and_then(serde_json::Value::as_f64))
         .unwrap_or(1.0)
 }

@@ -30,6 +30,14 @@ use crate::store::{FitRow, JobRow, SpectrumFitRow, Store, StoreError, SweepInfo}
 use crate::store::{CollisionRow, StickingRow, TargetRow};
 use two_grain::{COR_SPEEDS_M_S, CollideError, Engine, PRESETS};
 
+/// `--key value` or `--key=value` in an engine argument list.
+pub(crate) fn arg_value(args: &[String], key: &str) -> Option<String> {
+    let eq = format!("{key}=");
+    args.iter()
+        .enumerate()
+        .find_map(|(i, a)| if a == key { args.get(i + 1).cloned() } else { a.strip_prefix(&eq).map(str::to_string) })
+}
+
 /// Surface energy γ of silica (J/m²) [P §2.2].
 const GAMMA_J_M2: f64 = 25e-3;
 /// Young's modulus (Pa) and Poisson ratio [P §2.2].

@@ -9,7 +9,7 @@ use super::two_grain::{
     COR_DT_ALLOWANCE, COR_SPEEDS_M_S, COR_TOLERANCE, EXPERIMENT_V_STICK_M_S, PRESETS, STICK_TOLERANCE_M_S,
     STICK_TOLERANCE_REL, predictions,
 };
-use super::{Input, TwoGrain};
+use super::{Input, TwoGrain, arg_value};
 use crate::fit::paper_exponent;
 use crate::identity::{GRAIN_RADIUS_M, parse_target_json};
 use serde_json::Value;
@@ -234,11 +234,11 @@ pub fn report_md(input: &Input, rows: &[Comparison]) -> String {
         );
     }
     o.push('\n');
-    let run_args: Vec<Vec<String>> = input
-        .rows
-        .iter()
-        .filter(|r| r.state == "done")
-        .filter_map(|r| crate::identity::parse_job_json(&r.params_json).ok().map(|(_, p)| p.extra_args))
+    // The engine arguments of every finished run: grid impacts, snapshots and monomer runs.
+    let run_args: Vec<Vec<String>> = [&data.done, &data.snapshots, &data.monomers]
+        .into_iter()
+        .flatten()
+        .filter_map(|d| d.params.as_ref().map(|p| p.extra_args.clone()))
         .collect();
     o.push_str(&super::causes::section(rows, &run_args));
 
@@ -602,14 +602,6 @@ fn two_grain(o: &mut String, input: &Input) {
         super::well_depth_j("eq2").map_or("–".into(), |e| sig(e, 3)),
         super::well_depth_j("dmt-reduced").map_or("–".into(), |e| sig(e, 3))
     );
-}
-
-/// `--key value` or `--key=value` in an argument list.
-fn arg_value(args: &[String], key: &str) -> Option<String> {
-    let eq = format!("{key}=");
-    args.iter()
-        .enumerate()
-        .find_map(|(i, a)| if a == key { args.get(i + 1).cloned() } else { a.strip_prefix(&eq).map(str::to_string) })
 }
 
 fn distinct<'a>(it: impl Iterator<Item = String> + 'a) -> String {
