@@ -189,6 +189,19 @@ fn a_settled_bed_stops_at_the_second_check_and_only_then() {
         assert!(strict.check(&sim, &initial, &opts, e_tot, 400_000).unwrap().is_none());
     }
     assert!(strict.probes.iter().all(|p| p.crater.is_none()), "the analysis runs only once the bed is calm");
+    // A window of two checks: the third check is the first that may stop, and its reason says so.
+    let mut windowed = Settle::new(EarlyStopSettings { stable_checks: 2, ..settings }).unwrap();
+    for k in 0..2 {
+        assert!(windowed.check(&sim, &initial, &opts, e_tot, 400_000).unwrap().is_none(), "check {k} of a window of 2");
+    }
+    let report = windowed.check(&sim, &initial, &opts, e_tot, 400_000).unwrap().expect("three agreeing checks stop it");
+    assert_eq!(report.probes.len(), 3);
+    assert!(report.reason.contains("each of the 2 checks"), "{}", report.reason);
+    assert!(EarlyStopSettings { stable_checks: 0, ..settings }.validate().is_err());
+    // The window is left out of the identity at its default, so older run keys hold.
+    let json = serde_json::to_string(&settings).unwrap();
+    assert!(!json.contains("stable_checks"), "{json}");
+    assert!(serde_json::to_string(&EarlyStopSettings { stable_checks: 2, ..settings }).unwrap().contains("\"stable_checks\":2"));
     assert!(EarlyStopSettings { check_every_s: 0.0, ..settings }.validate().is_err());
     assert!(SleepSettings { speed_m_s: f64::NAN, ..SleepSettings::default() }.validate().is_err());
 }

@@ -75,7 +75,10 @@ fn paper_toml_is_the_papers_grid() {
     assert_eq!(k4[4].seed, spec.run.seed + 4);
     assert_eq!(spec.fit.np_split, 100);
     assert_eq!(spec.run.extra_args[0], "--fast");
-    assert_eq!(spec.run.extra_args[1..], SLIDING_READING);
+    // Settled over two checks (2 µs), not the default one: in this model one check interval
+    // stops the exemplary impact at 8 µs with V 3.5 % off (results/bench/stop-time-error-2026-12-22.log).
+    assert_eq!(spec.run.extra_args[1..3], ["--early-stop-options", "{\"stable_checks\": 2}"]);
+    assert_eq!(spec.run.extra_args[3..], SLIDING_READING);
     // One model for the whole study: every job reads Eq. 3 the same way (README, physics choices).
     let reading = |args: &[String]| args.iter().position(|a| a == "--contact-options").map(|k| args[k + 1].clone());
     assert!(spec.impacts().iter().all(|i| reading(&i.extra_args).as_deref() == Some(SLIDING_READING[1])));

@@ -7,7 +7,8 @@
 //! to rest — its kinetic energy in its own centre-of-mass frame, plus that of the free clusters
 //! heading back towards it, is a small fraction of the impact energy — and (2) crater volume,
 //! depth, radius and yield, measured on the state with the free clusters carried to the end
-//! time, agree with those of the previous check, the rest of the run can only change the
+//! time, agree with those of the previous check (or of each of the `stable_checks` previous
+//! checks), the rest of the run can only change the
 //! observables by the ringing of a bed at rest.
 //!
 //! The centre-of-mass frame matters: the bottom of the bed is free [P §2.1], so the bed takes up
@@ -49,11 +50,25 @@ pub struct EarlyStopSettings {
     /// Test (2): largest relative change of the yield between two checks (an absolute change of
     /// one grain is always accepted when the yield is below 1 / this).
     pub yield_tolerance: f64,
+    /// Test (2) compares the check with each of this many checks before it (all analysed, i.e.
+    /// past test (1)); default 1, the check before. Why more: the crater creeps for µs after the
+    /// bed's energy has fallen, at a rate that decays, so one check interval can pass below the
+    /// tolerance while the creep still adds up to more than it by 20 µs; a window of k checks
+    /// bounds the change over k intervals instead. Measured in the paper grid's model (sliding
+    /// limit G a²/(2π)): with 1 the exemplary impact stops at 8 µs with V 3.5 % below its
+    /// reference (results/bench/stop-time-error-2026-12-22.log). Left out of the run identity
+    /// at 1, so runs made before the field existed keep their run keys.
+    #[serde(skip_serializing_if = "is_one")]
+    pub stable_checks: u32,
+}
+
+fn is_one(k: &u32) -> bool {
+    *k == 1
 }
 
 impl Default for EarlyStopSettings {
     fn default() -> Self {
-        Self { check_every_s: 1e-6, min_time_s: 5e-6, bed_kinetic_fraction: 2e-3, crater_tolerance: 0.02, yield_tolerance: 0.03 }
+        Self { check_every_s: 1e-6, min_time_s: 5e-6, bed_kinetic_fraction: 2e-3, crater_tolerance: 0.02, yield_tolerance: 0.03, stable_checks: 1 }
     }
 }
 
@@ -70,6 +85,9 @@ impl EarlyStopSettings {
             ("early_stop.yield_tolerance", self.yield_tolerance),
         ] {
             crate::material::positive(name, v)?;
+        }
+        if self.stable_checks == 0 {
+            return Err(ParamError::new("early_stop.stable_checks", "must be at least 1 (the check before)"));
         }
         Ok(())
     }
@@ -223,25 +241,35 @@ impl Settle {
             probe.crater = Some([a.crater.volume_m3, a.crater.depth_m, a.crater.radius_m]);
             probe.yield_grains = Some(a.ejecta.yield_count);
         }
-        let previous = self.probes.last().cloned();
+        // The window: the `stable_checks` checks before this one, newest first.
+        let window: Vec<SettleProbe> = self.probes.iter().rev().take(self.settings.stable_checks as usize).cloned().collect();
         self.probes.push(probe.clone());
-        let (Some(now), Some(prev)) = (probe.crater, previous.as_ref().and_then(|p| p.crater)) else { return Ok(None) };
-        let tol = self.settings.crater_tolerance;
-        let crater_stable = now.iter().zip(prev.iter()).all(|(a, b)| (a - b).abs() <= tol * a.abs().max(b.abs()));
-        let (y, y0) = (probe.yield_grains.unwrap_or(0) as f64, previous.and_then(|p| p.yield_grains).unwrap_or(0) as f64);
-        let yield_stable = (y - y0).abs() <= (self.settings.yield_tolerance * y.max(y0)).max(1.0);
-        if !(crater_stable && yield_stable) {
+        let (Some(now), Some(y)) = (probe.crater, probe.yield_grains) else { return Ok(None) };
+        if window.len() < self.settings.stable_checks as usize {
             return Ok(None);
         }
+        let tol = self.settings.crater_tolerance;
+        for before in &window {
+            let (Some(prev), Some(y0)) = (before.crater, before.yield_grains) else { return Ok(None) };
+            let crater_stable = now.iter().zip(prev.iter()).all(|(a, b)| (a - b).abs() <= tol * a.abs().max(b.abs()));
+            let (y, y0) = (y as f64, y0 as f64);
+            let yield_stable = (y - y0).abs() <= (self.settings.yield_tolerance * y.max(y0)).max(1.0);
+            if !(crater_stable && yield_stable) {
+                return Ok(None);
+            }
+        }
+        let before = match self.settings.stable_checks {
+            1 => format!("the check {:e} s before", self.settings.check_every_s),
+            k => format!("each of the {k} checks over the {:e} s before", k as f64 * self.settings.check_every_s),
+        };
         Ok(Some(StopReport {
             step: sim.step,
             projected_to_s: end_s,
             reason: format!(
-                "settled: kinetic energy of the bed (own frame) and returning clusters {fraction:.2e} of E_tot (< {:e}), crater V/d/r within {:.0} % and yield within {:.0} % of the check {:e} s before",
+                "settled: kinetic energy of the bed (own frame) and returning clusters {fraction:.2e} of E_tot (< {:e}), crater V/d/r within {:.0} % and yield within {:.0} % of {before}",
                 self.settings.bed_kinetic_fraction,
                 100.0 * tol,
                 100.0 * self.settings.yield_tolerance,
-                self.settings.check_every_s
             ),
             probes: self.probes.clone(),
         }))
