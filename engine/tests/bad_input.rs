@@ -264,6 +264,8 @@ fn run_refuses_bad_input() {
         c("contact options not JSON", &tv(&["--contact-options", "clamp"]), &[], &["--contact-options", "expected value"]),
         c("negative damping factor", &tv(&["--contact-options", "{\"damping_factor\":-1}"]), &[], &["invalid damping_factor", "-1"]),
         c("zero sliding yield factor", &tv(&["--contact-options", "{\"sliding_yield_factor\":0}"]), &[], &["invalid sliding_yield_factor", "got 0"]),
+        c("early stop with no window", &tv(&["--fast", "--early-stop-options", "{\"stable_checks\":0}"]), &[], &["invalid early_stop.stable_checks", "at least 1"]),
+        c("unknown early-stop option", &tv(&["--early-stop-options", "{\"window\":2}"]), &[], &["--early-stop-options", "unknown field `window`"]),
         // A monomer projectile.
         c("monomer of several grains", &tv(&["--monomer-radius", "3"]), &[], &["invalid monomer-radius", "needs --np 1, got 3"]),
         c("monomer no larger than a grain", &["--target", "@target.dump", "--np", "1", "--v", "20", "--monomer-radius", "1"], &[], &["invalid monomer-radius", "got 1"]),

@@ -116,7 +116,8 @@ pub struct RunArgs {
     #[arg(long)]
     early_stop: bool,
     /// Early-stop criteria as JSON (implies --early-stop): check_every_s, min_time_s,
-    /// bed_kinetic_fraction, crater_tolerance, yield_tolerance.
+    /// bed_kinetic_fraction, crater_tolerance, yield_tolerance, stable_checks (checks the crater and
+    /// yield must agree with; default 1).
     #[arg(long)]
     early_stop_options: Option<String>,
 }
