@@ -534,7 +534,7 @@ pub fn fit_spectrum_u(energies: &[f64]) -> Option<f64> {
 }
 
 /// Bootstrap interval of U (energies resampled with replacement).
-fn spectrum_ci(energies: &[f64], bootstrap: u32, seed: u64) -> Option<(f64, f64)> {
+pub fn spectrum_ci(energies: &[f64], bootstrap: u32, seed: u64) -> Option<(f64, f64)> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut reps = Vec::new();
     let mut sample = vec![0.0; energies.len()];

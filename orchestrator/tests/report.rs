@@ -359,10 +359,19 @@ fn monomer_runs_fill_row_40_and_stay_out_of_the_grid() {
     let a = table_row(md, "40a");
     assert!(leading_number(&a[4]) > 0.0 && a[4].contains("over 3 runs") && a[4].contains("30 m/s:"), "{a:?}");
     let b = table_row(md, "40b");
-    assert!(b[4].contains("J (") && b[4].contains("1 impact"), "{b:?}");
+    assert!(b[4].contains("J [") && b[4].contains("1 impact"), "{b:?}");
+    // Both carry a 95 % interval that holds their value.
+    let bracket = |cell: &str| -> (f64, f64) {
+        let inner = cell.split('[').nth(1).and_then(|t| t.split(']').next()).unwrap_or_else(|| panic!("no interval in {cell}"));
+        let v: Vec<f64> = inner.split(", ").map(|x| x.parse().unwrap_or_else(|_| panic!("{inner}"))).collect();
+        (v[0], v[1])
+    };
+    let (u, (lo, hi)) = (leading_number(&b[4]), bracket(&b[4]));
+    assert!(lo <= u && u <= hi && lo < hi, "{b:?}");
     let c = table_row(md, "40c");
     let eps = leading_number(c[4].split("ε = ").nth(1).unwrap_or_else(|| panic!("{c:?}")));
-    assert!((eps - 1.0).abs() < 0.3 && c[5] == "agrees", "{c:?}");
+    let (lo, hi) = bracket(c[4].split("ε = ").nth(1).unwrap());
+    assert!((eps - 1.0).abs() < 0.3 && c[5] == "agrees" && lo < eps && eps < hi, "{c:?}");
     // results.csv: the three monomer rows carry their radius, the grid's none.
     let lines: Vec<Vec<String>> = csv.lines().map(csv_fields).collect();
     let col = lines[0].iter().position(|h| h == "monomer_radius_factor").expect("monomer_radius_factor column");
