@@ -165,3 +165,31 @@ fn a_report_keeps_an_archive_with_work_its_database_lacks() {
     sweep_ok(&fresh, fresh.dir.path(), &["report", "--db", &db, "--out", &out, "--no-plot", "--two-grain", "stored"]);
     assert_eq!(read(&rep.join("archive.jsonl")), before[0], "the same finished work, so the same archive");
 }
+
+/// A study file that drops some finished jobs (here one speed of the grid; in the paper study,
+/// new engine arguments for its fast runs) keeps them in the database but not in the sweep: the
+/// report is no loss of work, so it replaces the archive, says on stderr how many it left out,
+/// and the new archive holds the others.
+#[test]
+fn a_report_replaces_an_archive_whose_jobs_the_study_dropped() {
+    use orchestrator::archive::Archive;
+    let study = study();
+    let here = study.dir.path();
+    let report = ["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"];
+    sweep_ok(&study, here, &report);
+    let archive = here.join("rep").join("archive.jsonl");
+    let finished = || Archive::from_jsonl(&String::from_utf8(read(&archive)).unwrap()).unwrap().finished().count();
+    assert_eq!(finished(), 5);
+    let text = std::fs::read_to_string(&study.spec).unwrap();
+    let fewer = text.replacen("[25.0, 100.0, 150.0]", "[25.0, 150.0]", 1);
+    assert_ne!(text, fewer, "the study's speeds are written as expected");
+    std::fs::write(&study.spec, fewer).unwrap();
+    assert_eq!(study.run(&[]).status.code(), Some(1), "N_p = 20 still fails");
+    let mut c = study.sweep(&report);
+    c.current_dir(here);
+    let o = output(c, Duration::from_secs(120));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("1 finished jobs of the old") && err.contains("no longer in sweep arch"), "{err}");
+    assert_eq!(finished(), 4, "N_p = 5 at 100 m/s left the sweep and the archive");
+}

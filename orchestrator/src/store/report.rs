@@ -186,6 +186,11 @@ impl Store {
         Ok(sqlx::query_as(include_str!("../../queries/sweep_spec.sql")).bind(sweep_id).fetch_one(&self.pool).await?)
     }
 
+    /// The hashes of every finished job in the database, linked to a sweep or not.
+    pub async fn finished_job_hashes(&self) -> Result<Vec<String>, StoreError> {
+        Ok(sqlx::query_scalar(include_str!("../../queries/finished_job_hashes.sql")).fetch_all(&self.pool).await?)
+    }
+
     /// Every job of a sweep with its result, in grid order.
     pub async fn rows(&self, sweep_id: i64) -> Result<Vec<JobRow>, StoreError> {
         Ok(sqlx::query_as(include_str!("../../queries/sweep_rows.sql")).bind(sweep_id).fetch_all(&self.pool).await?)
