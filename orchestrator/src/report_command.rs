@@ -64,8 +64,7 @@ pub async fn run(args: ReportArgs) -> anyhow::Result<u8> {
     let (store, sweep) = open(&args.db).await?;
     let result = async {
         let archive = store.export(sweep.id).await?;
-        let in_db: HashSet<String> = store.finished_job_hashes().await?.into_iter().collect();
-        keeps_the_archive(&args.out, &store, &sweep, &archive, &in_db)?;
+        keeps_the_archive(&args.out, &store, &sweep, &archive).await?;
         generate(&args, &store, &sweep, &archive, engine.as_ref(), &no_engine).await
     }
     .await;
@@ -82,10 +81,10 @@ pub async fn run(args: ReportArgs) -> anyhow::Result<u8> {
 /// Refuses (bad input) to replace an `archive.jsonl` in `out` that holds finished jobs of this
 /// sweep which the database lacks: on a new machine, a report from a database started afresh
 /// would otherwise overwrite the committed record of the work done elsewhere. Finished jobs that
-/// the database holds (`in_db`) but the sweep no longer lists — its study file changed their
+/// the database holds but the sweep no longer lists — its study file changed their
 /// arguments — are no loss: they stay in the database, and the new archive leaves them out,
 /// which is said on stderr.
-fn keeps_the_archive(out: &Path, store: &Store, sweep: &SweepInfo, ours: &Archive, in_db: &HashSet<String>) -> anyhow::Result<()> {
+async fn keeps_the_archive(out: &Path, store: &Store, sweep: &SweepInfo, ours: &Archive) -> anyhow::Result<()> {
     let path = out.join("archive.jsonl");
     let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
     let old = Archive::from_jsonl(&text).map_err(|e| InputError::Option(format!("{}: {e}; move it away to write a new one", path.display())))?;
@@ -93,8 +92,13 @@ fn keeps_the_archive(out: &Path, store: &Store, sweep: &SweepInfo, ours: &Archiv
         return Ok(());
     }
     let done: HashSet<&str> = ours.finished().map(|j| j.hash.as_str()).collect();
-    let (dropped, missing): (Vec<_>, Vec<_>) =
-        old.finished().filter(|j| !done.contains(j.hash.as_str())).partition(|j| in_db.contains(&j.hash));
+    let absent: Vec<_> = old.finished().filter(|j| !done.contains(j.hash.as_str())).collect();
+    if absent.is_empty() {
+        return Ok(());
+    }
+    // Only then look at the whole database: is each of them there, outside the sweep?
+    let in_db: HashSet<String> = store.finished_job_hashes().await?.into_iter().collect();
+    let (dropped, missing): (Vec<_>, Vec<_>) = absent.into_iter().partition(|j| in_db.contains(&j.hash));
     if !missing.is_empty() {
         return Err(InputError::Option(format!(
             "{} holds {} finished jobs of sweep {} that {} lacks: `sweep import {}` first (or move it away)",

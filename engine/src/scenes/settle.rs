@@ -241,18 +241,19 @@ impl Settle {
             probe.crater = Some([a.crater.volume_m3, a.crater.depth_m, a.crater.radius_m]);
             probe.yield_grains = Some(a.ejecta.yield_count);
         }
-        // The window: the `stable_checks` checks before this one, newest first.
-        let window: Vec<SettleProbe> = self.probes.iter().rev().take(self.settings.stable_checks as usize).cloned().collect();
-        self.probes.push(probe.clone());
-        let (Some(now), Some(y)) = (probe.crater, probe.yield_grains) else { return Ok(None) };
-        if window.len() < self.settings.stable_checks as usize {
+        let (crater, yield_grains) = (probe.crater, probe.yield_grains);
+        self.probes.push(probe);
+        let (Some(now), Some(y)) = (crater, yield_grains) else { return Ok(None) };
+        // The window: the `stable_checks` checks before this one.
+        let (k, n) = (self.settings.stable_checks as usize, self.probes.len() - 1);
+        if n < k {
             return Ok(None);
         }
-        let tol = self.settings.crater_tolerance;
-        for before in &window {
+        let (tol, y) = (self.settings.crater_tolerance, y as f64);
+        for before in &self.probes[n - k..n] {
             let (Some(prev), Some(y0)) = (before.crater, before.yield_grains) else { return Ok(None) };
             let crater_stable = now.iter().zip(prev.iter()).all(|(a, b)| (a - b).abs() <= tol * a.abs().max(b.abs()));
-            let (y, y0) = (y as f64, y0 as f64);
+            let y0 = y0 as f64;
             let yield_stable = (y - y0).abs() <= (self.settings.yield_tolerance * y.max(y0)).max(1.0);
             if !(crater_stable && yield_stable) {
                 return Ok(None);
