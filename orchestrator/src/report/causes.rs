@@ -82,6 +82,22 @@ pub const CAUSES: &[Cause] = &[
     },
 ];
 
+/// Measured leads: what a measurement has shown about a disagreement without explaining it. A lead
+/// is printed while one of its rows disagrees, and its rows stay on the list of rows without a
+/// measured cause.
+pub const LEADS: &[Cause] = &[Cause {
+    rows: &["33a", "34a", "34b", "34c", "40b"],
+    text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is a nearly constant \
+           multiple of our maximum-likelihood U (physics.md §9's fit): 2.18 (N_p = 50, 25 m/s), 2.34 (50, 150 m/s), 2.16 (150, 25 m/s), 2.20 (monomer, 30 m/s). \
+           Other fit methods on the same energies do not give such a factor: least squares on log-binned densities gives 0.30–0.89× our U, on log-binned \
+           counts (E·f(E) taken for f(E)) 4.4–8.2×, twice the highest log bin 3.0–14×, each varying from cell to cell. A different energy definition would \
+           scale U alike in every cell: with the ejecta's rotational energy ½Iω² added, U rises ×1.22 at the exemplary case (rotation carries 25 % of the \
+           ejecta's energy there); m|v|² without the ½ would double it — but the ejecta energy fraction (row 36), a sum of the same energies, agrees with \
+           the paper's 0.3 % as we define E",
+    evidence: &["results/bench/spectrum-fit-method-2026-12-24.log"],
+    applies: always,
+}];
+
 /// The section "Why ours differs" for the rows of the table, of a study whose finished runs had
 /// the engine arguments `runs`.
 pub fn section(rows: &[Comparison], runs: &[Vec<String>]) -> String {
@@ -95,12 +111,15 @@ pub fn section(rows: &[Comparison], runs: &[Vec<String>]) -> String {
         }
         explained.extend(&shown);
         let what = if shown.len() == 1 { "Row" } else { "Rows" };
-        let evidence = if cause.evidence.is_empty() {
-            String::new()
-        } else {
-            format!(" Measured in {}.", cause.evidence.iter().map(|e| format!("`{e}`")).collect::<Vec<_>>().join(", "))
-        };
-        let _ = writeln!(o, "- **{what} {}**: {}.{evidence}", shown.join(", "), cause.text);
+        let _ = writeln!(o, "- **{what} {}**: {}.{}", shown.join(", "), cause.text, evidence_note(cause.evidence));
+    }
+    let mut leads = String::new();
+    for lead in LEADS.iter().filter(|c| (c.applies)(runs)) {
+        let shown: Vec<&str> = lead.rows.iter().copied().filter(|id| disagrees(id)).collect();
+        if !shown.is_empty() {
+            let what = if shown.len() == 1 { "Row" } else { "Rows" };
+            let _ = writeln!(leads, "- **{what} {}**: {}.{}", shown.join(", "), lead.text, evidence_note(lead.evidence));
+        }
     }
     let open: Vec<&str> =
         rows.iter().filter(|c| c.verdict == Verdict::Disagrees && !explained.contains(&c.id.as_str())).map(|c| c.id.as_str()).collect();
@@ -117,8 +136,20 @@ pub fn section(rows: &[Comparison], runs: &[Vec<String>]) -> String {
             open.join(", ")
         );
     }
+    if !leads.is_empty() {
+        o.push_str("\nMeasured, but not (yet) a cause:\n\n");
+        o.push_str(&leads);
+    }
     o.push('\n');
     o
+}
+
+/// " Measured in `a`, `b`." for a cause's or lead's committed logs ("" without any).
+fn evidence_note(evidence: &[&str]) -> String {
+    if evidence.is_empty() {
+        return String::new();
+    }
+    format!(" Measured in {}.", evidence.iter().map(|e| format!("`{e}`")).collect::<Vec<_>>().join(", "))
 }
 
 #[cfg(test)]
@@ -143,7 +174,7 @@ mod tests {
     #[test]
     fn every_cited_log_is_committed() {
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        for cause in CAUSES {
+        for cause in CAUSES.iter().chain(LEADS) {
             for e in cause.evidence {
                 assert!(root.join(e).is_file(), "{e} is cited but not in the repository");
             }
@@ -170,5 +201,16 @@ mod tests {
         let read = [vec!["--contact-options".to_string(), "{\"sliding_yield_factor\": 0.10132118364233778}".to_string()]];
         let s = section(&rows, &read);
         assert!(!s.contains("the yield and the ejecta") && s.contains("No cause measured yet for rows 6, 36, 12 ("), "{s}");
+    }
+
+    #[test]
+    fn a_lead_is_shown_for_its_disagreeing_rows_and_leaves_them_open() {
+        let rows = [comparison("34a", Verdict::Disagrees), comparison("34b", Verdict::Agrees), comparison("34c", Verdict::Disagrees)];
+        let s = section(&rows, &[]);
+        assert!(s.contains("No cause measured yet for rows 34a, 34c ("), "{s}");
+        let lead = s.split("Measured, but not (yet) a cause:").nth(1).expect("a leads paragraph");
+        assert!(lead.contains("- **Rows 34a, 34c**: the fitted U.") && lead.contains("spectrum-fit-method-2026-12-24.log"), "{s}");
+        let none = section(&[comparison("34a", Verdict::Agrees)], &[]);
+        assert!(!none.contains("Measured, but not"), "{none}");
     }
 }

@@ -1,0 +1,56 @@
+#!/usr/bin/env python3
+"""Rotational against translational kinetic energy of the ejecta of one run, and the fitted U of
+Eq. 13 [P §4.2] with and without the rotational part.
+
+physics.md §9 takes E = ½m|v|² per ejected grain ("translational only [R]"); the paper does not say.
+This reads the run's final.dump (ids, velocities, spins, radii) and its result.json (ejecta ids,
+grain mass from E_tot = ½ N_p m v²) and prints, over the ejecta, Σ E_rot / Σ E_trans, the median
+per-grain ratio, and U by maximum likelihood on ½m|v|² and on ½m|v|² + ½Iω² (I = 2/5 m R²).
+
+    python3 results/bench/ejecta_rotation.py RUN_DIR    # a directory with final.dump and result.json
+"""
+import json
+import sys
+
+import numpy as np
+from scipy.optimize import brentq
+
+
+def ml(e):
+    n = len(e)
+    g = lambda lu: n / np.exp(lu) - 3.0 * np.sum(1.0 / (e + np.exp(lu)))
+    return float(np.exp(brentq(g, np.log(e.min() * 1e-6), np.log(e.max() * 1e6))))
+
+
+def read_dump(path):
+    with open(path) as f:
+        lines = f.readlines()
+    head = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS"))
+    cols = lines[head].split()[2:]
+    data = np.array([[float(x) for x in l.split()] for l in lines[head + 1:] if l.strip()])
+    return {c: data[:, k] for k, c in enumerate(cols)}
+
+
+def main():
+    run = sys.argv[1]
+    result = json.load(open(f"{run}/result.json"))
+    ej = result["ejecta"]
+    ids = set(int(i) for i in ej["ids"])
+    m = 2.0 * result["impact_energy_j"] / (result["np"] * result["v_m_s"] ** 2)
+    d = read_dump(f"{run}/final.dump")
+    sel = np.array([int(i) in ids for i in d["id"]])
+    v2 = d["vx"][sel] ** 2 + d["vy"][sel] ** 2 + d["vz"][sel] ** 2
+    w2 = d["omegax"][sel] ** 2 + d["omegay"][sel] ** 2 + d["omegaz"][sel] ** 2
+    r_m = d["radius"][sel]  # m, as every column of the dump (SI)
+    e_t = 0.5 * m * v2
+    e_r = 0.5 * 0.4 * m * r_m ** 2 * w2
+    ok = e_t > 0
+    print(f"# {run}: N_p = {result['np']}, v = {result['v_m_s']} m/s, {sel.sum()} ejecta in the dump, grain mass {m:.4e} kg, radius {r_m.max():.3e} m")
+    print(f"sum E_trans {e_t.sum():.4e} J  (result.json total_energy_j {ej['total_energy_j']:.4e} J)")
+    print(f"sum E_rot   {e_r.sum():.4e} J  ratio {e_r.sum() / e_t.sum():.3f}; median per-grain E_rot/E_trans {np.median(e_r[ok] / e_t[ok]):.3f}")
+    u_t, u_tr = ml(e_t[ok]), ml((e_t + e_r)[ok])
+    print(f"U (ML) translational {u_t:.3e} J (result.json {ej['spectrum_u_j']:.3e}); with rotation {u_tr:.3e} J, ×{u_tr / u_t:.3f}")
+
+
+if __name__ == "__main__":
+    main()
