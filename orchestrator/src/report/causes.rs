@@ -86,14 +86,16 @@ pub const CAUSES: &[Cause] = &[
 /// is printed while one of its rows disagrees, and its rows stay on the list of rows without a
 /// measured cause.
 pub const LEADS: &[Cause] = &[Cause {
-    rows: &["33a", "34a", "34b", "34c", "40b"],
+    rows: &["33a", "34a", "34b", "34c", "39", "40b"],
     text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is a nearly constant \
            multiple of our maximum-likelihood U (physics.md §9's fit): 2.18 (N_p = 50, 25 m/s), 2.34 (50, 150 m/s), 2.16 (150, 25 m/s), 2.20 (monomer, 30 m/s). \
            Other fit methods on the same energies do not give such a factor: least squares on log-binned densities gives 0.30–0.89× our U, on log-binned \
            counts (E·f(E) taken for f(E)) 4.4–8.2×, twice the highest log bin 3.0–14×, each varying from cell to cell. A different energy definition would \
            scale U alike in every cell: with the ejecta's rotational energy ½Iω² added, U rises ×1.22 at the exemplary case (rotation carries 25 % of the \
            ejecta's energy there); m|v|² without the ½ would double it — but the ejecta energy fraction (row 36), a sum of the same energies, agrees with \
-           the paper's 0.3 % as we define E",
+           the paper's 0.3 % as we define E. A low U means many slow ejecta, and the slow ejecta are the ones a higher ejection cut misses (row 39): \
+           at the exemplary case the 26 grains that a 10 µm cut would not count have a median energy of 8.0e-16 J against 9.5e-15 J for the rest; \
+           Eq. 13 puts 13 % of the ejecta of N_p = 50 at 25 m/s below 8.0e-16 J with the paper's U, 31 % with ours, and a 10 µm cut loses 35 % of them there",
     evidence: &["results/bench/spectrum-fit-method-2026-12-24.log"],
     applies: always,
 }];
