@@ -26,7 +26,8 @@ pub enum Command {
     /// Job counts (total, done, running, pending, failed) and attempts of a sweep.
     Status(StatusArgs),
     /// Fit the power laws (volume, depth, radius, aspect ratio, yield against E, v, N_p, and the
-    /// joint forms) with 95 % bootstrap intervals, and store them in the database.
+    /// joint forms) with 95 % intervals (cell bootstrap, at least the least-squares t interval),
+    /// and store them in the database.
     Fit(FitArgs),
     /// One row per job with every observable.
     Results(ResultsArgs),

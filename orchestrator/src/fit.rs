@@ -185,6 +185,54 @@ fn percentile_ci(mut reps: Vec<f64>, requested: u32) -> Option<(f64, f64)> {
     Some((quantile(&reps, 0.025), quantile(&reps, 0.975)))
 }
 
+/// The interval an exponent is reported with: the cell bootstrap's percentile interval, widened to
+/// the least-squares Student-t interval b ± t_{0.975, n−p}·se where that is wider, and none with
+/// fewer than two residual degrees of freedom.
+///
+/// Why both: the bootstrap resamples the cells, so it carries their real scatter (heteroscedastic,
+/// not log-normal), but with few cells it is far too narrow — the resamples that leave the design
+/// singular are dropped, and those kept repeat the same few points (four cells and three
+/// parameters gave β of Eq. 8 as 0.86 [0.83, 0.89] in the paper grid on 2026-12-24: an interval
+/// from one residual degree of freedom). The t interval counts the degrees of freedom; the bootstrap
+/// guards the case where the residuals are not what least squares assumes. With one degree of
+/// freedom any interval is too wide to test an exponent, so there is none.
+fn reported_ci(bootstrap: Option<(f64, f64)>, estimate: f64, se: f64, residual_dof: usize) -> Option<(f64, f64)> {
+    if residual_dof < 2 || !se.is_finite() {
+        return None;
+    }
+    let h = crate::report::stats::t975(residual_dof) * se;
+    bootstrap.map(|(lo, hi)| (lo.min(estimate - h), hi.max(estimate + h)))
+}
+
+/// Standard error of the slope of y = a + b·x by least squares [any regression text]:
+/// √(SSR/(n−2) / Σ(x−x̄)²).
+fn ols1_se(x: &[f64], y: &[f64], a: f64, b: f64) -> f64 {
+    let n = x.len() as f64;
+    let mx = x.iter().sum::<f64>() / n;
+    let sxx: f64 = x.iter().map(|xi| (xi - mx) * (xi - mx)).sum();
+    let ssr: f64 = x.iter().zip(y).map(|(xi, yi)| (yi - a - b * xi).powi(2)).sum();
+    (ssr / (n - 2.0) / sxx).sqrt()
+}
+
+/// Standard errors of b1, b2 of y = a + b1·x1 + b2·x2 by least squares: σ² = SSR/(n−3) times the
+/// diagonal of the inverse of the centred normal matrix, (s22, s11)/(s11·s22 − s12²).
+fn ols2_se(x1: &[f64], x2: &[f64], y: &[f64], fit: (f64, f64, f64)) -> (f64, f64) {
+    let (a, b1, b2) = fit;
+    let n = x1.len() as f64;
+    let (m1, m2) = (x1.iter().sum::<f64>() / n, x2.iter().sum::<f64>() / n);
+    let (mut s11, mut s12, mut s22, mut ssr) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..x1.len() {
+        let (d1, d2) = (x1[i] - m1, x2[i] - m2);
+        s11 += d1 * d1;
+        s12 += d1 * d2;
+        s22 += d2 * d2;
+        ssr += (y[i] - a - b1 * x1[i] - b2 * x2[i]).powi(2);
+    }
+    let sigma2 = ssr / (n - 3.0);
+    let det = s11 * s22 - s12 * s12;
+    ((sigma2 * s22 / det).sqrt(), (sigma2 * s11 / det).sqrt())
+}
+
 /// Observations grouped by cell, in log space: (ln x1, ln x2, ln y).
 type Cells = Vec<Vec<(f64, f64, f64)>>;
 
@@ -282,9 +330,10 @@ pub fn fit_single(cells: &[Vec<(f64, f64)>], bootstrap: u32, seed: u64) -> Optio
             reps.push(bb);
         }
     }
+    let se = ols1_se(&xs, &ys, a, b);
     Some(SingleFit {
         exponent: b,
-        ci95: percentile_ci(reps, bootstrap),
+        ci95: reported_ci(percentile_ci(reps, bootstrap), b, se, all.len().saturating_sub(2)),
         prefactor: a.exp(),
         r2,
         points: all.len(),
@@ -323,11 +372,13 @@ pub fn fit_joint(cells: &[Vec<(f64, f64, f64)>], bootstrap: u32, seed: u64) -> O
             r2s.push(c2);
         }
     }
+    let (se1, se2) = ols2_se(&x1, &x2, &y, (a, b1, b2));
+    let dof = all.len().saturating_sub(3);
     Some(JointFit {
         exponent1: b1,
         exponent2: b2,
-        ci95_1: percentile_ci(r1, bootstrap),
-        ci95_2: percentile_ci(r2s, bootstrap),
+        ci95_1: reported_ci(percentile_ci(r1, bootstrap), b1, se1, dof),
+        ci95_2: reported_ci(percentile_ci(r2s, bootstrap), b2, se2, dof),
         prefactor: a.exp(),
         r2,
         points: all.len(),

@@ -249,3 +249,35 @@ fn the_spectrum_fit_recovers_u() {
     assert_eq!((s.np, s.ejecta, s.impacts), (50, 2000, 4));
     assert!(s.u_ci95_j[0].unwrap() <= u && u <= s.u_ci95_j[1].unwrap(), "{s:?}");
 }
+
+/// With few cells the cell bootstrap is far too narrow (its resamples repeat the same few
+/// points); the reported interval is widened to the least-squares t interval and withheld with
+/// fewer than two residual degrees of freedom. The four cells of the paper grid on 2026-12-24
+/// (N_p, v, V): a joint fit there has one degree of freedom and so no interval; with a fifth cell
+/// the interval is at least the t interval on two.
+#[test]
+fn few_cells_give_no_interval_or_at_least_the_t_interval() {
+    let paper_grid = [(10.0, 25.0, 1.1e-15), (50.0, 25.0, 3.6e-15), (150.0, 25.0, 9.1e-15), (50.0, 150.0, 2.29e-14)];
+    let cells: Vec<Vec<(f64, f64, f64)>> = paper_grid.iter().map(|&(np, v, vol)| vec![(v, np, vol)]).collect();
+    let f = fit_joint(&cells, 1000, 2017).unwrap();
+    assert!(f.exponent2.is_finite() && f.ci95_1.is_none() && f.ci95_2.is_none(), "{f:?}");
+
+    // Five cells near V ∝ v N_p^(2/3) with a few per cent of scatter: two degrees of freedom.
+    let five = [(10.0, 25.0, 1.03), (50.0, 25.0, 0.97), (150.0, 25.0, 1.02), (50.0, 150.0, 0.98), (10.0, 100.0, 1.01)];
+    let cells: Vec<Vec<(f64, f64, f64)>> = five.iter().map(|&(np, v, k)| vec![(v, np, k * 1e-17 * v * f64::powf(np, 2.0 / 3.0))]).collect();
+    let f = fit_joint(&cells, 1000, 2017).unwrap();
+    // The t interval by hand: residuals of the fit, σ² = SSR/2, var(b) from the centred design.
+    let pts: Vec<(f64, f64, f64)> = cells.iter().map(|c| (c[0].0.ln(), c[0].1.ln(), c[0].2.ln())).collect();
+    let (a, b1, b2, _) = ols2(&pts.iter().map(|p| p.0).collect::<Vec<_>>(), &pts.iter().map(|p| p.1).collect::<Vec<_>>(), &pts.iter().map(|p| p.2).collect::<Vec<_>>()).unwrap();
+    assert_eq!((a, b1, b2).1, f.exponent1);
+    let n = pts.len() as f64;
+    let (m1, m2) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
+    let s11: f64 = pts.iter().map(|p| (p.0 - m1).powi(2)).sum();
+    let s22: f64 = pts.iter().map(|p| (p.1 - m2).powi(2)).sum();
+    let s12: f64 = pts.iter().map(|p| (p.0 - m1) * (p.1 - m2)).sum();
+    let ssr: f64 = pts.iter().map(|p| (p.2 - a - b1 * p.0 - b2 * p.1).powi(2)).sum();
+    let half_1 = 4.303 * (ssr / 2.0 * s22 / (s11 * s22 - s12 * s12)).sqrt();
+    let (lo, hi) = f.ci95_1.expect("two degrees of freedom give an interval");
+    assert!(lo <= b1 - half_1 + 1e-12 && hi >= b1 + half_1 - 1e-12, "[{lo}, {hi}] narrower than {b1} ± {half_1}");
+    assert!(lo <= 1.0 && 1.0 <= hi);
+}

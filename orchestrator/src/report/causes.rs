@@ -85,20 +85,31 @@ pub const CAUSES: &[Cause] = &[
 /// Measured leads: what a measurement has shown about a disagreement without explaining it. A lead
 /// is printed while one of its rows disagrees, and its rows stay on the list of rows without a
 /// measured cause.
-pub const LEADS: &[Cause] = &[Cause {
-    rows: &["33a", "34a", "34b", "34c", "39", "40b"],
-    text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is a nearly constant \
-           multiple of our maximum-likelihood U (physics.md §9's fit): 2.18 (N_p = 50, 25 m/s), 2.34 (50, 150 m/s), 2.16 (150, 25 m/s), 2.20 (monomer, 30 m/s). \
-           Other fit methods on the same energies do not give such a factor: least squares on log-binned densities gives 0.30–0.89× our U, on log-binned \
-           counts (E·f(E) taken for f(E)) 4.4–8.2×, twice the highest log bin 3.0–14×, each varying from cell to cell. A different energy definition would \
-           scale U alike in every cell: with the ejecta's rotational energy ½Iω² added, U rises ×1.22 at the exemplary case (rotation carries 25 % of the \
-           ejecta's energy there); m|v|² without the ½ would double it — but the ejecta energy fraction (row 36), a sum of the same energies, agrees with \
-           the paper's 0.3 % as we define E. A low U means many slow ejecta, and the slow ejecta are the ones a higher ejection cut misses (row 39): \
-           at the exemplary case the 26 grains that a 10 µm cut would not count have a median energy of 8.0e-16 J against 9.5e-15 J for the rest; \
-           Eq. 13 puts 13 % of the ejecta of N_p = 50 at 25 m/s below 8.0e-16 J with the paper's U, 31 % with ours, and a 10 µm cut loses 35 % of them there",
-    evidence: &["results/bench/spectrum-fit-method-2026-12-24.log"],
-    applies: always,
-}];
+pub const LEADS: &[Cause] = &[
+    Cause {
+        rows: &["12"],
+        text: "the compaction-wave speed depends on the times it is taken between, which the paper does not give (\"travels outward with a speed of roughly \
+               1–1.25 m/s, while it loses intensity\"). The exemplary impact's shell maximum (row 12's track: 24.8 µm at 2 µs, 33 µm at 5 µs, 33.6 µm at \
+               10 µs, 33.7 µm at 20 µs) moves at 2.8 m/s from 2 to 5 µs, at 1.1 m/s between 2 and 10 µs (the times of the paper's Fig. 2) and at 0.5 m/s \
+               between 2 and 20 µs; the fit over every state, which the verdict uses, gives 0.3 m/s because the maximum stops with the crater",
+        evidence: &[],
+        applies: always,
+    },
+    Cause {
+        rows: &["33a", "34a", "34b", "34c", "39", "40b"],
+        text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is a nearly constant \
+               multiple of our maximum-likelihood U (physics.md §9's fit): 2.18 (N_p = 50, 25 m/s), 2.34 (50, 150 m/s), 2.16 (150, 25 m/s), 2.20 (monomer, 30 m/s). \
+               Other fit methods on the same energies do not give such a factor: least squares on log-binned densities gives 0.30–0.89× our U, on log-binned \
+               counts (E·f(E) taken for f(E)) 4.4–8.2×, twice the highest log bin 3.0–14×, each varying from cell to cell. A different energy definition would \
+               scale U alike in every cell: with the ejecta's rotational energy ½Iω² added, U rises ×1.22 at the exemplary case (rotation carries 25 % of the \
+               ejecta's energy there); m|v|² without the ½ would double it — but the ejecta energy fraction (row 36), a sum of the same energies, agrees with \
+               the paper's 0.3 % as we define E. A low U means many slow ejecta, and the slow ejecta are the ones a higher ejection cut misses (row 39): \
+               at the exemplary case the 26 grains that a 10 µm cut would not count have a median energy of 8.0e-16 J against 9.5e-15 J for the rest; \
+               Eq. 13 puts 13 % of the ejecta of N_p = 50 at 25 m/s below 8.0e-16 J with the paper's U, 31 % with ours, and a 10 µm cut loses 35 % of them there",
+        evidence: &["results/bench/spectrum-fit-method-2026-12-24.log"],
+        applies: always,
+    },
+];
 
 /// The section "Why ours differs" for the rows of the table, of a study whose finished runs had
 /// the engine arguments `runs`.

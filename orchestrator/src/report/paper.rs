@@ -56,7 +56,7 @@ impl Verdict {
 pub const RULES: [(&str, &str); 8] = [
     (
         "E",
-        "exponent: agrees if the paper's exponent lies inside our 95 % bootstrap interval (cells and, within them, impacts resampled; `sweep fit`); not measured without an interval",
+        "exponent: agrees if the paper's exponent lies inside our 95 % interval (the bootstrap's, cells and, within them, impacts resampled, widened to the least-squares Student-t interval where that is wider; `sweep fit`); not measured without an interval, which a fit with fewer than two residual degrees of freedom does not have",
     ),
     (
         "C",
