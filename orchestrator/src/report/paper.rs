@@ -343,7 +343,17 @@ impl<'a> Data<'a> {
                         c.verdict = Verdict::of(lo <= paper && paper <= hi);
                     }
                     _ => {
-                        c.ours = format!("{:.3}, no interval (too few cells to resample: {})", f.exponent, f.cells);
+                        // `sweep fit` gives no interval below two residual degrees of freedom
+                        // (three parameters for a joint law, two for a single one) or when too
+                        // few cells can be resampled.
+                        let parameters = if f.regime.starts_with("joint") { 3 } else { 2 };
+                        c.ours = format!(
+                            "{:.3}, no interval ({} and {}: an interval needs two residual degrees of freedom, {} runs, and enough cells to resample)",
+                            f.exponent,
+                            plural(f.cells as usize, "cell"),
+                            plural(f.points as usize, "run"),
+                            parameters + 2
+                        );
                     }
                 }
             }
