@@ -38,7 +38,7 @@ fn paper_toml_is_the_papers_grid() {
     // 88 cells, 9 error cells with 3 impacts (2 of which are also spectrum cells → 5), and the
     // spectrum cell (150, 25) with 5: 88 + 7·2 + 2·4 + 4 = 114; and 9 snapshots of the exemplary
     // impact (0.5–10 µs, and 20 and 50 µs for the run-length check; without fast mode), and one
-    // of N_p = 50 at 25 m/s.
+    // each of N_p = 50 and N_p = 10 at 25 m/s.
     let all = spec.impacts();
     // First the three monomer runs of row 40 (one 3R sphere at 10, 20, 30 m/s, reference mode).
     let (mono, all) = all.split_at(3);
@@ -61,13 +61,16 @@ fn paper_toml_is_the_papers_grid() {
     assert_eq!(all[3..12].iter().collect::<Vec<_>>(), snaps, "queued right after the exemplary impact");
     // And the reference of fast mode at a slow cell: N_p = 50 at 25 m/s, impact 0, to 20 µs
     // without fast mode, queued right after the impact it replays.
+    // And of the small, slow impact N_p = 10 at 25 m/s (issue 7's second case), likewise.
     let slow: Vec<usize> = (0..all.len()).filter(|&k| all[k].snapshot && all[k].v_m_s != 150.0).collect();
-    assert_eq!(slow.len(), 1);
-    let (s, before) = (&all[slow[0]], &all[slow[0] - 1]);
-    assert_eq!((s.np, s.v_m_s, s.index, s.seed, s.steps), (50, 25.0, 0, 1, 400_000));
-    assert_eq!(s.extra_args, SLIDING_READING);
+    assert_eq!(slow.len(), 2);
+    for (&k, np) in slow.iter().zip([50, 10]) {
+        let (s, before) = (&all[k], &all[k - 1]);
+        assert_eq!((s.np, s.v_m_s, s.index, s.seed, s.steps), (np, 25.0, 0, 1, 400_000));
+        assert_eq!(s.extra_args, SLIDING_READING);
+        assert_eq!((before.np, before.v_m_s, before.index, before.snapshot), (np, 25.0, 0, false));
+    }
     assert_eq!(slow[0], 1, "the reference of the slow cell is the second grid job");
-    assert_eq!((before.np, before.v_m_s, before.index, before.snapshot), (50, 25.0, 0, false));
     // Impact k of a cell: shift k and seed + k.
     let k4: Vec<_> = impacts.iter().filter(|i| i.np == 50 && i.v_m_s == 150.0).collect();
     assert_eq!(k4.len(), 5);
