@@ -252,8 +252,8 @@ fn the_spectrum_fit_recovers_u() {
 
 /// With few cells the cell bootstrap is far too narrow (its resamples repeat the same few
 /// points); the reported interval is widened to the least-squares t interval and withheld with
-/// fewer than two residual degrees of freedom. The four cells of the paper grid on 2026-12-24
-/// (N_p, v, V): a joint fit there has one degree of freedom and so no interval; with a fifth cell
+/// fewer than two residual degrees of freedom. Four cells like those of the paper grid on
+/// 2026-12-24 (N_p, v, V): a joint fit there has one degree of freedom and so no interval; with a fifth cell
 /// the interval is at least the t interval on two.
 #[test]
 fn few_cells_give_no_interval_or_at_least_the_t_interval() {
@@ -269,7 +269,7 @@ fn few_cells_give_no_interval_or_at_least_the_t_interval() {
     // The t interval by hand: residuals of the fit, σ² = SSR/2, var(b) from the centred design.
     let pts: Vec<(f64, f64, f64)> = cells.iter().map(|c| (c[0].0.ln(), c[0].1.ln(), c[0].2.ln())).collect();
     let (a, b1, b2, _) = ols2(&pts.iter().map(|p| p.0).collect::<Vec<_>>(), &pts.iter().map(|p| p.1).collect::<Vec<_>>(), &pts.iter().map(|p| p.2).collect::<Vec<_>>()).unwrap();
-    assert_eq!((a, b1, b2).1, f.exponent1);
+    assert_eq!(b1, f.exponent1);
     let n = pts.len() as f64;
     let (m1, m2) = (pts.iter().map(|p| p.0).sum::<f64>() / n, pts.iter().map(|p| p.1).sum::<f64>() / n);
     let s11: f64 = pts.iter().map(|p| (p.0 - m1).powi(2)).sum();

@@ -16,13 +16,8 @@ import json
 import sys
 
 import numpy as np
-from scipy.optimize import brentq
 
-
-def ml(e):
-    n = len(e)
-    g = lambda lu: n / np.exp(lu) - 3.0 * np.sum(1.0 / (e + np.exp(lu)))
-    return float(np.exp(brentq(g, np.log(e.min() * 1e-6), np.log(e.max() * 1e6))))
+from spectrum_fit_method import ml
 
 
 def read_dump(path):

@@ -117,23 +117,19 @@ pub fn section(rows: &[Comparison], runs: &[Vec<String>]) -> String {
     let mut o = String::from("## Why ours differs (measured causes)\n\n");
     let disagrees = |id: &str| rows.iter().any(|c| c.id == id && c.verdict == Verdict::Disagrees);
     let mut explained: Vec<&str> = Vec::new();
-    for cause in CAUSES.iter().filter(|c| (c.applies)(runs)) {
-        let shown: Vec<&str> = cause.rows.iter().copied().filter(|id| disagrees(id)).collect();
-        if shown.is_empty() {
-            continue;
-        }
-        explained.extend(&shown);
-        let what = if shown.len() == 1 { "Row" } else { "Rows" };
-        let _ = writeln!(o, "- **{what} {}**: {}.{}", shown.join(", "), cause.text, evidence_note(cause.evidence));
+    // Each cause or lead that applies, with the rows of it that disagree (none: not printed).
+    let shown = |list: &'static [Cause]| {
+        list.iter()
+            .filter(|c| (c.applies)(runs))
+            .map(|c| (c, c.rows.iter().copied().filter(|id| disagrees(id)).collect::<Vec<&str>>()))
+            .filter(|(_, ids)| !ids.is_empty())
+            .collect::<Vec<_>>()
+    };
+    for (cause, ids) in shown(CAUSES) {
+        explained.extend(&ids);
+        o.push_str(&bullet(cause, &ids));
     }
-    let mut leads = String::new();
-    for lead in LEADS.iter().filter(|c| (c.applies)(runs)) {
-        let shown: Vec<&str> = lead.rows.iter().copied().filter(|id| disagrees(id)).collect();
-        if !shown.is_empty() {
-            let what = if shown.len() == 1 { "Row" } else { "Rows" };
-            let _ = writeln!(leads, "- **{what} {}**: {}.{}", shown.join(", "), lead.text, evidence_note(lead.evidence));
-        }
-    }
+    let leads: String = shown(LEADS).into_iter().map(|(lead, ids)| bullet(lead, &ids)).collect();
     let open: Vec<&str> =
         rows.iter().filter(|c| c.verdict == Verdict::Disagrees && !explained.contains(&c.id.as_str())).map(|c| c.id.as_str()).collect();
     if explained.is_empty() && open.is_empty() {
@@ -157,12 +153,15 @@ pub fn section(rows: &[Comparison], runs: &[Vec<String>]) -> String {
     o
 }
 
-/// " Measured in `a`, `b`." for a cause's or lead's committed logs ("" without any).
-fn evidence_note(evidence: &[&str]) -> String {
-    if evidence.is_empty() {
-        return String::new();
-    }
-    format!(" Measured in {}.", evidence.iter().map(|e| format!("`{e}`")).collect::<Vec<_>>().join(", "))
+/// One cause's or lead's line for the rows `ids`, with its committed logs.
+fn bullet(cause: &Cause, ids: &[&str]) -> String {
+    let what = if ids.len() == 1 { "Row" } else { "Rows" };
+    let evidence = if cause.evidence.is_empty() {
+        String::new()
+    } else {
+        format!(" Measured in {}.", cause.evidence.iter().map(|e| format!("`{e}`")).collect::<Vec<_>>().join(", "))
+    };
+    format!("- **{what} {}**: {}.{evidence}\n", ids.join(", "), cause.text)
 }
 
 #[cfg(test)]
