@@ -96,6 +96,16 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["9a", "10a", "11"],
+        text: "where the bed is compacted. At 2 µs a map of the compaction (φ_after − φ_before)/φ̄ in rings of 5 µm around the axis and layers of 5 µm \
+               below z_s holds +21 to +30 % in the side walls (15–20 µm from the axis, 5–25 µm deep) and +43 % under the floor (within 5 µm of the \
+               axis, 25–30 µm deep) of a crater 23.2 µm deep and 14.5 µm in radius: the walls are compacted as much as the paper's shells (25 %), the floor \
+               twice its column (20 %). The excess of rows 9a and 10a lies below the floor, on the axis. Spherical shells around the surface point cut \
+               through this elongated crater's cavity and walls at once and read 17 % (row 11)",
+        evidence: &["results/bench/compaction-map-2026-12-24.log"],
+        applies: always,
+    },
+    Cause {
         rows: &["33a", "34a", "34b", "34c", "39", "40b"],
         text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is a nearly constant \
                multiple of our maximum-likelihood U (physics.md §9's fit): 2.18 (N_p = 50, 25 m/s), 2.34 (50, 150 m/s), 2.16 (150, 25 m/s), 2.20 (monomer, 30 m/s). \

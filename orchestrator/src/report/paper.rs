@@ -492,9 +492,19 @@ fn profile(d: &Done, which: &str) -> Vec<(f64, f64, f64, f64)> {
         .unwrap_or_default()
 }
 
-/// Compaction of a bin: filling after / before − 1 (bins that were empty before are skipped).
-fn compaction(b: &(f64, f64, f64, f64)) -> Option<f64> {
-    (b.2 > 0.0).then(|| b.3 / b.2 - 1.0)
+/// Column or shell profile of a run as (lo, hi, compaction) per bin, the compaction being the
+/// change of the bin's filling over the bed's mean filling, (φ_after − φ_before)/φ̄ — the paper's
+/// "relative density, normalized to the average target density" [P Fig. 3] minus its value
+/// before. Where the bed was uniform before, both have the same expectation; but grains that did
+/// not move cancel exactly in the difference, so it is free of the initial packing's
+/// bin-to-bin scatter (φ_before ranges 0.29–0.41 over the 1 µm bins of the 10 µm column), which
+/// the paper's curves carry and a ratio after/before amplifies. Empty without the bed's mean
+/// filling (`reference_filling`).
+fn compactions(d: &Done, which: &str) -> Vec<(f64, f64, f64)> {
+    let Some(mean) = d.result.pointer("/analysis/structure/reference_filling").and_then(Value::as_f64).filter(|m| *m > 0.0) else {
+        return Vec::new();
+    };
+    profile(d, which).iter().map(|b| (b.0, b.1, (b.3 - b.2) / mean)).collect()
 }
 
 impl Data<'_> {
@@ -547,7 +557,9 @@ impl Data<'_> {
                 };
                 c.value = Some(e.mean);
                 c.ours = format!("{} ({})", show(&e, unit), impacts(e.n));
-                c.verdict = Verdict::of((e.mean - paper).abs() <= band);
+                // A value on the band's edge agrees: the margin absorbs the rounding of bin edges
+                // (row 9b's layer of ten 1 µm bins against 10–15 µm), nothing more.
+                c.verdict = Verdict::of((e.mean - paper).abs() <= band * (1.0 + 1e-9));
                 c
             }
         }

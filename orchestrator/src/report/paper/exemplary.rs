@@ -2,7 +2,7 @@
 //! the crater's depth and the compaction of the bed below and around it [P §3.1]; rows 7, 12
 //! and 13 (its time-resolved rows) come from `timeline`.
 
-use super::{Comparison, Data, Done, EXEMPLARY, Unit, cell_name, compaction, impacts, judge_cell, not_measured, profile, row, show, timeline};
+use super::{Comparison, Data, Done, EXEMPLARY, Unit, cell_name, compactions, impacts, judge_cell, not_measured, profile, row, show, timeline};
 use crate::identity::GRAIN_RADIUS_M;
 use crate::report::stats::{Estimate, short};
 use serde_json::Value;
@@ -46,13 +46,15 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         let c = row(id, quantity, &cell_name(50, 150.0), paper_text, "T");
         out.push(d.exemplary_profile(c, t_s, paper, band, unit, measure));
     }
-    // The peak of one 1 µm bin carries the counting noise of its ~20 grains: said beside it.
+    // The peak of the column's running mean carries the counting noise of its ~140 grains: said
+    // beside it.
     if let (Some(c9), Ok(runs)) = (out.iter_mut().find(|c| c.id == "9a"), d.exemplary_at(2e-6)) {
         if let Some((sigma, n)) = runs.iter().find_map(|x| column_peak_noise(x)) {
             c9.ours.push_str(&format!(
-                "; counting noise of the peak bin ±{} points (1σ; {} grains in it before), and the highest of the column's bins is biased up by it",
+                "; counting noise of the {} µm window at the peak ≈ ±{} points (1σ, Poisson on the {} grains in it after)",
+                short(COLUMN_WINDOW_M * 1e6, 2),
                 short(sigma * 100.0, 2),
-                short(n, 2)
+                short(n, 3)
             ));
         }
     }
@@ -67,50 +69,84 @@ type CompactionRow = (&'static str, &'static str, &'static str, f64, f64, f64, U
 
 /// Rows 9–11 [P §3.1, Fig. 3].
 const COMPACTION_ROWS: [CompactionRow; 5] = [
-    ("9a", "column compaction at 2 µs: peak below the crater floor (band ±5 points)", "≈ +20 % [P §3.1, Fig. 3a]", 2e-6, 0.20, 0.05, Unit::Percent, |x| column_compaction(x).map(|c| c.0)),
+    ("9a", "column compaction at 2 µs: peak of the 5 µm running mean below the crater floor (band ±5 points)", "≈ +20 % [P §3.1, Fig. 3a]", 2e-6, 0.20, 0.05, Unit::Percent, |x| column_compaction(x).map(|c| c.0)),
     ("9b", "column compaction at 2 µs: layer thickness (≥ half the peak; band 10–15 µm)", "10–15 µm [P §3.1]", 2e-6, 12.5e-6, 2.5e-6, Unit::Micron, |x| column_compaction(x).map(|c| c.1)),
-    ("10a", "compaction at 20 µs: peak in the wall below the crater floor (band ±5 points)", "≈ +10 % [P §3.1, Fig. 3a]", 20e-6, 0.10, 0.05, Unit::Percent, |x| column_compaction(x).map(|c| c.0)),
-    ("10b", "compaction at 20 µs: affected zone (deepest bin ≥ +2 %; band ±15 %)", "down to 60 µm depth [P §3.1]", 20e-6, 60e-6, 9e-6, Unit::Micron, |x| column_compaction(x).map(|c| c.2)),
+    ("10a", "compaction at 20 µs: peak of the 5 µm running mean in the wall below the crater floor (band ±5 points)", "≈ +10 % [P §3.1, Fig. 3a]", 20e-6, 0.10, 0.05, Unit::Percent, |x| column_compaction(x).map(|c| c.0)),
+    ("10b", "compaction at 20 µs: affected zone (deepest bin of the running mean ≥ +2 %; band ±15 %)", "down to 60 µm depth [P §3.1]", 20e-6, 60e-6, 9e-6, Unit::Micron, |x| column_compaction(x).map(|c| c.2)),
     ("11", "shell compaction peak at 2 µs (band ±5 points)", "≈ +25 % [P §3.1, Fig. 3b]", 2e-6, 0.25, 0.05, Unit::Percent, shell_peak),
 ];
 
-/// (peak compaction below the crater floor, width of the layer at ≥ half the peak around it,
-/// deepest bottom of a bin compacted by ≥ 2 %) of a run's column profile.
-fn column_compaction(d: &Done) -> Option<(f64, f64, f64)> {
-    let bins = profile(d, "column_profile");
+/// Window of the column profile's running mean (m). The paper reads its column [P Fig. 3a] as
+/// "around 20 % [...] which extends around 10–15 µm in thickness", a level over a layer, not the
+/// highest of its bins; the highest of 1 µm bins holding ~20 grains each is biased up by their
+/// counting noise (±20–45 points), and one bin short of half a noisy peak ends the layer (row
+/// 9b read 1 µm at 2 µs where the layer is 10 µm deep). 5 µm is the thickness of the paper's
+/// shells [P Fig. 3b], its own averaging for the same profile.
+const COLUMN_WINDOW_M: f64 = 5e-6;
+
+/// The column profile of a run below its crater floor (bins whose top is at or below the depth
+/// d): (lo, hi, filling before, filling after, compaction) per bin.
+fn column_below_floor(d: &Done) -> Vec<(f64, f64, f64, f64, f64)> {
     let floor = d.row.depth_m.unwrap_or(0.0);
-    let below: Vec<(usize, f64)> =
-        bins.iter().enumerate().filter(|(_, b)| b.0 >= floor).filter_map(|(i, b)| Some((i, compaction(b)?))).collect();
-    let &(ipk, peak) = below.iter().max_by(|a, b| a.1.total_cmp(&b.1))?;
-    let half = 0.5 * peak;
-    let (mut a, mut b) = (ipk, ipk);
-    while a > 0 && compaction(&bins[a - 1]).is_some_and(|c| c >= half) && bins[a - 1].0 >= floor {
-        a -= 1;
-    }
-    while b + 1 < bins.len() && compaction(&bins[b + 1]).is_some_and(|c| c >= half) {
-        b += 1;
-    }
-    let width = bins[b].1 - bins[a].0;
-    let deepest = bins.iter().filter(|x| compaction(x).is_some_and(|c| c >= 0.02)).map(|x| x.1).fold(0.0, f64::max);
-    Some((peak, width, deepest))
+    let compacted = compactions(d, "column_profile");
+    profile(d, "column_profile").iter().zip(compacted).filter(|(b, _)| b.0 >= floor).map(|(b, c)| (b.0, b.1, b.2, b.3, c.2)).collect()
 }
 
-/// Counting noise of the column peak of [`column_compaction`]: one standard deviation of
-/// F/I − 1 in the peak bin from the grains it holds before (N_i) and after (N_f),
-/// (1 + c)·√(1/N_i + 1/N_f), with N = filling × column area × bin height / grain volume
-/// (Poisson counts: the bins of a 10 µm column 1 µm high hold about twenty grains). (σ, N_i).
+/// The bins of `bins` in the window of [`COLUMN_WINDOW_M`] centred on bin `k` (cut at the floor
+/// and at the profile's end).
+fn window(bins: &[(f64, f64, f64, f64, f64)], k: usize) -> impl Iterator<Item = &(f64, f64, f64, f64, f64)> {
+    let centre = |b: &(f64, f64, f64, f64, f64)| 0.5 * (b.0 + b.1);
+    let c = centre(&bins[k]);
+    bins.iter().filter(move |o| (centre(o) - c).abs() < 0.5 * COLUMN_WINDOW_M)
+}
+
+/// The running mean of the compaction below the crater floor, (lo, hi, mean over the window) per
+/// bin, and the index of its peak.
+fn column_running_mean(d: &Done) -> Option<(Vec<(f64, f64, f64)>, usize)> {
+    let bins = column_below_floor(d);
+    let mean: Vec<(f64, f64, f64)> = (0..bins.len())
+        .map(|k| {
+            let (sum, n) = window(&bins, k).fold((0.0, 0usize), |(s, n), o| (s + o.4, n + 1));
+            (bins[k].0, bins[k].1, sum / n as f64)
+        })
+        .collect();
+    let peak = (0..mean.len()).max_by(|&a, &b| mean[a].2.total_cmp(&mean[b].2))?;
+    Some((mean, peak))
+}
+
+/// (peak compaction of the running mean below the crater floor, width of the layer at ≥ half
+/// the peak around it, deepest bottom of a bin whose running mean is compacted by ≥ 2 %) of a
+/// run's column profile.
+pub(super) fn column_compaction(d: &Done) -> Option<(f64, f64, f64)> {
+    let (bins, ipk) = column_running_mean(d)?;
+    let half = 0.5 * bins[ipk].2;
+    let (mut a, mut b) = (ipk, ipk);
+    while a > 0 && bins[a - 1].2 >= half {
+        a -= 1;
+    }
+    while b + 1 < bins.len() && bins[b + 1].2 >= half {
+        b += 1;
+    }
+    let deepest = bins.iter().filter(|x| x.2 >= 0.02).map(|x| x.1).fold(0.0, f64::max);
+    Some((bins[ipk].2, bins[b].1 - bins[a].0, deepest))
+}
+
+/// Counting noise of the column peak of [`column_compaction`]: one standard deviation of the
+/// peak window's relative filling after, (φ/φ̄)/√N, with N = φ × column area × window height /
+/// grain volume its grains after (Poisson counts; the grains that did not move cancel in the
+/// compaction, so this is the scale of those that moved in). (σ, N).
 pub(super) fn column_peak_noise(d: &Done) -> Option<(f64, f64)> {
-    let bins = profile(d, "column_profile");
-    let floor = d.row.depth_m.unwrap_or(0.0);
+    let (_, ipk) = column_running_mean(d)?;
+    let bins = column_below_floor(d);
     let width = d.result.pointer("/analysis/structure/column_width_m").and_then(Value::as_f64)?;
-    let b = bins.iter().filter(|b| b.0 >= floor && b.2 > 0.0).max_by(|a, b| (a.3 / a.2).total_cmp(&(b.3 / b.2)))?;
+    let mean = d.result.pointer("/analysis/structure/reference_filling").and_then(Value::as_f64)?;
+    let (height, volume) = window(&bins, ipk).fold((0.0, 0.0), |(h, v), b| (h + (b.1 - b.0), v + b.3 * (b.1 - b.0)));
     let grain = 4.0 / 3.0 * std::f64::consts::PI * GRAIN_RADIUS_M.powi(3);
-    let count = |filling: f64| filling * width * width * (b.1 - b.0) / grain;
-    let (n_i, n_f) = (count(b.2), count(b.3));
-    (n_i > 0.0 && n_f > 0.0).then(|| (b.3 / b.2 * (1.0 / n_i + 1.0 / n_f).sqrt(), n_i))
+    let n = volume * width * width / grain;
+    (n > 0.0).then(|| (volume / height / mean / n.sqrt(), n))
 }
 
 /// Peak compaction over the shells of a run.
 fn shell_peak(d: &Done) -> Option<f64> {
-    profile(d, "shell_profile").iter().filter_map(compaction).max_by(f64::total_cmp)
+    compactions(d, "shell_profile").iter().map(|b| b.2).max_by(f64::total_cmp)
 }

@@ -3,7 +3,7 @@
 //! seed and impact point run to an earlier time; the engine is deterministic, so each is exactly
 //! the grid impact at that time) and the grid impact itself (20 µs).
 
-use super::{Comparison, Data, Done, Verdict, cell_name, compaction, not_measured, plural, profile, row};
+use super::{Comparison, Data, Done, Verdict, cell_name, compactions, not_measured, plural, row};
 use crate::report::stats::{overlap, short, sig, t975};
 
 /// The states of the exemplary impact that has snapshots, by time: (t in s, state). The impact
@@ -139,7 +139,7 @@ fn shell_peak_radius_m(x: &Done) -> Option<f64> {
 /// As [`shell_peak_radius_m`], with the reason when there is none: `Err(true)` for a maximum in
 /// the outermost shell, `Err(false)` for no profile or a maximum in the first shell.
 fn shell_peak(x: &Done) -> Result<f64, bool> {
-    let shells: Vec<(f64, f64)> = profile(x, "shell_profile").iter().filter_map(|b| Some((0.5 * (b.0 + b.1), compaction(b)?))).collect();
+    let shells: Vec<(f64, f64)> = compactions(x, "shell_profile").iter().map(|b| (0.5 * (b.0 + b.1), b.2)).collect();
     let k = (0..shells.len()).max_by(|&a, &b| shells[a].1.total_cmp(&shells[b].1)).ok_or(false)?;
     if k == 0 || k + 1 == shells.len() {
         return Err(k + 1 == shells.len() && k > 0);
@@ -401,7 +401,7 @@ mod tests {
             .collect();
         let pattern = json!({"near_median_cos_radial": 0.8, "outside_downward_fraction": 0.95 - t_s * 1e3, "near_moved": 300, "outside_moved": 900});
         json!({"v": ratio * 1e-15, "run": {"simulated_s": t_s},
-               "analysis": {"structure": {"shell_profile": shells, "displacement_pattern": pattern},
+               "analysis": {"structure": {"shell_profile": shells, "reference_filling": 0.36, "displacement_pattern": pattern},
                             "projectile": {"holding_fraction": fragment, "largest_fragment": 7, "largest_initial": 40}}})
     }
 
@@ -448,30 +448,82 @@ mod tests {
         assert_eq!(stopping(&[(2e-6, 15e-6), (3e-6, 15.5e-6), (5e-6, 15.2e-6)]), None, "never moved");
     }
 
-    /// Row 9a's counting noise: a 10 µm column of 1 µm bins at φ 0.36 holds 19.6 grains per bin;
-    /// the peak bin below the crater floor (×1.5) has σ = 1.5·√(1/19.6 + 1/29.4) = 0.4375; bins
-    /// above the floor do not count.
+    /// A run whose column (10 µm wide, 1 µm bins, φ 0.36 before) holds `compaction(k)` in bin k
+    /// after, with its crater floor at 9.5 µm (bins 10 on are below it).
+    fn column_run(compaction: impl Fn(usize) -> f64) -> JobRow {
+        column_state(400_000, false, compaction)
+    }
+
+    /// As [`column_run`], a run of `steps` (a snapshot or not) whose state is at steps × 50 ps.
+    fn column_state(steps: i64, snapshot: bool, compaction: impl Fn(usize) -> f64) -> JobRow {
+        let bins: Vec<_> = (0..40)
+            .map(|k| json!({"lo_m": k as f64 * 1e-6, "hi_m": (k + 1) as f64 * 1e-6, "filling_initial": 0.36, "filling_final": 0.36 * (1.0 + compaction(k))}))
+            .collect();
+        let structure = json!({"column_profile": bins, "column_width_m": 10e-6, "reference_filling": 0.36});
+        let mut r = job(steps, snapshot, "done", json!({"run": {"simulated_s": steps as f64 * 5e-11}, "analysis": {"structure": structure}}));
+        r.depth_m = Some(9.5e-6);
+        r
+    }
+
+    /// Rows 9a and 9b at a state of 2 µs: a layer of +20 % in the 10 bins below the floor is the
+    /// paper's "around 20 % [...] 10–15 µm in thickness" — its width of whole bins, 10 µm, on the
+    /// band's edge, agrees (the rounding of bin edges does not decide); 9 bins do not.
+    #[test]
+    fn a_ten_micron_layer_of_twenty_percent_agrees_with_rows_9a_and_9b() {
+        let verdicts = |bins: usize| {
+            let rows = [column_state(400_000, false, |_| 0.0), column_state(40_000, true, |k| if (10..10 + bins).contains(&k) { 0.2 } else { 0.0 })];
+            let all = super::super::comparisons(&Data::new(&rows, &[], &[], 100));
+            let of = |id: &str| all.iter().find(|c| c.id == id).map(|c| (c.verdict, c.value)).unwrap();
+            (of("9a"), of("9b"))
+        };
+        let ((v9a, peak), (v9b, width)) = verdicts(10);
+        assert_eq!((v9a, v9b), (Verdict::Agrees, Verdict::Agrees), "{peak:?} {width:?}");
+        assert!((peak.unwrap() - 0.2).abs() < 1e-9 && (width.unwrap() - 10e-6).abs() < 1e-12, "{peak:?} {width:?}");
+        let ((v9a, _), (v9b, width)) = verdicts(9);
+        assert_eq!((v9a, v9b), (Verdict::Agrees, Verdict::Disagrees), "{width:?}");
+    }
+
+    /// Rows 9–10 read the 5 µm running mean below the floor: a layer of +30 % in bins 10–19
+    /// with a +80 % spike in bin 14, a +4 % tail in bins 20–29, and a +300 % bin above the floor
+    /// (bin 5, which does not count).
+    /// - Peak: the windows over the spike hold (4 · 0.3 + 0.8)/5 = 0.40.
+    /// - Layer at ≥ 0.20: bin 10's window, cut at the floor, holds 0.3; bin 18's (bins 16–20)
+    ///   (4 · 0.3 + 0.04)/5 = 0.248; bin 19's (17–21) (3 · 0.3 + 2 · 0.04)/5 = 0.196 < 0.20:
+    ///   bins 10–18, 9 µm.
+    /// - Deepest ≥ 2 %: bin 29's window (27–31) holds 3 · 0.04/5 = 0.024, bin 30's 0.016: the
+    ///   bottom of bin 29, 30 µm.
+    #[test]
+    fn column_compaction_reads_the_running_mean_below_the_floor() {
+        let rows = [column_run(|k| match k {
+            5 => 3.0,
+            14 => 0.8,
+            10..=19 => 0.3,
+            20..=29 => 0.04,
+            _ => 0.0,
+        })];
+        let d = Data::new(&rows, &[], &[], 100);
+        let (peak, width, deepest) = super::super::exemplary::column_compaction(&d.done[0]).unwrap();
+        assert!((peak - 0.40).abs() < 1e-12, "{peak}");
+        assert!((width - 9e-6).abs() < 1e-12, "{width}");
+        assert!((deepest - 30e-6).abs() < 1e-12, "{deepest}");
+    }
+
+    /// Row 9a's counting noise: the peak window (bins 12–16 around the spike, 5 µm of a 10 µm
+    /// column) holds φ = 0.36·1.40 after: N = 0.504 · 500 µm³ / (4π/3 · 0.76³ µm³) = 137.1
+    /// grains, σ = 1.40/√N = 0.1196.
     #[test]
     fn column_peak_counting_noise() {
-        let bins: Vec<_> = (0..30)
-            .map(|k| {
-                let ratio = match k {
-                    5 => 3.0,
-                    20 => 1.5,
-                    _ => 1.0 + 0.01 * k as f64 / 30.0,
-                };
-                json!({"lo_m": k as f64 * 1e-6, "hi_m": (k + 1) as f64 * 1e-6, "filling_initial": 0.36, "filling_final": 0.36 * ratio})
-            })
-            .collect();
-        let mut r = job(400_000, false, "done", json!({"analysis": {"structure": {"column_profile": bins, "column_width_m": 10e-6}}}));
-        r.depth_m = Some(10e-6);
-        let rows = [r];
+        let rows = [column_run(|k| match k {
+            14 => 0.8,
+            10..=19 => 0.3,
+            _ => 0.0,
+        })];
         let d = Data::new(&rows, &[], &[], 100);
         let (sigma, n) = super::super::exemplary::column_peak_noise(&d.done[0]).unwrap();
         let grain = 4.0 / 3.0 * std::f64::consts::PI * 0.76e-6f64.powi(3);
-        let n_i = 0.36 * 1e-16 / grain;
-        assert!((n - n_i).abs() < 1e-9 && (n - 19.58).abs() < 0.01, "{n}");
-        assert!((sigma - 1.5 * (1.0 / n_i + 1.0 / (1.5 * n_i)).sqrt()).abs() < 1e-12 && (sigma - 0.4375).abs() < 1e-3, "{sigma}");
+        let n_expected = 0.36 * 1.40 * 5e-16 / grain;
+        assert!((n - n_expected).abs() < 1e-9 && (n - 137.1).abs() < 0.1, "{n}");
+        assert!((sigma - 1.40 / n_expected.sqrt()).abs() < 1e-12 && (sigma - 0.1196).abs() < 1e-3, "{sigma}");
     }
 
     /// Row 39: the mean over runs with Y ≥ 20 of the largest relative change of Y with the cut.
