@@ -73,10 +73,21 @@ pub const CAUSES: &[Cause] = &[
         applies: some_run_reads_eq3_as_printed,
     },
     Cause {
+        rows: &["23b"],
+        text: "the paper's \"< 1 %\" for N_p > 10 cannot hold at its own exemplary case (N_p = 50): with its Y = 291 the fraction Y/(V/Ω) stays below \
+               1 % (1.15 % with the rule's margin) only for V ≥ 1.49e-13 m³ (1.29e-13) at its Ω = 5.11 µm³, and a crater of its d/r = 1.62 holding that \
+               (V ≈ (2π/3) r² d, which holds but for small craters [P §3.3]) has r ≥ 35.3 µm (33.7 µm): a diameter of 67–71 µm in the 70.7 µm periodic box. \
+               Any crater narrower than the box gives more with the paper's own Y and d/r; the row's largest fraction is at our exemplary impact, whose Y \
+               and d/r agree with the paper's (rows 6, 17)",
+        evidence: &[],
+        applies: always,
+    },
+    Cause {
         rows: &["35a", "35b"],
         text: "the depth of origin is measured below z_s, the mean height of the probe-accessible surface, which lies 0.92 µm below the highest grain centre of the \
-               target: many ejecta stood out of that mean surface. Measured below the highest grain instead (rows 35c, 35d) both cells agree with the paper, \
-               and the yield hardly depends on the choice (541 → 536 at the exemplary case)",
+               target: many ejecta stood out of that mean surface. Rows 35c and 35d measure it below the highest grain instead (in the study of 2026-12-14, \
+               with Eq. 3 as printed, both then agreed with the paper; their verdicts above are this study's), and the yield hardly depends on the choice \
+               (541 → 536 at the exemplary case there)",
         evidence: &["results/bench/surface-reading-2026-12-14.log"],
         applies: always,
     },
