@@ -4,6 +4,7 @@
 //! the grid impact at that time) and the grid impact itself (20 µs).
 
 use super::{Comparison, Data, Done, Verdict, cell_name, compactions, not_measured, plural, row};
+use crate::identity::GRAIN_RADIUS_M;
 use crate::report::stats::{overlap, short, sig, t975};
 
 /// The states of the exemplary impact that has snapshots, by time: (t in s, state). The impact
@@ -276,49 +277,79 @@ pub(super) fn displacement(d: &Data) -> Comparison {
     }
 }
 
-/// Row 32b: where on the surface the ejecta come from [P §3.1: "Most ejection occurs from the
-/// crater side walls and around the crater rim"; Fig. 11]: the lateral distance ρ of the initial
-/// position of every ejected target grain (`ejecta.origin_radii_m`) in units of its run's crater
-/// radius r, pooled over the exemplary states at 20 µs. Agrees if the origins per unit surface
-/// area are denser in the ring 0.5 r ≤ ρ < 1.5 r (walls and rim) than in the central disk
-/// ρ < 0.5 r: an annulus, not a plume from the centre.
+/// Width of the rings in which row 32b counts the ejecta's origins (m): about a grain diameter.
+const ORIGIN_RING_M: f64 = 2e-6;
+
+/// Row 32b: where on the surface the ejecta come from [P §4.2: "The ejecta originate from an
+/// annular region surrounding the projectile impact point", Fig. 11; §3.1: "Most ejection occurs
+/// from the crater side walls and around the crater rim", in the energetic phase of Fig. 1c, while
+/// the crater grows]: the lateral distance ρ of the initial position of every ejected target grain
+/// (`ejecta.origin_radii_m`), pooled over the exemplary states at 20 µs, as origins per unit
+/// surface area in rings of [`ORIGIN_RING_M`]. Agrees if they form an annulus around the impact
+/// point: the densest ring lies outside the projectile's radius R_p = R (N_p/φ)^{1/3} (the N_p
+/// grains cut from a bed of filling φ [P §2.1]), and the disk ρ < R_p under the projectile holds
+/// less than half its density. Until 2026-12-24 the rule compared the ring 0.5–1.5 r with the
+/// disk < 0.5 r, r the final crater radius; but the ejecta leave the growing crater, and their
+/// ring lies at about 0.45 r (8–10 µm of r = 19.4 µm at the exemplary case, with none from under
+/// the projectile).
 pub(super) fn ejecta_origin(d: &Data) -> Comparison {
-    let c = exemplary_row("32b", "ejecta origin: an annulus around the impact point (origins per area in 0.5–1.5 r vs < 0.5 r)", "annulus, walls and rim [P §3.1, Fig. 11]", "Q");
+    let c = exemplary_row("32b", "ejecta origin: an annulus around the impact point (densest 2 µm ring of origins outside R_p; the disk under the projectile below half its density)", "annulus, walls and rim [P §3.1, §4.2, Fig. 11]", "Q");
     let runs = match d.exemplary_at(20e-6) {
         Ok(r) => r,
         Err(why) => return Comparison { ours: why, ..c },
     };
-    let mut scaled: Vec<f64> = Vec::new();
+    let mut origins: Vec<f64> = Vec::new();
+    let mut radii: Vec<f64> = Vec::new();
     let mut used = 0;
-    for x in runs {
-        let (Some(list), Some(r)) = (x.result.pointer("/analysis/ejecta/origin_radii_m").and_then(|v| v.as_array()), x.row.radius_m) else {
+    for x in &runs {
+        let Some(list) = x.result.pointer("/analysis/ejecta/origin_radii_m").and_then(|v| v.as_array()) else {
             continue;
         };
-        if r > 0.0 {
-            used += 1;
-            scaled.extend(list.iter().filter_map(|v| v.as_f64()).map(|rho| rho / r));
-        }
+        used += 1;
+        origins.extend(list.iter().filter_map(|v| v.as_f64()));
+        radii.extend(x.row.radius_m);
     }
-    if scaled.len() < 20 {
+    if origins.len() < 20 {
         return not_measured(c, "needs ≥ 20 ejected target grains with `ejecta.origin_radii_m` in the 20 µs states (engines before 2026-12-14 do not write it)");
     }
-    let centre = scaled.iter().filter(|&&q| q < 0.5).count();
-    let ring = scaled.iter().filter(|&&q| (0.5..1.5).contains(&q)).count();
-    // Areas π(1.5² − 0.5²)r² = 2πr² and π(0.5)²r² = πr²/4.
-    let ratio = if centre > 0 { (ring as f64 / 2.0) / (centre as f64 / 0.25) } else { f64::INFINITY };
-    scaled.sort_by(f64::total_cmp);
-    let median = scaled[scaled.len() / 2];
+    let filling = runs.iter().find_map(|x| x.params.as_ref().map(|p| p.target.filling)).unwrap_or(0.36);
+    let r_p = GRAIN_RADIUS_M * (runs[0].row.np as f64 / filling).cbrt();
+    let rings = (origins.iter().fold(0.0, |m: f64, &o| m.max(o)) / ORIGIN_RING_M).floor() as usize + 1;
+    let mut count = vec![0usize; rings];
+    for &o in &origins {
+        count[(o / ORIGIN_RING_M) as usize] += 1;
+    }
+    let area = |lo: f64, hi: f64| std::f64::consts::PI * (hi * hi - lo * lo);
+    let density: Vec<f64> = (0..rings).map(|k| count[k] as f64 / area(k as f64 * ORIGIN_RING_M, (k + 1) as f64 * ORIGIN_RING_M)).collect();
+    let k = (0..rings).max_by(|&a, &b| density[a].total_cmp(&density[b])).unwrap_or(0);
+    let (lo, hi) = (k as f64 * ORIGIN_RING_M, (k + 1) as f64 * ORIGIN_RING_M);
+    let under = origins.iter().filter(|&&o| o < r_p).count();
+    let ratio = under as f64 / area(0.0, r_p) / density[k];
+    let annulus = lo >= r_p && ratio < 0.5;
+    origins.sort_by(f64::total_cmp);
+    let median = origins[origins.len() / 2];
+    let r = radii.iter().sum::<f64>() / radii.len().max(1) as f64;
+    let in_r = |x: f64| if r > 0.0 { short(x / r, 2) } else { "?".into() };
     Comparison {
         ours: format!(
-            "{} of {} ejected target grains from the ring, {centre} from the central disk: {} the areal density; median ρ = {} r ({})",
-            ring,
-            scaled.len(),
-            if ratio.is_finite() { format!("{}×", short(ratio, 3)) } else { "none from the centre,".into() },
-            short(median, 2),
+            "densest ring ρ = {}–{} µm ({}–{} R_p, {}–{} r): {} origins per 100 µm² (states pooled); under the projectile (ρ < R_p = {} µm) {} of {} ejected target grains, {} × that density; median ρ = {} µm ({} r; {})",
+            short(lo * 1e6, 2),
+            short(hi * 1e6, 2),
+            short(lo / r_p, 2),
+            short(hi / r_p, 2),
+            in_r(lo),
+            in_r(hi),
+            short(density[k] * 1e-10, 2),
+            short(r_p * 1e6, 2),
+            under,
+            origins.len(),
+            short(ratio, 2),
+            short(median * 1e6, 2),
+            in_r(median),
             plural(used, "state")
         ),
-        verdict: Verdict::of(ratio > 1.0),
-        value: ratio.is_finite().then_some(ratio),
+        verdict: Verdict::of(annulus),
+        value: Some(ratio),
         ..c
     }
 }
@@ -556,20 +587,27 @@ mod tests {
         assert!(c.ours.ends_with("; the exemplary impact run on to 50 µs: largest change 2 % there against 8 % at 20 µs"), "{}", c.ours);
     }
 
-    /// Row 32b: origins concentrated in the ring agree, a central plume does not.
+    /// Row 32b: origins in a ring around the projectile's footprint agree, a plume from under it
+    /// does not. N_p = 50 in a bed of φ = 0.36: R_p = 0.76 µm · (50/0.36)^{1/3} = 3.94 µm.
+    /// - 40 origins evenly over 6–10 µm and 2 at 0.5 and 1.5 µm: the ring 6–8 µm holds 20 on
+    ///   π(64 − 36) µm², 0.2274 per µm², the densest; the disk under the projectile 2 on
+    ///   π 3.94² µm², 0.0410 per µm²: 0.180 × the ring, an annulus.
+    /// - The same with 20 more within 3 µm: the ring 0–2 µm is the densest, no annulus.
     #[test]
     fn ejecta_origin_ring_against_centre() {
         let with = |radii: Vec<f64>| {
             let mut r = job(400_000, false, "done", json!({"v": 1e-15, "run": {"simulated_s": 20e-6}, "analysis": {"ejecta": {"origin_radii_m": radii}}}));
-            r.radius_m = Some(10e-6);
+            r.radius_m = Some(19e-6);
             vec![r]
         };
-        // 40 from ρ = 5–15 µm, 4 from < 5 µm: density ratio (40/2)/(4/0.25) = 1.25.
-        let ring: Vec<f64> = (0..40).map(|k| 5e-6 + k as f64 * 0.25e-6).chain((0..4).map(|k| k as f64 * 1e-6)).collect();
-        let c = ejecta_origin(&Data::new(&with(ring), &[], &[], 100));
+        let ring: Vec<f64> = (0..40).map(|k| 6e-6 + (k as f64 + 0.5) * 0.1e-6).chain([0.5e-6, 1.5e-6]).collect();
+        let c = ejecta_origin(&Data::new(&with(ring.clone()), &[], &[], 100));
         assert_eq!(c.verdict, Verdict::Agrees, "{}", c.ours);
-        assert!((c.value.unwrap() - 1.25).abs() < 1e-12);
-        let plume: Vec<f64> = (0..30).map(|k| k as f64 * 0.15e-6).collect();
+        let r_p = 0.76e-6 * (50.0f64 / 0.36).cbrt();
+        let expected = (2.0 / (std::f64::consts::PI * r_p * r_p)) / (20.0 / (std::f64::consts::PI * 28e-12));
+        assert!((c.value.unwrap() - expected).abs() < 1e-9 && (expected - 0.180).abs() < 1e-3, "{} {expected}", c.ours);
+        assert!(c.ours.starts_with("densest ring ρ = 6–8 µm"), "{}", c.ours);
+        let plume: Vec<f64> = ring.into_iter().chain((0..20).map(|k| k as f64 * 0.15e-6)).collect();
         assert_eq!(ejecta_origin(&Data::new(&with(plume), &[], &[], 100)).verdict, Verdict::Disagrees);
     }
 
