@@ -108,12 +108,13 @@ def main():
     rows = db.execute(
         "select json_extract(result_json,'$.np'), json_extract(result_json,'$.v_m_s'), "
         "json_extract(result_json,'$.monomer_radius_factor'), json_extract(result_json,'$.run.simulated_s'), "
-        "json_extract(result_json,'$.ejecta.energies_j'), json_extract(result_json,'$.run.early_stop') is not null "
-        "from results"
+        "json_extract(result_json,'$.ejecta.energies_j'), instr(jobs.params_json, '\"--fast\"') > 0 "
+        "from results join jobs on jobs.hash = results.job_hash"
     ).fetchall()
     cells = defaultdict(list)
     for np_, v, mono, sim, energies, fast in rows:
-        # The end state of each impact: fast runs (projected to 20 µs) and 20 µs reference runs;
+        # The end state of each impact: fast runs (`--fast` among the job's engine arguments,
+        # projected to 20 µs whether they stopped early or not) and 20 µs reference runs;
         # snapshots at other times and the run-length run are left out; a reference-mode run of an
         # impact whose fast run is also here is left out too (the same impact twice).
         if abs(sim - 20e-6) > 1e-9 and not fast:

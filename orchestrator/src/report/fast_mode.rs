@@ -53,7 +53,7 @@ fn is_reference_of(reference: &JobParams, fast: &JobParams) -> bool {
 
 /// Fast-mode grid impacts with a reference snapshot run in the study, finished or not:
 /// (fast row, reference row), in queue order of the fast row.
-fn planned<'a>(rows: &'a [JobRow]) -> Vec<(&'a JobRow, &'a JobRow)> {
+fn planned(rows: &[JobRow]) -> Vec<(&JobRow, &JobRow)> {
     let parsed: Vec<(&JobRow, JobParams)> =
         rows.iter().filter_map(|r| parse_job_json(&r.params_json).ok().map(|(_, p)| (r, p))).collect();
     let mut out = Vec::new();
@@ -205,13 +205,12 @@ pub(super) fn section(rows: &[JobRow], data: &Data) -> String {
         if all.iter().all(|c| c.crater.is_none()) {
             let _ = writeln!(
                 o,
-                "| {} (end) | – | {} | {} | {} | {} | {} |",
+                "| {} (end) | – | {} | {} | {} | {} | (no checks recorded) |",
                 short(d.simulated_s() * 1e6, 3),
                 percent(rel(f.volume_m3, r.volume_m3)),
                 percent(rel(f.depth_m, r.depth_m)),
                 percent(rel(f.radius_m, r.radius_m)),
                 percent(rel(f.ejecta_yield, r.ejecta_yield)),
-                "(no checks recorded)"
             );
         }
         o.push('\n');

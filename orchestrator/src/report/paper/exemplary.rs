@@ -84,9 +84,12 @@ const COMPACTION_ROWS: [CompactionRow; 5] = [
 /// shells [P Fig. 3b], its own averaging for the same profile.
 const COLUMN_WINDOW_M: f64 = 5e-6;
 
+/// One bin of a column profile: (lo, hi, filling before, filling after, compaction).
+type ColumnBin = (f64, f64, f64, f64, f64);
+
 /// The column profile of a run below its crater floor (bins whose top is at or below the depth
-/// d): (lo, hi, filling before, filling after, compaction) per bin.
-fn column_below_floor(d: &Done) -> Vec<(f64, f64, f64, f64, f64)> {
+/// d).
+fn column_below_floor(d: &Done) -> Vec<ColumnBin> {
     let floor = d.row.depth_m.unwrap_or(0.0);
     let compacted = compactions(d, "column_profile");
     profile(d, "column_profile").iter().zip(compacted).filter(|(b, _)| b.0 >= floor).map(|(b, c)| (b.0, b.1, b.2, b.3, c.2)).collect()
@@ -94,17 +97,19 @@ fn column_below_floor(d: &Done) -> Vec<(f64, f64, f64, f64, f64)> {
 
 /// The bins of `bins` in the window of [`COLUMN_WINDOW_M`] centred on bin `k` (cut at the floor
 /// and at the profile's end).
-fn window(bins: &[(f64, f64, f64, f64, f64)], k: usize) -> impl Iterator<Item = &(f64, f64, f64, f64, f64)> {
-    let centre = |b: &(f64, f64, f64, f64, f64)| 0.5 * (b.0 + b.1);
+fn window(bins: &[ColumnBin], k: usize) -> impl Iterator<Item = &ColumnBin> {
+    let centre = |b: &ColumnBin| 0.5 * (b.0 + b.1);
     let c = centre(&bins[k]);
     bins.iter().filter(move |o| (centre(o) - c).abs() < 0.5 * COLUMN_WINDOW_M)
 }
 
-/// The running mean of the compaction below the crater floor, (lo, hi, mean over the window) per
-/// bin, and the index of its peak.
-fn column_running_mean(d: &Done) -> Option<(Vec<(f64, f64, f64)>, usize)> {
+/// A bin's running mean: (lo, hi, mean compaction over its window).
+type MeanBin = (f64, f64, f64);
+
+/// The running mean of the compaction below the crater floor, per bin, and the index of its peak.
+fn column_running_mean(d: &Done) -> Option<(Vec<MeanBin>, usize)> {
     let bins = column_below_floor(d);
-    let mean: Vec<(f64, f64, f64)> = (0..bins.len())
+    let mean: Vec<MeanBin> = (0..bins.len())
         .map(|k| {
             let (sum, n) = window(&bins, k).fold((0.0, 0usize), |(s, n), o| (s + o.4, n + 1));
             (bins[k].0, bins[k].1, sum / n as f64)
