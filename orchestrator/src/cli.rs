@@ -31,7 +31,7 @@ pub enum Command {
     Fit(FitArgs),
     /// One row per job with every observable.
     Results(ResultsArgs),
-    /// Figures like the paper's Figs. 5, 6, 8, 9 and 10, as SVG and PNG.
+    /// Figures like the paper's Figs. 1, 3, 5, 6, 8, 9 and 10, as SVG and PNG.
     Plot(PlotArgs),
     /// Regenerate REPORT.md and CSV exports from the database alone: every quantitative result of
     /// the paper beside ours with a verdict, the fits, Table 1, U, the two-grain collisions

@@ -1,4 +1,4 @@
-//! Figures like the paper's Figs. 5, 6, 8, 9 and 10, as SVG and PNG.
+//! Figures like the paper's Figs. 1, 3, 5, 6, 8, 9 and 10, as SVG and PNG.
 //!
 //! Log-log scatter plots of the runs with the fitted power laws drawn over each series' range,
 //! the paper's guide lines (Fig. 8: Y = 0.05 V/Ω and Y·N_p^{1/3} = 0.2 V/Ω; Fig. 9b: Y = N_p),
@@ -15,6 +15,9 @@ use crate::store::{FitRow, SpectrumFitRow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
+
+mod profiles;
+pub use profiles::plot_compaction;
 
 /// A figure could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -232,17 +235,40 @@ fn draw_figure<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Panel
     root.present().map_err(|e| e.to_string())
 }
 
+/// A figure that draws itself on the whole area of either backend (SVG or PNG).
+trait Figure {
+    /// Panels side by side (the figure is 520 px wide per panel).
+    fn panels(&self) -> usize;
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Log-log panels side by side.
+struct LogPanels<'a>(&'a [Panel]);
+
+impl Figure for LogPanels<'_> {
+    fn panels(&self) -> usize {
+        self.0.len()
+    }
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_figure(root, self.0)
+    }
+}
+
 fn render(dir: &Path, name: &str, panels: &[Panel]) -> Result<Vec<PathBuf>, PlotError> {
-    let size = (520 * panels.len() as u32, 470);
+    render_figure(dir, name, &LogPanels(panels))
+}
+
+fn render_figure<F: Figure>(dir: &Path, name: &str, figure: &F) -> Result<Vec<PathBuf>, PlotError> {
+    let size = (520 * figure.panels() as u32, 470);
     let mut out = Vec::new();
     for ext in ["svg", "png"] {
         let path = dir.join(format!("{name}.{ext}"));
         // The temporary name keeps the extension: the bitmap backend picks the format from it.
         let tmp = dir.join(format!(".{name}.tmp.{ext}"));
         let drawn = if ext == "svg" {
-            draw_figure(SVGBackend::new(&tmp, size).into_drawing_area(), panels)
+            figure.draw(SVGBackend::new(&tmp, size).into_drawing_area())
         } else {
-            draw_figure(BitMapBackend::new(&tmp, size).into_drawing_area(), panels)
+            figure.draw(BitMapBackend::new(&tmp, size).into_drawing_area())
         };
         if let Err(msg) = drawn {
             let _ = std::fs::remove_file(&tmp);

@@ -24,6 +24,7 @@ mod monomer;
 mod numerics;
 mod setting;
 mod timeline;
+pub use exemplary::{ProfileState, exemplary_profiles};
 pub use timeline::{PAPER_END_S, TimelinePoint, exemplary_timeline, slope};
 
 /// A verdict of one comparison.

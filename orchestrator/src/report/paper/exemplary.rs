@@ -155,3 +155,49 @@ pub(super) fn column_peak_noise(d: &Done) -> Option<(f64, f64)> {
 fn shell_peak(d: &Done) -> Option<f64> {
     compactions(d, "shell_profile").iter().map(|b| b.2).max_by(f64::total_cmp)
 }
+
+/// The density profiles of one state of the exemplary impact, for the figure like the paper's
+/// Fig. 3: the relative density φ_after/φ̄ of every bin (the paper's quantity, with its scatter)
+/// and, for the column, 1 + the running mean of the compaction below the crater floor that rows
+/// 9–10 read. Positions are bin centres: depth below z_s (column), distance from the impact point
+/// on z_s (shells), in m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProfileState {
+    /// Time since launch (s).
+    pub t_s: f64,
+    /// Crater depth d (m): the floor below which the running mean is taken.
+    pub depth_m: Option<f64>,
+    /// Column: (depth, φ_after/φ̄) per bin.
+    pub column: Vec<(f64, f64)>,
+    /// Column below the floor: (depth, 1 + running mean of the compaction).
+    pub column_mean: Vec<(f64, f64)>,
+    /// Shells: (distance, φ_after/φ̄) per shell.
+    pub shells: Vec<(f64, f64)>,
+}
+
+/// The profiles of the states, one per time, of the exemplary impact that has snapshot runs
+/// (the reference-mode run where the fast run ends at the same time); empty without them.
+pub fn exemplary_profiles(rows: &[crate::store::JobRow]) -> Vec<ProfileState> {
+    let d = Data::new(rows, &[], &[], 100);
+    let mut states = timeline::series(&d);
+    // Per time, a snapshot (reference-mode) state before the grid's fast run.
+    states.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.row.snapshot.cmp(&a.1.row.snapshot)));
+    states.dedup_by(|b, a| (a.0 - b.0).abs() <= 0.02 * a.0);
+    let relative = |x: &Done, which: &str| -> Vec<(f64, f64)> {
+        let Some(mean) = x.result.pointer("/analysis/structure/reference_filling").and_then(Value::as_f64).filter(|m| *m > 0.0) else {
+            return Vec::new();
+        };
+        profile(x, which).iter().map(|b| (0.5 * (b.0 + b.1), b.3 / mean)).collect()
+    };
+    states
+        .into_iter()
+        .map(|(t_s, x)| ProfileState {
+            t_s,
+            depth_m: x.row.depth_m,
+            column: relative(x, "column_profile"),
+            column_mean: column_running_mean(x).map(|(bins, _)| bins.iter().map(|b| (0.5 * (b.0 + b.1), 1.0 + b.2)).collect()).unwrap_or_default(),
+            shells: relative(x, "shell_profile"),
+        })
+        .filter(|p| !p.column.is_empty() || !p.shells.is_empty())
+        .collect()
+}

@@ -9,7 +9,7 @@ use crate::report::stats::{overlap, short, sig, t975};
 
 /// The states of the exemplary impact that has snapshots, by time: (t in s, state). The impact
 /// is the one the earliest snapshot replays; its own grid run supplies the 20 µs state.
-fn series<'d>(d: &'d Data) -> Vec<(f64, &'d Done<'d>)> {
+pub(super) fn series<'d>(d: &'d Data) -> Vec<(f64, &'d Done<'d>)> {
     let states = d.exemplary_states();
     let Some(first) = states.iter().find(|x| x.row.snapshot) else { return Vec::new() };
     let key = |x: &Done| (x.row.seed, x.row.shift_x_m.to_bits(), x.row.shift_y_m.to_bits());
@@ -537,6 +537,20 @@ mod tests {
         assert!((peak - 0.40).abs() < 1e-12, "{peak}");
         assert!((width - 9e-6).abs() < 1e-12, "{width}");
         assert!((deepest - 30e-6).abs() < 1e-12, "{deepest}");
+    }
+
+    /// The figure's states: one per time, the reference-mode snapshot where the grid's run ends
+    /// at the same time, with φ_after/φ̄ per bin and 1 + the running mean below the floor.
+    #[test]
+    fn profiles_take_one_state_per_time_the_snapshot_first() {
+        let rows = [column_state(400_000, false, |_| 0.5), column_state(400_000, true, |k| if k >= 10 { 0.2 } else { 0.0 }), column_state(40_000, true, |_| 0.1)];
+        let p = super::super::exemplary_profiles(&rows);
+        assert_eq!(p.iter().map(|s| (s.t_s * 1e7).round()).collect::<Vec<_>>(), vec![20.0, 200.0]);
+        let late = &p[1];
+        assert!((late.column[15].1 - 1.2).abs() < 1e-12 && (late.column[5].1 - 1.0).abs() < 1e-12, "{:?}", late.column[15]);
+        // Bins 10–39 lie below the floor (9.5 µm); their running mean is 0.2 throughout.
+        assert_eq!(late.column_mean.len(), 30);
+        assert!(late.column_mean.iter().all(|q| (q.1 - 1.2).abs() < 1e-12) && (late.column_mean[0].0 - 10.5e-6).abs() < 1e-12);
     }
 
     /// Row 9a's counting noise: the peak window (bins 12–16 around the spike, 5 µm of a 10 µm
