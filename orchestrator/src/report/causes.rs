@@ -87,7 +87,7 @@ pub const CAUSES: &[Cause] = &[
         text: "the depth of origin is measured below z_s, the mean height of the probe-accessible surface, which lies 0.92 µm below the highest grain centre of the \
                target: many ejecta stood out of that mean surface. Rows 35c and 35d measure it below the highest grain instead (in the study of 2026-12-14, \
                with Eq. 3 as printed, both then agreed with the paper; their verdicts above are this study's), and the yield hardly depends on the choice \
-               (541 → 536 at the exemplary case there)",
+               (541 → 536 at the exemplary case there). Row 35e compares what no surface reference moves, the increase from 25 to 150 m/s",
         evidence: &["results/bench/surface-reading-2026-12-14.log"],
         applies: always,
     },

@@ -99,6 +99,8 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
             below_top,
         ));
     }
+    // 35e. The increase between the two cells, which the surface reference cancels.
+    out.push(origin_depth_increase(d));
     // 36. Energy fraction.
     out.push(d.per_cell(
         "36",
@@ -110,6 +112,69 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         Unit::Percent,
         |x| x.row.energy_fraction,
     ));
+}
+
+/// Mean depth of origin of a cell's grid runs and its standard error: the ejecta's counting error
+/// (each run's `ejecta.origin_depth_stderr_m`) combined over the runs, or the impacts' scatter
+/// (SD/√n) where that is larger. (mean, standard error, runs); `None` without a run reporting it.
+fn cell_origin_depth(d: &Data, np: u32, v: f64) -> Option<(f64, f64, usize)> {
+    let runs: Vec<(f64, f64)> = d.cell(np, v).iter().filter_map(|x| Some((x.row.mean_origin_depth_m?, x.num("/ejecta/origin_depth_stderr_m")?))).collect();
+    let n = runs.len();
+    if n == 0 {
+        return None;
+    }
+    let mean = runs.iter().map(|r| r.0).sum::<f64>() / n as f64;
+    let counting = runs.iter().map(|r| r.1 * r.1).sum::<f64>().sqrt() / n as f64;
+    let scatter = if n >= 2 { (runs.iter().map(|r| (r.0 - mean).powi(2)).sum::<f64>() / (n - 1) as f64 / n as f64).sqrt() } else { 0.0 };
+    Some((mean, counting.max(scatter), n))
+}
+
+/// The paper's depths of origin at N_p = 50 [P §4.2, Fig. 10b]: (v (m/s), mean, its ± (m)).
+const ORIGIN_DEPTHS: [(f64, f64, f64); 2] = [(25.0, 1.10e-6, 0.07e-6), (150.0, 1.53e-6, 0.05e-6)];
+
+/// Row 35e: how much deeper the ejecta of N_p = 50 come from at 150 m/s than at 25 m/s [P §4.2,
+/// Fig. 10b; §5, item 8: "The depth of origin of ejecta [...] increases with projectile size and
+/// speed"]. A difference of two depths below the same surface, so the reading of the paper's
+/// "original surface", on which rows 35a–d depend, cancels. Agrees if ours and the paper's
+/// 0.43 ± 0.09 µm differ by at most 1.96 × their combined standard error (the paper's ± taken as
+/// standard errors, as its "±" of a mean over pooled ejecta reads).
+pub(super) fn origin_depth_increase(d: &Data) -> Comparison {
+    let [(v_slow, p_slow, e_slow), (v_fast, p_fast, e_fast)] = ORIGIN_DEPTHS;
+    let cells = [(50u32, v_slow), (50u32, v_fast)];
+    let c = row(
+        "35e",
+        "increase of the mean depth of origin from 25 to 150 m/s (the surface reference cancels; band 1.96 × the combined standard error)",
+        &cells.iter().map(|&(np, v)| cell_name(np, v)).collect::<Vec<_>>().join("; "),
+        "0.43 ± 0.09 µm (1.53 ± 0.05 − 1.10 ± 0.07) [P §4.2, Fig. 10b]",
+        "T",
+    );
+    if cells.iter().any(|&(np, v)| d.cell(np, v).is_empty()) {
+        return Comparison { ours: d.not_run(&cells), ..c };
+    }
+    let (Some(slow), Some(fast)) = (cell_origin_depth(d, 50, v_slow), cell_origin_depth(d, 50, v_fast)) else {
+        return not_measured(c, "the runs do not report the depth of origin with its standard error");
+    };
+    let (paper, paper_se) = (p_fast - p_slow, e_fast.hypot(e_slow));
+    let (ours, ours_se) = (fast.0 - slow.0, fast.1.hypot(slow.1));
+    let band = 1.96 * ours_se.hypot(paper_se);
+    let um = |x: f64| short(x * 1e6, 3);
+    Comparison {
+        ours: format!(
+            "{} ± {} µm ({} µm at 25 m/s, {} µm at 150 m/s; {} and {}; band ±{} µm)",
+            um(ours),
+            um(ours_se),
+            um(slow.0),
+            um(fast.0),
+            plural(slow.2, "impact"),
+            plural(fast.2, "impact"),
+            um(band)
+        ),
+        verdict: Verdict::of((ours - paper).abs() <= band),
+        value: Some(ours),
+        lo: Some(ours - 1.96 * ours_se),
+        hi: Some(ours + 1.96 * ours_se),
+        ..c
+    }
 }
 
 /// Maximum-likelihood exponent α of a power-law tail f(E) ∝ E^−α over `energies` ≥ `e_min`:

@@ -553,6 +553,29 @@ mod tests {
         assert!(late.column_mean.iter().all(|q| (q.1 - 1.2).abs() < 1e-12) && (late.column_mean[0].0 - 10.5e-6).abs() < 1e-12);
     }
 
+    /// Row 35e from per-run depths of origin: at 25 m/s two impacts at ∓0.1 µm (ejecta standard
+    /// errors 0.09 µm), mean 0 with the impacts' scatter 0.1414/√2 = 0.1 µm (larger than the
+    /// counting error √2 · 0.09/2 = 0.064); at 150 m/s one at 0.45 ± 0.05 µm. The increase is
+    /// 0.45 ± 0.1118 µm against 0.43 ± 0.0860: band 1.96 · 0.14107 = 0.2765 µm, agrees; at 0.9 µm
+    /// it does not.
+    #[test]
+    fn origin_depth_increase_combines_both_cells_errors() {
+        let run = |v: f64, seed: i64, depth_um: f64, se_um: f64| {
+            let mut r = job(400_000, false, "done", json!({"ejecta": {"origin_depth_stderr_m": se_um * 1e-6}}));
+            (r.v_m_s, r.seed, r.hash, r.mean_origin_depth_m) = (v, seed, format!("{v}-{seed}"), Some(depth_um * 1e-6));
+            r
+        };
+        let increase = |fast_um: f64| {
+            let rows = [run(25.0, 1, -0.1, 0.09), run(25.0, 2, 0.1, 0.09), run(150.0, 1, fast_um, 0.05)];
+            super::super::ejecta::origin_depth_increase(&Data::new(&rows, &[], &[], 100))
+        };
+        let c = increase(0.45);
+        assert_eq!(c.verdict, Verdict::Agrees, "{}", c.ours);
+        assert!((c.value.unwrap() - 0.45e-6).abs() < 1e-15 && c.ours.starts_with("0.45 ± 0.112 µm") && c.ours.ends_with("band ±0.276 µm)"), "{}", c.ours);
+        assert!((c.hi.unwrap() - c.lo.unwrap() - 2.0 * 1.96 * 0.1e-6f64.hypot(0.05e-6)).abs() < 1e-15);
+        assert_eq!(increase(0.9).verdict, Verdict::Disagrees);
+    }
+
     /// Row 9a's counting noise: the peak window (bins 12–16 around the spike, 5 µm of a 10 µm
     /// column) holds φ = 0.36·1.40 after: N = 0.504 · 500 µm³ / (4π/3 · 0.76³ µm³) = 137.1
     /// grains, σ = 1.40/√N = 0.1196.
