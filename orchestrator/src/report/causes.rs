@@ -128,8 +128,14 @@ pub const LEADS: &[Cause] = &[
                at the exemplary case the 26 grains that a 10 µm cut would not count have a median energy of 8.0e-16 J against 9.5e-15 J for the rest; \
                Eq. 13 puts 13 % of the ejecta of N_p = 50 at 25 m/s below 8.0e-16 J with the paper's U, 31 % with ours, and a 10 µm cut loses 35 % of them there. \
                The slow ejecta are not the target's loosely bound surface grains (23 % of the grains in its top 2 µm hang by one contact): by the ejecta's \
-               contacts before the impact (1, 2, ≥ 3) U is 1.87, 2.13, 2.01e-15 J at N_p = 50, 100 m/s and 1.26, 1.21, 1.18e-15 J at N_p = 200, 150 m/s",
-        evidence: &["results/bench/spectrum-fit-method-2026-12-24.log", "results/bench/ejecta-coordination-2026-12-24.log"],
+               contacts before the impact (1, 2, ≥ 3) U is 1.87, 2.13, 2.01e-15 J at N_p = 50, 100 m/s and 1.26, 1.21, 1.18e-15 J at N_p = 200, 150 m/s. \
+               Nor does an open model choice produce the factor: on a 30 µm stand-in (N_p = 20, 150 m/s, two impact points) the choices of physics.md §6 \
+               and §11 change U by ×0.77–1.27 (Eq. 3 as printed ×1.27, with the yield ×1.87), and even half of Eq. 1's damping only by ×1.32 (yield ×1.87)",
+        evidence: &[
+            "results/bench/spectrum-fit-method-2026-12-24.log",
+            "results/bench/ejecta-coordination-2026-12-24.log",
+            "results/bench/spectrum-sensitivity-2026-12-24.log",
+        ],
         applies: always,
     },
 ];
