@@ -12,7 +12,7 @@
 use crate::fit::{Run, log_histogram, spectrum_pdf};
 use crate::identity::GRAIN_RADIUS_M;
 use crate::store::{FitRow, SpectrumFitRow};
-use plotters::coord::Shift;
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -199,15 +199,19 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
             chart.draw_series(LineSeries::new(curve, color.stroke_width(2))).map_err(e)?;
         }
     }
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)
+}
+
+/// A panel's legend, boxed alike in every figure.
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(chart: &mut ChartContext<'a, DB, CT>, position: SeriesLabelPosition) -> Result<(), String> {
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
+        .position(position)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK.mix(0.4))
         .label_font(("sans-serif", 12))
         .draw()
-        .map_err(e)?;
-    Ok(())
+        .map_err(|e| e.to_string())
 }
 
 fn log_base(lo: f64, hi: f64) -> f64 {

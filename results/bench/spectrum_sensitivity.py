@@ -23,6 +23,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from spectrum_fit_method import ml  # noqa: E402
+from yield_sensitivity import SHIFTS, stand_in_target  # noqa: E402
 
 STUDY = {"sliding_yield_factor": 0.10132118364233778}
 CHOICES = [
@@ -34,7 +35,6 @@ CHOICES = [
     ("sliding lever arm R (§11 #6)", {"sliding_lever_arm": "grain-radius"}, []),
     ("f_slide as printed, ½Gπa² (§11 #4)", {"sliding_yield_factor": 1.0}, []),
 ]
-SHIFTS = [(0.0, 0.0), (7.5e-6, 7.5e-6)]
 
 
 def run(impact, target, out, options, extra, shift):
@@ -55,11 +55,7 @@ def main():
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", default="results/cache/spectrum-sensitivity")
     args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
-    target = os.path.join(args.out, "target30.dump")
-    if not os.path.exists(target):
-        subprocess.run([args.impact, "target", "--side", "30e-6", "--seed", "1", "--out", target], check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    target = stand_in_target(args.impact, args.out)
     with cf.ThreadPoolExecutor(args.workers) as pool:
         jobs = {(c, s): pool.submit(run, args.impact, target, os.path.join(args.out, "choice%d-shift%d" % (c, s)), o, x, sh)
                 for c, (_, o, x) in enumerate(CHOICES) for s, sh in enumerate(SHIFTS)}

@@ -39,17 +39,23 @@ def run(impact, target, out, extra, shift):
     return r["ejecta"]["yield"], crater.get("volume_m3") or math.nan, crater.get("depth_m") or math.nan
 
 
+def stand_in_target(impact, out):
+    """The stand-in's 30 µm target (seed 1), made once in `out`; its path."""
+    os.makedirs(out, exist_ok=True)
+    target = os.path.join(out, "target30.dump")
+    if not os.path.exists(target):
+        subprocess.run([impact, "target", "--side", "30e-6", "--seed", "1", "--out", target], check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return target
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--impact", default="target/release/impact")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="results/cache/yield-sensitivity")
     args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
-    target = os.path.join(args.out, "target30.dump")
-    if not os.path.exists(target):
-        subprocess.run([args.impact, "target", "--side", "30e-6", "--seed", "1", "--out", target], check=True,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    target = stand_in_target(args.impact, args.out)
     jobs = {}
     with cf.ThreadPoolExecutor(args.workers) as pool:
         for c, (name, extra) in enumerate(CHOICES):

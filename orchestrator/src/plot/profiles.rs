@@ -1,7 +1,7 @@
 //! The figure like the paper's Fig. 3: the exemplary impact's relative density in the column
 //! below the impact point and in the shells around it, on linear axes [P §3.1, Fig. 3].
 
-use super::{COLORS, Figure, PlotError, Series, register_fonts, render_figure};
+use super::{COLORS, Figure, PlotError, Series, draw_legend, register_fonts, render_figure};
 use crate::report::paper::ProfileState;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -73,15 +73,7 @@ fn draw_linear<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &LinearPane
             line.label(s.label.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2)));
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.4))
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(e)?;
-    Ok(())
+    draw_legend(&mut chart, SeriesLabelPosition::LowerRight)
 }
 
 /// The times the paper discusses (µs): the column at 2 and 20 µs [P §3.1, Fig. 3a], the shells
