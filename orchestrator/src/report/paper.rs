@@ -24,6 +24,8 @@ mod monomer;
 mod numerics;
 mod setting;
 mod timeline;
+#[cfg(test)]
+mod tests;
 pub use exemplary::{ProfileState, exemplary_profiles};
 pub use timeline::{PAPER_END_S, TimelinePoint, exemplary_timeline, slope};
 

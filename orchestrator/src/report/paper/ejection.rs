@@ -123,14 +123,16 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         }
         out.push(c);
     }
-    // 27. v = 100, N_p ≥ 20.
+    // 27. v = 100, N_p ≥ 20. The paper's "at most one projectile grain reflected" is a count
+    // from its runs, judged as every count of reflected grains is (rule K, as row 28b): within
+    // 2√max(1, 1) = 2 of it, i.e. ≤ 3 per run; Y > 100 holds as stated.
     {
         let mut c = row(
             "27",
-            "at v = 100 m/s, N_p ≥ 20: ≤ 1 projectile grain reflected and Y > 100 in every run",
+            "at v = 100 m/s, N_p ≥ 20: ≤ 1 projectile grain reflected (a count: ≤ 1 + 2√1 per run) and Y > 100 in every run",
             "v = 100 m/s, N_p ≥ 20",
             "≤ 1 reflected; Y > 100 [P §4.1]",
-            "Q",
+            "K",
         );
         let runs: Vec<&Done> = d.done.iter().filter(|x| same_v(x.row.v_m_s, 100.0) && x.row.np >= 20).collect();
         if runs.is_empty() {
@@ -139,7 +141,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
             let max_refl = runs.iter().filter_map(|x| x.row.from_projectile).fold(0.0, f64::max);
             let min_y = runs.iter().filter_map(|x| x.row.ejecta_yield).fold(f64::INFINITY, f64::min);
             c.ours = format!("at most {max_refl} reflected, Y ≥ {min_y} ({})", plural(runs.len(), "run"));
-            c.verdict = Verdict::of(max_refl <= 1.0 && min_y > 100.0);
+            c.verdict = Verdict::of(max_refl <= 1.0 + 2.0 && min_y > 100.0);
         }
         out.push(c);
     }

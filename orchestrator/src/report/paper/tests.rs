@@ -1,0 +1,139 @@
+//! Tests of the rows on the exemplary impact's compaction (9–10), the states of its figure,
+//! the increase of the depth of origin (35e) and the count of reflected grains (27), on
+//! synthetic job rows.
+
+use super::timeline::tests::job;
+use super::{Data, Verdict};
+use crate::store::JobRow;
+use serde_json::json;
+
+/// A run whose column (10 µm wide, 1 µm bins, φ 0.36 before) holds `compaction(k)` in bin k
+/// after, with its crater floor at 9.5 µm (bins 10 on are below it).
+fn column_run(compaction: impl Fn(usize) -> f64) -> JobRow {
+    column_state(400_000, false, compaction)
+}
+
+/// As [`column_run`], a run of `steps` (a snapshot or not) whose state is at steps × 50 ps.
+fn column_state(steps: i64, snapshot: bool, compaction: impl Fn(usize) -> f64) -> JobRow {
+    let bins: Vec<_> = (0..40)
+        .map(|k| json!({"lo_m": k as f64 * 1e-6, "hi_m": (k + 1) as f64 * 1e-6, "filling_initial": 0.36, "filling_final": 0.36 * (1.0 + compaction(k))}))
+        .collect();
+    let structure = json!({"column_profile": bins, "column_width_m": 10e-6, "reference_filling": 0.36});
+    let mut r = job(steps, snapshot, "done", json!({"run": {"simulated_s": steps as f64 * 5e-11}, "analysis": {"structure": structure}}));
+    r.depth_m = Some(9.5e-6);
+    r
+}
+
+/// Rows 9a and 9b at a state of 2 µs: a layer of +20 % in the 10 bins below the floor is the
+/// paper's "around 20 % [...] 10–15 µm in thickness" — its width of whole bins, 10 µm, on the
+/// band's edge, agrees (the rounding of bin edges does not decide); 9 bins do not.
+#[test]
+fn a_ten_micron_layer_of_twenty_percent_agrees_with_rows_9a_and_9b() {
+    let verdicts = |bins: usize| {
+        let rows = [column_state(400_000, false, |_| 0.0), column_state(40_000, true, |k| if (10..10 + bins).contains(&k) { 0.2 } else { 0.0 })];
+        let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
+        let of = |id: &str| all.iter().find(|c| c.id == id).map(|c| (c.verdict, c.value)).unwrap();
+        (of("9a"), of("9b"))
+    };
+    let ((v9a, peak), (v9b, width)) = verdicts(10);
+    assert_eq!((v9a, v9b), (Verdict::Agrees, Verdict::Agrees), "{peak:?} {width:?}");
+    assert!((peak.unwrap() - 0.2).abs() < 1e-9 && (width.unwrap() - 10e-6).abs() < 1e-12, "{peak:?} {width:?}");
+    let ((v9a, _), (v9b, width)) = verdicts(9);
+    assert_eq!((v9a, v9b), (Verdict::Agrees, Verdict::Disagrees), "{width:?}");
+}
+
+/// Rows 9–10 read the 5 µm running mean below the floor: a layer of +30 % in bins 10–19
+/// with a +80 % spike in bin 14, a +4 % tail in bins 20–29, and a +300 % bin above the floor
+/// (bin 5, which does not count).
+/// - Peak: the windows over the spike hold (4 · 0.3 + 0.8)/5 = 0.40.
+/// - Layer at ≥ 0.20: bin 10's window, cut at the floor, holds 0.3; bin 18's (bins 16–20)
+///   (4 · 0.3 + 0.04)/5 = 0.248; bin 19's (17–21) (3 · 0.3 + 2 · 0.04)/5 = 0.196 < 0.20:
+///   bins 10–18, 9 µm.
+/// - Deepest ≥ 2 %: bin 29's window (27–31) holds 3 · 0.04/5 = 0.024, bin 30's 0.016: the
+///   bottom of bin 29, 30 µm.
+#[test]
+fn column_compaction_reads_the_running_mean_below_the_floor() {
+    let rows = [column_run(|k| match k {
+        5 => 3.0,
+        14 => 0.8,
+        10..=19 => 0.3,
+        20..=29 => 0.04,
+        _ => 0.0,
+    })];
+    let d = Data::new(&rows, &[], &[], 100);
+    let (peak, width, deepest) = super::exemplary::column_compaction(&d.done[0]).unwrap();
+    assert!((peak - 0.40).abs() < 1e-12, "{peak}");
+    assert!((width - 9e-6).abs() < 1e-12, "{width}");
+    assert!((deepest - 30e-6).abs() < 1e-12, "{deepest}");
+}
+
+/// The figure's states: one per time, the reference-mode snapshot where the grid's run ends
+/// at the same time, with φ_after/φ̄ per bin and 1 + the running mean below the floor.
+#[test]
+fn profiles_take_one_state_per_time_the_snapshot_first() {
+    let rows = [column_state(400_000, false, |_| 0.5), column_state(400_000, true, |k| if k >= 10 { 0.2 } else { 0.0 }), column_state(40_000, true, |_| 0.1)];
+    let p = super::exemplary_profiles(&rows);
+    assert_eq!(p.iter().map(|s| (s.t_s * 1e7).round()).collect::<Vec<_>>(), vec![20.0, 200.0]);
+    let late = &p[1];
+    assert!((late.column[15].1 - 1.2).abs() < 1e-12 && (late.column[5].1 - 1.0).abs() < 1e-12, "{:?}", late.column[15]);
+    // Bins 10–39 lie below the floor (9.5 µm); their running mean is 0.2 throughout.
+    assert_eq!(late.column_mean.len(), 30);
+    assert!(late.column_mean.iter().all(|q| (q.1 - 1.2).abs() < 1e-12) && (late.column_mean[0].0 - 10.5e-6).abs() < 1e-12);
+}
+
+/// Row 35e from per-run depths of origin: at 25 m/s two impacts at ∓0.1 µm (ejecta standard
+/// errors 0.09 µm), mean 0 with the impacts' scatter 0.1414/√2 = 0.1 µm (larger than the
+/// counting error √2 · 0.09/2 = 0.064); at 150 m/s one at 0.45 ± 0.05 µm. The increase is
+/// 0.45 ± 0.1118 µm against 0.43 ± 0.0860: band 1.96 · 0.14107 = 0.2765 µm, agrees; at 0.9 µm
+/// it does not.
+#[test]
+fn origin_depth_increase_combines_both_cells_errors() {
+    let run = |v: f64, seed: i64, depth_um: f64, se_um: f64| {
+        let mut r = job(400_000, false, "done", json!({"ejecta": {"origin_depth_stderr_m": se_um * 1e-6}}));
+        (r.v_m_s, r.seed, r.hash, r.mean_origin_depth_m) = (v, seed, format!("{v}-{seed}"), Some(depth_um * 1e-6));
+        r
+    };
+    let increase = |fast_um: f64| {
+        let rows = [run(25.0, 1, -0.1, 0.09), run(25.0, 2, 0.1, 0.09), run(150.0, 1, fast_um, 0.05)];
+        super::ejecta::origin_depth_increase(&Data::new(&rows, &[], &[], 100))
+    };
+    let c = increase(0.45);
+    assert_eq!(c.verdict, Verdict::Agrees, "{}", c.ours);
+    assert!((c.value.unwrap() - 0.45e-6).abs() < 1e-15 && c.ours.starts_with("0.45 ± 0.112 µm") && c.ours.ends_with("band ±0.276 µm)"), "{}", c.ours);
+    assert!((c.hi.unwrap() - c.lo.unwrap() - 2.0 * 1.96 * 0.1e-6f64.hypot(0.05e-6)).abs() < 1e-15);
+    assert_eq!(increase(0.9).verdict, Verdict::Disagrees);
+}
+
+/// Row 27 judges the reflected grains as a count (≤ 1 + 2√1 = 3 per run) and Y > 100 as
+/// stated.
+#[test]
+fn row_27_counts_reflected_grains_within_poisson_noise() {
+    let verdict = |reflected: f64, y: f64| {
+        let mut r = job(400_000, false, "done", json!({}));
+        (r.v_m_s, r.from_projectile, r.ejecta_yield) = (100.0, Some(reflected), Some(y));
+        let rows = [r];
+        let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
+        all.iter().find(|c| c.id == "27").map(|c| c.verdict).unwrap()
+    };
+    assert_eq!(verdict(3.0, 150.0), Verdict::Agrees);
+    assert_eq!(verdict(4.0, 150.0), Verdict::Disagrees);
+    assert_eq!(verdict(0.0, 100.0), Verdict::Disagrees);
+}
+
+/// Row 9a's counting noise: the peak window (bins 12–16 around the spike, 5 µm of a 10 µm
+/// column) holds φ = 0.36·1.40 after: N = 0.504 · 500 µm³ / (4π/3 · 0.76³ µm³) = 137.1
+/// grains, σ = 1.40/√N = 0.1196.
+#[test]
+fn column_peak_counting_noise() {
+    let rows = [column_run(|k| match k {
+        14 => 0.8,
+        10..=19 => 0.3,
+        _ => 0.0,
+    })];
+    let d = Data::new(&rows, &[], &[], 100);
+    let (sigma, n) = super::exemplary::column_peak_noise(&d.done[0]).unwrap();
+    let grain = 4.0 / 3.0 * std::f64::consts::PI * 0.76e-6f64.powi(3);
+    let n_expected = 0.36 * 1.40 * 5e-16 / grain;
+    assert!((n - n_expected).abs() < 1e-9 && (n - 137.1).abs() < 0.1, "{n}");
+    assert!((sigma - 1.40 / n_expected.sqrt()).abs() < 1e-12 && (sigma - 0.1196).abs() < 1e-3, "{sigma}");
+}
