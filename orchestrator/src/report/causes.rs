@@ -117,6 +117,15 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["23a", "29"],
+        text: "a single grain ejects target grains in this model. On the 30 µm stand-in N_p = 1 ejects 10–19 target grains at 75 m/s and 26–30 at \
+               100 m/s (three impact points each; the grain itself is reflected in 3 of the 6 runs), where the paper's single grain at 100 m/s is \
+               reflected with no target grain (row 29). The grid's N_p = 1 at 75 m/s (1 reflected, 13 target grains, in a crater of 103 µm³ by the \
+               alpha shape, 270 µm³ by the voxel route and by (2π/3) r² d) gives row 23a's largest fraction",
+        evidence: &["results/bench/single-grain-2026-12-24.log"],
+        applies: always,
+    },
+    Cause {
         rows: &["33a", "34a", "34b", "34c", "39", "40b"],
         text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is a nearly constant \
                multiple of our maximum-likelihood U (physics.md §9's fit): 2.18 (N_p = 50, 25 m/s), 2.34 (50, 150 m/s), 2.16 (150, 25 m/s), 2.20 (monomer, 30 m/s). \
