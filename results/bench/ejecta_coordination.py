@@ -21,36 +21,36 @@ from spectrum_fit_method import ml
 
 def main(run):
     res = json.load(open(f"{run}/result.json"))
-    ej = res['ejecta']; ids = np.array(sorted(int(i) for i in ej['ids']))
-    zs = res['analysis']['surface']['surface_z_m']
-    m = 2.0 * res["impact_energy_j"] / (res["np"] * res["v_m_s"] ** 2)
-    a = read_dump(f"{run}/initial.dump"); f = read_dump(f"{run}/final.dump")
-    L = res['target']['side_m']
-    tgt = a['type'] == 1
-    pos = np.c_[a['x'] % L, a['y'] % L, a['z']]
-    # contacts d <= 2R (+1e-4 R), periodic in x, y
-    tree = cKDTree(pos[tgt], boxsize=[L, L, 1e9])
-    R = a['radius'][0]
-    pairs = tree.query_pairs(2*R*(1+1e-4), output_type='ndarray')
-    C = np.bincount(pairs.ravel(), minlength=tgt.sum())
-    tid = a['id'][tgt].astype(int)
-    Cmap = dict(zip(tid, C)); zmap = dict(zip(tid, pos[tgt][:,2]))
-    fid = f['id'].astype(int); v2 = f['vx']**2+f['vy']**2+f['vz']**2
-    emap = dict(zip(fid, 0.5*m*v2))
-    tgt_ids = [i for i in ids if i in Cmap]
-    c0 = np.array([Cmap[i] for i in tgt_ids]); dep = np.array([zs - zmap[i] for i in tgt_ids]); e = np.array([emap[i] for i in tgt_ids])
-    # surface population: target grains within 2 um of z_s
-    surf = (zs - pos[tgt][:,2]) < 2e-6
-    print(f"{run.split('/')[-1][:8]} N_p={res['np']} v={res['v_m_s']}: {len(tgt_ids)} target ejecta; U(ML) all {ml(e):.2e} J")
-    print(f"   surface layer (within 2 um of z_s): C histogram", np.bincount(C[surf], minlength=6)[:6], f"mean {C[surf].mean():.2f}")
-    for lo, hi in [(0,1),(1,2),(2,3),(3,99)]:
-        s = (c0>=lo)&(c0<hi)
-        if s.sum()>=5:
-            print(f"   C={lo}{'+' if hi==99 else ''}: n={s.sum():4d} mean depth {dep[s].mean()*1e6:+.2f} um, median E {np.median(e[s]):.2e} J, U(ML) {ml(e[s]):.2e} J")
-        elif s.sum(): print(f"   C={lo}: n={s.sum()}")
-    s = c0>=2
-    print(f"   C>=2: n={s.sum()} U(ML) {ml(e[s]):.2e} J, mean depth {dep[s].mean()*1e6:+.2f} um")
-
+    ejected = sorted(int(i) for i in res["ejecta"]["ids"])
+    z_s = res["analysis"]["surface"]["surface_z_m"]
+    side = res["target"]["side_m"]
+    mass = 2.0 * res["impact_energy_j"] / (res["np"] * res["v_m_s"] ** 2)
+    before, after = read_dump(f"{run}/initial.dump"), read_dump(f"{run}/final.dump")
+    # Contacts before the impact among the target grains (type 1): centre distance ≤ 2R (+1e-4 R
+    # for round-off), periodic in x and y.
+    target = before["type"] == 1
+    pos = np.c_[before["x"] % side, before["y"] % side, before["z"]][target]
+    radius = before["radius"][0]
+    pairs = cKDTree(pos, boxsize=[side, side, 1e9]).query_pairs(2 * radius * (1 + 1e-4), output_type="ndarray")
+    contacts = np.bincount(pairs.ravel(), minlength=len(pos))
+    ids = before["id"][target].astype(int)
+    contacts_of, z_of = dict(zip(ids, contacts)), dict(zip(ids, pos[:, 2]))
+    energy_of = dict(zip(after["id"].astype(int), 0.5 * mass * (after["vx"] ** 2 + after["vy"] ** 2 + after["vz"] ** 2)))
+    ejected = [i for i in ejected if i in contacts_of]
+    c0 = np.array([contacts_of[i] for i in ejected])
+    depth = np.array([z_s - z_of[i] for i in ejected])
+    e = np.array([energy_of[i] for i in ejected])
+    surface = (z_s - pos[:, 2]) < 2e-6
+    print(f"{run.split('/')[-1][:8]} N_p={res['np']} v={res['v_m_s']}: {len(ejected)} target ejecta; U(ML) all {ml(e):.2e} J")
+    print("   surface layer (within 2 um of z_s): C histogram", np.bincount(contacts[surface], minlength=6)[:6], f"mean {contacts[surface].mean():.2f}")
+    for lo, hi in [(0, 1), (1, 2), (2, 3), (3, 99)]:
+        s = (c0 >= lo) & (c0 < hi)
+        if s.sum() >= 5:
+            print(f"   C={lo}{'+' if hi == 99 else ''}: n={s.sum():4d} mean depth {depth[s].mean() * 1e6:+.2f} um, median E {np.median(e[s]):.2e} J, U(ML) {ml(e[s]):.2e} J")
+        elif s.sum():
+            print(f"   C={lo}: n={s.sum()}")
+    s = c0 >= 2
+    print(f"   C>=2: n={s.sum()} U(ML) {ml(e[s]):.2e} J, mean depth {depth[s].mean() * 1e6:+.2f} um")
 
 if __name__ == "__main__":
     for run in sys.argv[1:]:

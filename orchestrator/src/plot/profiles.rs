@@ -133,7 +133,7 @@ mod tests {
         let column: Vec<(f64, f64)> = (0..60).map(|k| ((k as f64 + 0.5) * 1e-6, if k < 20 { 0.0 } else if k < 30 { 1.3 } else { 1.0 })).collect();
         let column_mean = column.iter().filter(|q| q.0 > 20e-6).copied().collect();
         let shells = (0..8).map(|k| ((k as f64 + 0.5) * 5e-6, if k < 4 { 0.0 } else { 1.1 })).collect();
-        ProfileState { t_s: t_us * 1e-6, depth_m: Some(20e-6), column, column_mean, shells }
+        ProfileState { t_s: t_us * 1e-6, column, column_mean, shells }
     }
 
     /// Drawn from a state at one of the paper's times, with both panels and the paper's levels;

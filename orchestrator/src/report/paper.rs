@@ -468,7 +468,7 @@ pub fn mean_clusters(runs: &[&Done]) -> BTreeMap<u64, f64> {
 pub fn table1_verdict(runs: &[&Done], paper: &[(u64, f64)]) -> (Verdict, String) {
     let ours = mean_clusters(runs);
     let p = |size: u64| paper.iter().find(|(s, _)| *s == size).map_or(0.0, |x| x.1);
-    let ok = ours.iter().all(|(&size, &n)| (n - p(size)).abs() <= 2.0 * p(size).max(1.0).sqrt());
+    let ok = ours.iter().all(|(&size, &n)| within_counting_noise(n, p(size)));
     let grains: f64 = ours.iter().filter(|(s, _)| **s <= 7).map(|(s, n)| *s as f64 * n).sum();
     let text = ours
         .iter()
@@ -504,10 +504,19 @@ fn profile(d: &Done, which: &str) -> Vec<(f64, f64, f64, f64)> {
 /// the paper's curves carry and a ratio after/before amplifies. Empty without the bed's mean
 /// filling (`reference_filling`).
 fn compactions(d: &Done, which: &str) -> Vec<(f64, f64, f64)> {
-    let Some(mean) = d.result.pointer("/analysis/structure/reference_filling").and_then(Value::as_f64).filter(|m| *m > 0.0) else {
-        return Vec::new();
-    };
+    let Some(mean) = mean_filling(d) else { return Vec::new() };
     profile(d, which).iter().map(|b| (b.0, b.1, (b.3 - b.2) / mean)).collect()
+}
+
+/// The bed's mean filling φ̄ before the impact (`analysis.structure.reference_filling`), the
+/// normalisation of the density profiles [P Fig. 3].
+fn mean_filling(d: &Done) -> Option<f64> {
+    d.num("/analysis/structure/reference_filling").filter(|m| *m > 0.0)
+}
+
+/// Rule K: a count of ours within the Poisson 2σ of the paper's, 2√max(paper, 1) [P Table 1, §4.1].
+fn within_counting_noise(ours: f64, paper: f64) -> bool {
+    (ours - paper).abs() <= 2.0 * paper.max(1.0).sqrt()
 }
 
 impl Data<'_> {

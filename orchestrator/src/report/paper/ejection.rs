@@ -2,7 +2,7 @@
 //! (Eq. 11), growth against erosion, the small projectiles at 100 m/s and the ejecta clusters of
 //! Table 1 [P §4.1].
 
-use super::{Comparison, Data, Done, TABLE1, Unit, Verdict, cell_name, judge_cell, plural, row, same_v, show, table1_verdict};
+use super::{Comparison, Data, Done, TABLE1, Unit, Verdict, cell_name, judge_cell, plural, row, same_v, show, table1_verdict, within_counting_noise};
 use crate::report::stats::{Estimate, sig};
 use std::collections::BTreeMap;
 
@@ -141,7 +141,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
             let max_refl = runs.iter().filter_map(|x| x.row.from_projectile).fold(0.0, f64::max);
             let min_y = runs.iter().filter_map(|x| x.row.ejecta_yield).fold(f64::INFINITY, f64::min);
             c.ours = format!("at most {max_refl} reflected, Y ≥ {min_y} ({})", plural(runs.len(), "run"));
-            c.verdict = Verdict::of(max_refl <= 1.0 + 2.0 && min_y > 100.0);
+            c.verdict = Verdict::of((max_refl <= 1.0 || within_counting_noise(max_refl, 1.0)) && min_y > 100.0);
         }
         out.push(c);
     }
@@ -154,7 +154,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         });
         if let Some(m) = c.value {
             c.rule = "K";
-            c.verdict = Verdict::of((m - 3.0).abs() <= 2.0 * 3f64.sqrt());
+            c.verdict = Verdict::of(within_counting_noise(m, 3.0));
         }
         out.push(c);
     }

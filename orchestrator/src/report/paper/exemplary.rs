@@ -2,7 +2,7 @@
 //! the crater's depth and the compaction of the bed below and around it [P §3.1]; rows 7, 12
 //! and 13 (its time-resolved rows) come from `timeline`.
 
-use super::{Comparison, Data, Done, EXEMPLARY, Unit, cell_name, compactions, impacts, judge_cell, not_measured, profile, row, show, timeline};
+use super::{Comparison, Data, Done, EXEMPLARY, Unit, cell_name, compactions, impacts, judge_cell, mean_filling, not_measured, profile, row, show, timeline};
 use crate::identity::GRAIN_RADIUS_M;
 use crate::report::stats::{Estimate, short};
 use serde_json::Value;
@@ -90,9 +90,8 @@ type ColumnBin = (f64, f64, f64, f64, f64);
 /// The column profile of a run below its crater floor (bins whose top is at or below the depth
 /// d).
 fn column_below_floor(d: &Done) -> Vec<ColumnBin> {
-    let floor = d.row.depth_m.unwrap_or(0.0);
-    let compacted = compactions(d, "column_profile");
-    profile(d, "column_profile").iter().zip(compacted).filter(|(b, _)| b.0 >= floor).map(|(b, c)| (b.0, b.1, b.2, b.3, c.2)).collect()
+    let (Some(mean), floor) = (mean_filling(d), d.row.depth_m.unwrap_or(0.0)) else { return Vec::new() };
+    profile(d, "column_profile").iter().filter(|b| b.0 >= floor).map(|b| (b.0, b.1, b.2, b.3, (b.3 - b.2) / mean)).collect()
 }
 
 /// The bins of `bins` in the window of [`COLUMN_WINDOW_M`] centred on bin `k` (cut at the floor
@@ -106,12 +105,12 @@ fn window(bins: &[ColumnBin], k: usize) -> impl Iterator<Item = &ColumnBin> {
 /// A bin's running mean: (lo, hi, mean compaction over its window).
 type MeanBin = (f64, f64, f64);
 
-/// The running mean of the compaction below the crater floor, per bin, and the index of its peak.
-fn column_running_mean(d: &Done) -> Option<(Vec<MeanBin>, usize)> {
-    let bins = column_below_floor(d);
+/// The running mean of the compaction of the column's bins below the crater floor
+/// ([`column_below_floor`]), per bin, and the index of its peak.
+fn running_mean(bins: &[ColumnBin]) -> Option<(Vec<MeanBin>, usize)> {
     let mean: Vec<MeanBin> = (0..bins.len())
         .map(|k| {
-            let (sum, n) = window(&bins, k).fold((0.0, 0usize), |(s, n), o| (s + o.4, n + 1));
+            let (sum, n) = window(bins, k).fold((0.0, 0usize), |(s, n), o| (s + o.4, n + 1));
             (bins[k].0, bins[k].1, sum / n as f64)
         })
         .collect();
@@ -123,7 +122,7 @@ fn column_running_mean(d: &Done) -> Option<(Vec<MeanBin>, usize)> {
 /// the peak around it, deepest bottom of a bin whose running mean is compacted by ≥ 2 %) of a
 /// run's column profile.
 pub(super) fn column_compaction(d: &Done) -> Option<(f64, f64, f64)> {
-    let (bins, ipk) = column_running_mean(d)?;
+    let (bins, ipk) = running_mean(&column_below_floor(d))?;
     let half = 0.5 * bins[ipk].2;
     let (mut a, mut b) = (ipk, ipk);
     while a > 0 && bins[a - 1].2 >= half {
@@ -141,10 +140,10 @@ pub(super) fn column_compaction(d: &Done) -> Option<(f64, f64, f64)> {
 /// grain volume its grains after (Poisson counts; the grains that did not move cancel in the
 /// compaction, so this is the scale of those that moved in). (σ, N).
 pub(super) fn column_peak_noise(d: &Done) -> Option<(f64, f64)> {
-    let (_, ipk) = column_running_mean(d)?;
     let bins = column_below_floor(d);
+    let (_, ipk) = running_mean(&bins)?;
     let width = d.result.pointer("/analysis/structure/column_width_m").and_then(Value::as_f64)?;
-    let mean = d.result.pointer("/analysis/structure/reference_filling").and_then(Value::as_f64)?;
+    let mean = mean_filling(d)?;
     let (height, volume) = window(&bins, ipk).fold((0.0, 0.0), |(h, v), b| (h + (b.1 - b.0), v + b.3 * (b.1 - b.0)));
     let grain = 4.0 / 3.0 * std::f64::consts::PI * GRAIN_RADIUS_M.powi(3);
     let n = volume * width * width / grain;
@@ -165,8 +164,6 @@ fn shell_peak(d: &Done) -> Option<f64> {
 pub struct ProfileState {
     /// Time since launch (s).
     pub t_s: f64,
-    /// Crater depth d (m): the floor below which the running mean is taken.
-    pub depth_m: Option<f64>,
     /// Column: (depth, φ_after/φ̄) per bin.
     pub column: Vec<(f64, f64)>,
     /// Column below the floor: (depth, 1 + running mean of the compaction).
@@ -184,18 +181,15 @@ pub fn exemplary_profiles(rows: &[crate::store::JobRow]) -> Vec<ProfileState> {
     states.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.row.snapshot.cmp(&a.1.row.snapshot)));
     states.dedup_by(|b, a| (a.0 - b.0).abs() <= 0.02 * a.0);
     let relative = |x: &Done, which: &str| -> Vec<(f64, f64)> {
-        let Some(mean) = x.result.pointer("/analysis/structure/reference_filling").and_then(Value::as_f64).filter(|m| *m > 0.0) else {
-            return Vec::new();
-        };
+        let Some(mean) = mean_filling(x) else { return Vec::new() };
         profile(x, which).iter().map(|b| (0.5 * (b.0 + b.1), b.3 / mean)).collect()
     };
     states
         .into_iter()
         .map(|(t_s, x)| ProfileState {
             t_s,
-            depth_m: x.row.depth_m,
             column: relative(x, "column_profile"),
-            column_mean: column_running_mean(x).map(|(bins, _)| bins.iter().map(|b| (0.5 * (b.0 + b.1), 1.0 + b.2)).collect()).unwrap_or_default(),
+            column_mean: running_mean(&column_below_floor(x)).map(|(bins, _)| bins.iter().map(|b| (0.5 * (b.0 + b.1), 1.0 + b.2)).collect()).unwrap_or_default(),
             shells: relative(x, "shell_profile"),
         })
         .filter(|p| !p.column.is_empty() || !p.shells.is_empty())
