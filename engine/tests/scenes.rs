@@ -58,6 +58,36 @@ fn target_is_reproducible_from_its_seed() {
     assert!(a.grains.pos != c.grains.pos);
 }
 
+/// Algorithm T (physics.md §8: homogeneous fill, de-overlap, adhesive aggregation), at the knobs
+/// tuned for the 30 µm stand-in (v₀ = 0.02 m/s, 6.5 % surplus; results/bench/target_construction.py)
+/// on a 20 µm box: the paper's structure within the scatter of ~1,000 interior grains (φ = 0.36 ±
+/// 0.02, ⟨C⟩ = 2.75 ± 0.12), quiescent (< 0.01 m/s), every grain left attached, reproducible bit for
+/// bit; and the spec round-trips through its JSON, while an S target's JSON does not mention the
+/// construction (so that the statistics of targets built before T read and hash as they did).
+#[test]
+fn aggregated_target_matches_the_papers_structure() {
+    use engine::scenes::target::Construction;
+    let m = Material::silica();
+    let mut spec = TargetSpec::cube(20e-6, 5);
+    spec.construction = Construction::Aggregation { speed_m_s: 0.02, steps: 40_000, surplus: 0.065 };
+    let t = build_target(&m, &spec, &mut |_, _| {}).unwrap();
+    let s = &t.stats;
+    assert!((s.interior_filling_factor - 0.36).abs() <= 0.02, "interior φ {}", s.interior_filling_factor);
+    assert!((s.mean_coordination - 2.75).abs() <= 0.12, "⟨C⟩ {}", s.mean_coordination);
+    assert!(s.max_speed_m_s < 0.01, "max speed {}", s.max_speed_m_s);
+    assert!(coordination_numbers(&t.grains.pos, &t.domain, m.grain_radius_m).iter().all(|&c| c > 0));
+    // The surplus was placed: the grains kept and removed add up to N (1 + surplus).
+    assert_eq!(s.grains + s.removed_grains, (spec.grain_count(&m) as f64 * 1.065).round() as usize);
+    let again = build_target(&m, &spec, &mut |_, _| {}).unwrap();
+    assert!(t.grains == again.grains);
+
+    let json = serde_json::to_string(&spec).unwrap();
+    assert_eq!(serde_json::from_str::<TargetSpec>(&json).unwrap(), spec);
+    let plain = serde_json::to_value(TargetSpec::cube(20e-6, 5)).unwrap();
+    assert!(plain.get("construction").is_none(), "{plain}");
+    assert_eq!(serde_json::from_value::<TargetSpec>(plain).unwrap().construction, Construction::Insertion);
+}
+
 /// The projectile has N_p grains, the target's porosity (its radius of gyration matches a
 /// sphere of radius r_p = R (N_p/φ)^{1/3} within 15 %), starts out of reach (no pair closer
 /// than 2.1 R), and N_p that cannot be cut or does not fit the box is refused.

@@ -13,13 +13,22 @@
 //! nominal φ (measured: 0.375 in a 25 µm box at a total of 0.36). Cutting a periodic piece gives a
 //! flat φ(z) = 0.36 up to the faces.
 //!
-//! Why not algorithm T (homogeneous placement, de-overlap, adhesive aggregation with walls): its
-//! tuning knob is untested and its aggregation runs for microseconds of the full model, while S
-//! reaches φ = 0.36 exactly and ⟨C⟩ = 2.75 by construction (p₂ tunes it) in seconds. The network
-//! S makes is mostly tree-like (physics.md §8); the paper's target method (RBU12b) is unknown.
+//! Why S by default and not algorithm T (homogeneous placement, de-overlap, adhesive aggregation):
+//! T's tuning knob was untested and its aggregation runs for microseconds of the full model, while
+//! S reaches φ = 0.36 exactly and ⟨C⟩ = 2.75 by construction (p₂ tunes it) in seconds. The
+//! network S makes is grown (physics.md §8); the paper's target method (RBU12b) is unknown, so T
+//! is built too ([`Construction::Aggregation`], [`super::aggregation`]) to measure whether the
+//! network's history matters for the crater. T here is periodic in z like S (no temporary walls):
+//! the de-overlapped piece is opened at its z faces and aggregates there, at random velocities of
+//! rms v₀ for a time t_agg, before the same drag relaxation and undamped settle as S.
 
 use serde::{Deserialize, Serialize};
 
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use super::aggregation::Deoverlap;
 use super::placement::Placement;
 use crate::contact::{ContactOptions, Vec3};
 use crate::domain::Domain;
@@ -32,10 +41,41 @@ use crate::pipeline::{Simulation, StepSettings};
 /// φ = 0.36, several GB of state).
 pub const MAX_TARGET_GRAINS: usize = 10_000_000;
 
+/// How the grains are placed (physics.md §8).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Construction {
+    /// Algorithm S: random sticky insertion ([`super::placement`]); `p_double` tunes ⟨C⟩.
+    #[default]
+    Insertion,
+    /// Algorithm T: homogeneous placement, geometric de-overlap ([`super::aggregation`]), then
+    /// adhesive aggregation of the full model at random velocities; v₀ and t_agg tune ⟨C⟩.
+    Aggregation {
+        /// rms speed v₀ of the isotropic Gaussian velocities (m/s); physics.md §8: 0.05–0.4.
+        speed_m_s: f64,
+        /// Undamped aggregation steps (of `dt_s`) before the drag; physics.md §8: 2 µs.
+        steps: u64,
+        /// Extra grains placed, as a fraction of N, to make up for those still unattached to the
+        /// network at the end, which are removed (a de-overlapped random packing leaves 7 % of
+        /// its grains isolated, physics.md §8); it tunes the final filling factor.
+        surplus: f64,
+    },
+}
+
+impl Construction {
+    fn is_insertion(&self) -> bool {
+        *self == Construction::Insertion
+    }
+}
+
 /// What target to build.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TargetSpec {
+    /// Placement algorithm; absent (and not written) for insertion, so that the statistics of
+    /// targets built before T existed read and write as they did.
+    #[serde(default, skip_serializing_if = "Construction::is_insertion")]
+    pub construction: Construction,
     /// Lateral side L of the periodic box (m). [P §2.1]: 70.7 µm.
     pub side_m: f64,
     /// Height H of the bed (m); the paper's box is cubic (H = L).
@@ -60,6 +100,7 @@ impl TargetSpec {
     /// A cube of side L at the paper's filling factor, with the default construction knobs.
     pub fn cube(side_m: f64, seed: u64) -> Self {
         Self {
+            construction: Construction::Insertion,
             side_m,
             height_m: side_m,
             filling: 0.36,
@@ -91,6 +132,16 @@ impl TargetSpec {
         }
         if !(0.0..=1.0).contains(&self.p_double) {
             return Err(ParamError::new("p_double", format!("{} is outside [0, 1]", self.p_double)));
+        }
+        if let Construction::Aggregation { speed_m_s, surplus, .. } = self.construction {
+            if !(0.0..=0.5).contains(&surplus) {
+                return Err(ParamError::new("aggregation_surplus", format!("{surplus} is outside [0, 0.5]")));
+            }
+            // Above ~1 m/s the grains' collisions bounce (v_stick ≈ 0.4 m/s, physics.md §7) and
+            // break contacts (E_well): the bed would evaporate rather than aggregate.
+            if !(0.0..=1.0).contains(&speed_m_s) {
+                return Err(ParamError::new("aggregation_speed", format!("{speed_m_s} m/s is outside [0, 1] m/s")));
+            }
         }
         // A box that holds more grains than any machine this runs on could store (the paper's
         // has 69 188) is a mistyped length: refuse it before the placement tries to allocate it.
@@ -169,32 +220,49 @@ pub fn build_target(material: &Material, spec: &TargetSpec, progress: &mut dyn F
         p_double: spec.p_double,
         seed: spec.seed,
     };
-    let mut pos = placement.run()?;
+    let mut pos = match spec.construction {
+        Construction::Insertion => placement.run()?,
+        Construction::Aggregation { surplus, .. } => {
+            let deoverlap = Deoverlap {
+                grains: (n as f64 * (1.0 + surplus)).round() as usize,
+                domain,
+                height_m: spec.height_m,
+                bond_m: placement.bond_m,
+                equilibrium_overlap_m: material.equilibrium_overlap_m(),
+                seed: spec.seed,
+            };
+            deoverlap.run()?.0
+        }
+    };
+    let placed = pos.len();
     // Open the z faces: the periodic piece spans z ∈ [0, H); lift it so the lowest centre is at R.
     for p in &mut pos {
         p.z += r;
     }
     sort_by_cells(&mut pos, &domain, 2.0 * r);
+    let (speed_m_s, aggregation_steps) = match spec.construction {
+        Construction::Insertion => (0.0, 0),
+        Construction::Aggregation { speed_m_s, steps, .. } => (speed_m_s, steps),
+    };
+    let velocities = random_velocities(pos.len(), speed_m_s, spec.seed);
     let mut grains = Grains::default();
-    for (k, p) in pos.iter().enumerate() {
-        grains.push(k as u64 + 1, kind::TARGET, *p, Vec3::zeros(), Vec3::zeros());
+    for (k, (p, v)) in pos.iter().zip(&velocities).enumerate() {
+        grains.push(k as u64 + 1, kind::TARGET, *p, *v, Vec3::zeros());
     }
     let settings = StepSettings { dt_s: spec.dt_s, ..StepSettings::default() };
     let mut sim = Simulation::new(*material, ContactOptions::default(), domain, grains, settings)?;
-    sim.drag_time_s = Some(spec.drag_time_s);
-    let total = spec.relax_steps + spec.settle_steps;
-    for k in 0..spec.relax_steps {
-        sim.step();
-        if k % 200 == 0 {
-            progress("relaxing", k as f64 / total as f64);
+    let total = (aggregation_steps + spec.relax_steps + spec.settle_steps) as f64;
+    let phases = [("aggregating", aggregation_steps, None), ("relaxing", spec.relax_steps, Some(spec.drag_time_s)), ("settling", spec.settle_steps, None)];
+    let mut done = 0u64;
+    for (phase, steps, drag) in phases {
+        sim.drag_time_s = drag;
+        for k in 0..steps {
+            sim.step();
+            if k % 200 == 0 {
+                progress(phase, (done + k) as f64 / total);
+            }
         }
-    }
-    sim.drag_time_s = None;
-    for k in 0..spec.settle_steps {
-        sim.step();
-        if k % 200 == 0 {
-            progress("settling", (spec.relax_steps + k) as f64 / total as f64);
-        }
+        done += steps;
     }
     progress("measuring", 1.0);
     let mut grains = sim.grains;
@@ -215,10 +283,27 @@ pub fn build_target(material: &Material, spec: &TargetSpec, progress: &mut dyn F
     for f in grains.force.iter_mut().chain(grains.torque.iter_mut()) {
         *f = Vec3::zeros();
     }
-    let mut stats = measure(material, spec, &domain, &grains, n);
-    stats.isolated_fraction = isolated as f64 / n.max(1) as f64;
+    let mut stats = measure(material, spec, &domain, &grains, placed);
+    stats.isolated_fraction = isolated as f64 / placed.max(1) as f64;
     stats.removed_grains = removed;
     Ok(Target { grains, domain, stats })
+}
+
+/// Isotropic Gaussian velocities of rms speed `speed_m_s` with zero net momentum (physics.md §8,
+/// algorithm T step 3); all zero for a zero speed. Seeded apart from the placement.
+fn random_velocities(n: usize, speed_m_s: f64, seed: u64) -> Vec<Vec3> {
+    if speed_m_s == 0.0 || n == 0 {
+        return vec![Vec3::zeros(); n];
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x7a66_7265_6761_7465);
+    // Each Cartesian component has variance v₀²/3.
+    let normal = Normal::new(0.0, speed_m_s / 3f64.sqrt()).expect("finite, non-negative deviation");
+    let mut v: Vec<Vec3> = (0..n).map(|_| Vec3::new(normal.sample(&mut rng), normal.sample(&mut rng), normal.sample(&mut rng))).collect();
+    let mean = v.iter().fold(Vec3::zeros(), |a, b| a + b) / n as f64;
+    for x in &mut v {
+        *x -= mean;
+    }
+    v
 }
 
 /// Number of contacts (d ≤ 2R, [P §3.1]) of each grain.

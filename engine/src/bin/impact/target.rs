@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use engine::io::dump::write_dump;
 use engine::scenes::snapshot::to_snapshot;
-use engine::scenes::target::{TargetSpec, build_target};
+use engine::scenes::target::{Construction, TargetSpec, build_target};
 use engine::{AdhesionPreset, Material};
 
 use crate::progress::Progress;
@@ -27,6 +27,21 @@ pub struct TargetArgs {
     /// Probability of a double-contact insertion (tunes the mean coordination; 0.295 → 2.75).
     #[arg(long, default_value_t = 0.295, allow_hyphen_values = true)]
     p_double: f64,
+    /// Placement: `insertion` (algorithm S, random sticky insertion; `--p-double` tunes ⟨C⟩) or
+    /// `aggregation` (algorithm T: homogeneous placement, de-overlap, adhesive aggregation;
+    /// `--aggregation-speed` and `--aggregation-time` tune ⟨C⟩), physics.md §8.
+    #[arg(long, default_value = "insertion")]
+    construction: String,
+    /// Algorithm T: rms speed v₀ of the random velocities of the aggregation (m/s).
+    #[arg(long, default_value_t = 0.2, allow_hyphen_values = true)]
+    aggregation_speed: f64,
+    /// Algorithm T: duration of the undamped aggregation (s).
+    #[arg(long, default_value_t = 2e-6, allow_hyphen_values = true)]
+    aggregation_time: f64,
+    /// Algorithm T: extra grains placed, as a fraction of N, to make up for the unattached ones
+    /// removed at the end (tunes the final filling factor).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    aggregation_surplus: f64,
     /// Relaxation steps under drag.
     #[arg(long, default_value_t = 3000, allow_hyphen_values = true)]
     relax_steps: u64,
@@ -49,8 +64,26 @@ pub fn run(args: TargetArgs) -> anyhow::Result<()> {
     spec.filling = args.filling;
     spec.p_double = args.p_double;
     spec.relax_steps = args.relax_steps;
+    spec.construction = match args.construction.as_str() {
+        "insertion" => Construction::Insertion,
+        "aggregation" => {
+            if !(args.aggregation_time.is_finite() && args.aggregation_time >= 0.0) {
+                return Err(engine::ParamError::new("aggregation-time", format!("{} s is not a duration", args.aggregation_time)).into());
+            }
+            let steps = (args.aggregation_time / spec.dt_s).round();
+            if steps > crate::MAX_STEPS as f64 {
+                return Err(engine::ParamError::new("aggregation-time", format!("{} s exceeds {} steps", args.aggregation_time, crate::MAX_STEPS)).into());
+            }
+            Construction::Aggregation { speed_m_s: args.aggregation_speed, steps: steps as u64, surplus: args.aggregation_surplus }
+        }
+        other => return Err(engine::ParamError::new("construction", format!("`{other}` is neither `insertion` nor `aggregation`")).into()),
+    };
     spec.validate(&material)?;
-    if spec.relax_steps.saturating_add(spec.settle_steps) > crate::MAX_STEPS {
+    let aggregation_steps = match spec.construction {
+        Construction::Aggregation { steps, .. } => steps,
+        Construction::Insertion => 0,
+    };
+    if spec.relax_steps.saturating_add(spec.settle_steps).saturating_add(aggregation_steps) > crate::MAX_STEPS {
         return Err(engine::ParamError::new("relax-steps", format!("{} exceeds {} steps", spec.relax_steps, crate::MAX_STEPS)).into());
     }
     crate::check_output_parent(&args.out)?;
