@@ -117,6 +117,21 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["8", "9a", "10a", "18", "20a", "23a", "25a", "34c"],
+        text: "the target's construction. The study's target grows by sticky insertion (physics.md §8, algorithm S); the paper fills \
+               \"grains homogeneously into a box\" [P §2.1], which algorithm T reads literally (`impact target --construction aggregation`: uniform \
+               centres, de-overlap, adhesive aggregation). Tuned to the same interior φ and ⟨C⟩ (0.361 and 2.72 at paper size against S's 0.360 and \
+               2.76), T has as many dangling grains (78 % of the interior in the 2-core, S 79 %) but a tenth of S's triangles (0.018 per grain against \
+               0.158). The exemplary impact on a T target gives at 2 µs the same depth (23.25 against 23.22 µm, row 8) and a column compaction of \
+               +32 % against +41 % (within the ±12 points of counting noise; row 9a), and at 20 µs Y = 404 against 325, d/r 1.55 against 1.62, V −21 %, \
+               the column's compaction +51 % against +27 % (row 10a) and U ×0.83 (row 34c). On the 30 µm stand-in (two realisations each) T \
+               lowers d/r by ×0.88–0.93 (rows 18, 20a), leaves U within ×1.05 and its single grain at 100 m/s still ejects 17–47 target grains \
+               (row 23a), and the yield's rise from 25 to 150 m/s (N_p = 20) is steeper: ln(Y₁₅₀/Y₂₅)/ln 6 = 1.89 against 1.60 (row 25a). \
+               No row but the aspect ratios comes closer to the paper on T; the study keeps S",
+        evidence: &["results/bench/exemplary-on-t-2026-12-24.log", "results/bench/target-construction-2026-12-24.log"],
+        applies: always,
+    },
+    Cause {
         rows: &["23a", "29"],
         text: "a single grain ejects target grains in this model. On the 30 µm stand-in N_p = 1 ejects 10–19 target grains at 75 m/s and 26–30 at \
                100 m/s (three impact points each; the grain itself is reflected in 3 of the 6 runs), where the paper's single grain at 100 m/s is \
