@@ -132,12 +132,27 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["24", "25a", "25b"],
+        text: "the frame of the yield. The free bottom lets the bed drift down with the projectile's momentum (by 20 µs 2.9–8.6 µm after \
+               N_p = 100–500 at 75–150 m/s), and the study counts ejecta in the bed's frame, where a grain the receding bed leaves behind at rest \
+               counts as ejected; against the original surface fixed in space (the paper's \"removed by at least 3.5 µm above the original surface\" \
+               [P §4.1], `frames.other` of every result) it does not. Where the drift exceeds 2.9 µm the lab-frame yield is 0.54–0.84 of ours \
+               (N_p = 200 at 150 m/s: 500 against 811, and the fitted U there 5.4e-15 J against 1.2e-15 J: the extra grains are slow). Over the \
+               finished grid runs a plain least-squares fit gives ε = 1.38 and ζ = 0.45 in the lab frame against 1.42 and 0.49 in the bed's \
+               (the paper's 1 and 1/3), so the frame explains a part of ζ at most; the rows with large, fast projectiles, still to run, weigh it more",
+        evidence: &["results/bench/yield-frame-2026-12-24.log"],
+        applies: always,
+    },
+    Cause {
         rows: &["23a", "29"],
         text: "a single grain ejects target grains in this model. On the 30 µm stand-in N_p = 1 ejects 10–19 target grains at 75 m/s and 26–30 at \
                100 m/s (three impact points each; the grain itself is reflected in 3 of the 6 runs), where the paper's single grain at 100 m/s is \
                reflected with no target grain (row 29). The grid's N_p = 1 at 75 m/s (1 reflected, 13 target grains, in a crater of 103 µm³ by the \
-               alpha shape, 270 µm³ by the voxel route and by (2π/3) r² d) gives row 23a's largest fraction",
-        evidence: &["results/bench/single-grain-2026-12-24.log"],
+               alpha shape, 270 µm³ by the voxel route and by (2π/3) r² d) gives row 23a's largest fraction. The paper's own numbers do not make the single \
+               grain an exception: its Eq. 11 (Y ∝ N_p^{1/3}) from its N_p = 5 at 100 m/s (Y = 69, 3 of them projectile grains [P §4.1]) predicts \
+               69/5^{1/3} ≈ 40 ejecta for N_p = 1, and its statement rests on one run. A target built by the paper's homogeneous filling (algorithm T, \
+               the target-construction lead) does not stop the ejection either: 17–47 target grains at 100 m/s on the stand-in",
+        evidence: &["results/bench/single-grain-2026-12-24.log", "results/bench/target-construction-2026-12-24.log"],
         applies: always,
     },
     Cause {
