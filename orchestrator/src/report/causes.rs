@@ -144,6 +144,16 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["25a", "25b"],
+        text: "the fit's weights. The joint fit of Eq. 11 weighs every run alike in ln Y, and the five runs at 5 m/s count 1–8 ejecta, whose \
+               ln Y scatters by 35–100 % from counting alone. Over the finished grid runs, ordinary least squares gives ε = 1.42, ζ = 0.49; \
+               without 5 m/s ε = 1.21, ζ = 0.56; weighted by σ² = 1/Y + 0.15² (counting noise and the paper's 15 % scatter) ε = 1.29, \
+               ζ = 0.55; Poisson maximum likelihood of the counts ε = 1.28, ζ = 0.60. No estimator gives the paper's ε = 1 or ζ = 1/3: the \
+               yield rises faster than linearly with v and faster than N_p^{1/3} whichever way the runs are weighed",
+        evidence: &["results/bench/yield-exponent-2026-12-24.log"],
+        applies: always,
+    },
+    Cause {
         rows: &["23a", "29"],
         text: "a single grain ejects target grains in this model. On the 30 µm stand-in N_p = 1 ejects 10–19 target grains at 75 m/s and 26–30 at \
                100 m/s (three impact points each; the grain itself is reflected in 3 of the 6 runs), where the paper's single grain at 100 m/s is \
