@@ -9,7 +9,7 @@ the original surface fixed in space (the paper's words: "removed by at least 3.5
 original surface" [P §4.1]), it does not. Every result.json holds both (`analysis.frames.other`).
 
 Reads the finished grid runs from results/paper/archive.jsonl (no simulation) and prints per run
-the drift, Y and the ML fit of U in both frames, then plain least-squares fits (no bootstrap, so not
+the drift, Y and the ML fit of U in both frames, row 24's ratio with either Y, then plain least-squares fits (no bootstrap, so not
 the report's intervals) of Y ∝ v^ε N_p^ζ and V ∝ E^ν per N_p regime, with V and Y each in both frames,
 over the runs with a resolved crater (d ≥ 2R) for V.
 
@@ -23,6 +23,7 @@ import numpy as np
 
 R = 0.76e-6
 GRAIN_KG = 3.68e-15
+OMEGA_M3 = 5.141e-18  # the study's volume per grain, box volume over grains (REPORT.md row 5)
 
 
 def grid_runs(path):
@@ -67,6 +68,11 @@ def main():
             (nu,) = lstsq(vs, lambda r: r["V_" + frame], [energy])
             line += "; V ∝ E^ν, %s: ν = %.3f (%d runs)" % (name, nu, len(vs))
         print(line)
+    big = [r for r in rows if r["V_bed"] > 2000 * OMEGA_M3]
+    for frame in ("bed", "lab"):
+        q = np.array([r["Y_" + frame] * r["np"] ** (1 / 3) / (r["V_bed"] / OMEGA_M3) for r in big])
+        print("row 24, Y N_p^(1/3) / (V/Ω) over the %d runs with V > 2000 Ω (V in the bed frame), Y in the %s frame: %.3f ± %.3f (SE)"
+              % (len(big), frame, q.mean(), q.std(ddof=1) / np.sqrt(len(q))))
 
 
 if __name__ == "__main__":

@@ -139,7 +139,9 @@ pub const LEADS: &[Cause] = &[
                [P §4.1], `frames.other` of every result) it does not. Where the drift exceeds 2.9 µm the lab-frame yield is 0.54–0.84 of ours \
                (N_p = 200 at 150 m/s: 500 against 811, and the fitted U there 5.4e-15 J against 1.2e-15 J: the extra grains are slow). Over the \
                finished grid runs a plain least-squares fit gives ε = 1.38 and ζ = 0.45 in the lab frame against 1.42 and 0.49 in the bed's \
-               (the paper's 1 and 1/3), so the frame explains a part of ζ at most; the rows with large, fast projectiles, still to run, weigh it more",
+               (the paper's 1 and 1/3), so the frame explains a part of ζ at most; the rows with large, fast projectiles, still to run, weigh it more. \
+               Row 24's ratio Y N_p^{1/3}/(V/Ω) over the 11 runs with V > 2000 Ω is 0.239 ± 0.008 with the lab-frame Y, against 0.293 ± 0.027 \
+               with ours (the paper's 0.2)",
         evidence: &["results/bench/yield-frame-2026-12-24.log"],
         applies: always,
     },
