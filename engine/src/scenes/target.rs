@@ -399,3 +399,29 @@ pub fn sort_by_cells(pos: &mut [Vec3], domain: &Domain, cell_m: f64) {
     };
     pos.sort_by(|a, b| key(a).cmp(&key(b)).then(a.z.total_cmp(&b.z)).then(a.x.total_cmp(&b.x)).then(a.y.total_cmp(&b.y)));
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Algorithm T's velocities (physics.md §8, step 3): zero net momentum, rms speed v₀ (within
+    /// 2 % for 20 000 grains: the sample rms of 60 000 Gaussian components scatters by ≈ 0.3 %),
+    /// isotropic (each axis carries a third of ⟨v²⟩ within 3 %), the same for the same seed, and
+    /// all zero for v₀ = 0 (S's and T's zero-speed start alike).
+    #[test]
+    fn random_velocities_have_zero_momentum_and_the_requested_rms_speed() {
+        let n = 20_000;
+        let v = random_velocities(n, 0.2, 9);
+        let total = v.iter().fold(Vec3::zeros(), |a, b| a + b);
+        assert!(total.norm() < 1e-12, "net velocity sum {total:?}");
+        let mean_sq = v.iter().map(|x| x.norm_squared()).sum::<f64>() / n as f64;
+        assert!((mean_sq.sqrt() / 0.2 - 1.0).abs() < 0.02, "rms {}", mean_sq.sqrt());
+        for axis in 0..3 {
+            let share = v.iter().map(|x| x[axis] * x[axis]).sum::<f64>() / n as f64 / mean_sq;
+            assert!((share - 1.0 / 3.0).abs() < 0.01, "axis {axis}: {share}");
+        }
+        assert_eq!(v, random_velocities(n, 0.2, 9));
+        assert_ne!(v, random_velocities(n, 0.2, 10));
+        assert!(random_velocities(5, 0.0, 9).iter().all(|x| *x == Vec3::zeros()));
+    }
+}
