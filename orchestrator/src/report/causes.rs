@@ -137,18 +137,19 @@ pub const LEADS: &[Cause] = &[
                N_p = 100–500 at 75–150 m/s), and the study counts ejecta in the bed's frame, where a grain the receding bed leaves behind at rest \
                counts as ejected; against the original surface fixed in space (the paper's \"removed by at least 3.5 µm above the original surface\" \
                [P §4.1], `frames.other` of every result) it does not. Where the drift exceeds 2.9 µm the lab-frame yield is 0.54–0.84 of ours \
-               (N_p = 200 at 150 m/s: 500 against 811, and the fitted U there 5.4e-15 J against 1.2e-15 J: the extra grains are slow). Over the \
-               finished grid runs a plain least-squares fit gives ε = 1.38 and ζ = 0.45 in the lab frame against 1.42 and 0.49 in the bed's \
-               (the paper's 1 and 1/3), so the frame explains a part of ζ at most; the rows with large, fast projectiles, still to run, weigh it more. \
-               Row 24's ratio Y N_p^{1/3}/(V/Ω) over the 11 runs with V > 2000 Ω is 0.239 ± 0.008 with the lab-frame Y, against 0.293 ± 0.027 \
-               with ours (the paper's 0.2)",
+               (N_p = 200 at 150 m/s: 500 against 811, its fitted U 5.4e-15 J against 1.2e-15 J: the extra grains are slow). At N_p = 500, \
+               150 m/s the bed frame fails outright: the crater reaches the bottom of the volume slab (d = 60 µm in the 70.7 µm box), the bottom \
+               grains that define the drift are shoved at 1.12 m/s (22 µm by 20 µs), and the bed frame counts 8689 ejecta against 774 in the lab \
+               frame. That one run makes row 24's ratio Y N_p^{1/3}/(V/Ω) 0.56 ± 0.26 over the 12 runs with V > 2000 Ω (0.245 ± 0.009 with \
+               the lab-frame Y; the paper's 0.2): row 24's agreement is that run's artefact. Plain least-squares fits over the finished runs give \
+               ε = 1.45, ζ = 0.45 in the lab frame against 1.55, 0.54 in the bed's (the paper's 1 and 1/3)",
         evidence: &["results/bench/yield-frame-2026-12-24.log"],
         applies: always,
     },
     Cause {
         rows: &["25a", "25b"],
         text: "the fit's weights. The joint fit of Eq. 11 weighs every run alike in ln Y, and the five runs at 5 m/s count 1–8 ejecta, whose \
-               ln Y scatters by 35–100 % from counting alone. Over the finished grid runs, ordinary least squares gives ε = 1.42, ζ = 0.49; \
+               ln Y scatters by 35–100 % from counting alone. Over the grid's first 43 finished jobs (before N_p = 500 at 150 m/s, see the frame lead), ordinary least squares gives ε = 1.42, ζ = 0.49; \
                without 5 m/s ε = 1.21, ζ = 0.56; weighted by σ² = 1/Y + 0.15² (counting noise and the paper's 15 % scatter) ε = 1.29, \
                ζ = 0.55; Poisson maximum likelihood of the counts ε = 1.28, ζ = 0.60. No estimator gives the paper's ε = 1 or ζ = 1/3: the \
                yield rises faster than linearly with v and faster than N_p^{1/3} whichever way the runs are weighed",
