@@ -7,7 +7,7 @@ use crate::commands::{emit, open};
 use crate::config::absolute;
 use crate::runner::first_missing;
 use orchestrator::InputError;
-use orchestrator::archive::Archive;
+use orchestrator::archive::files;
 use orchestrator::rundir::write_atomic;
 use orchestrator::store::Store;
 use std::path::{Path, PathBuf};
@@ -24,25 +24,25 @@ pub async fn export(args: ExportArgs) -> anyhow::Result<u8> {
     let text = archive?.to_jsonl();
     if to_stdout {
         emit(&text);
+    } else if args.out.extension().is_some_and(|e| e == "gz") {
+        write_archive(&args.out, &files::gzip(&text))?;
     } else {
-        write_archive(&args.out, &text)?;
+        write_archive(&args.out, text.as_bytes())?;
     }
     Ok(0)
 }
 
-/// Writes `text` to `path` atomically (its folder created if missing).
-pub fn write_archive(path: &Path, text: &str) -> anyhow::Result<()> {
+/// Writes `bytes` to `path` atomically (its folder created if missing).
+pub fn write_archive(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
     }
-    write_atomic(path, text.as_bytes()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+    write_atomic(path, bytes).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
 /// `sweep import`.
 pub async fn import(args: ImportArgs) -> anyhow::Result<u8> {
-    let text = std::fs::read_to_string(&args.archive)
-        .map_err(|e| InputError::Option(format!("{}: cannot read the archive: {e}", args.archive.display())))?;
-    let archive = Archive::from_jsonl(&text).map_err(|e| InputError::Option(format!("{}: {e}", args.archive.display())))?;
+    let archive = files::read(&args.archive).map_err(|e| InputError::Option(format!("{}: {e}", args.archive.display())))?;
     let db = args.db.unwrap_or_else(|| PathBuf::from("results").join(format!("{}.sqlite", archive.sweep.name)));
     if db.is_dir() {
         return Err(InputError::Option(format!("--db {}: is a directory", db.display())).into());

@@ -45,8 +45,8 @@ pub enum Command {
     /// every job of the grid and each finished job's whole result.json. Commit or copy it: the
     /// database and run directories live on one machine, the archive outlives it.
     Export(ExportArgs),
-    /// Rebuild a sweep in a database from its archive (`sweep export`, or archive.jsonl of `sweep
-    /// report`): finished jobs done with their stored results, the others pending. `sweep report`
+    /// Rebuild a sweep in a database from its archive (`sweep export`, or the archive/ folder of
+    /// `sweep report`): finished jobs done with their stored results, the others pending. `sweep report`
     /// regenerates the same report from it; `sweep run` goes on with the jobs that are left.
     Import(ImportArgs),
     /// Validate a study file and list its jobs with their identities, without running anything.
@@ -160,7 +160,8 @@ pub struct ExportArgs {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub db: DbArgs,
-    /// The archive file to write (replaced atomically), or `-` for stdout.
+    /// The archive file to write (replaced atomically; gzipped if its name ends in `.gz`), or `-`
+    /// for stdout.
     #[arg(long)]
     pub out: PathBuf,
 }
@@ -168,7 +169,8 @@ pub struct ExportArgs {
 /// `sweep import`.
 #[derive(Debug, Args)]
 pub struct ImportArgs {
-    /// The archive (from `sweep export`, or archive.jsonl of a report directory).
+    /// The archive: a file from `sweep export` (plain or gzipped), or the `archive/` folder of a
+    /// report directory (or an `archive.jsonl` of an older report).
     pub archive: PathBuf,
     /// Database file, created if missing [default: results/<name>.sqlite, as `sweep run`].
     #[arg(long)]

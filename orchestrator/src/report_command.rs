@@ -3,13 +3,14 @@
 //! from its database (the library's [`orchestrator::report`] makes the text). Bad input (a
 //! missing database, `--out` that is a file, an engine given but unusable, an archive in `--out`
 //! with finished jobs the database lacks) is refused before anything is written. Files are written under temporary names and
-//! renamed, REPORT.md last.
+//! renamed, REPORT.md last. The archive is the folder `archive/` ([`files`]); an `archive.jsonl`
+//! of an older report is checked like it and removed once the folder holds its work.
 
 use crate::cli::{ReportArgs, TwoGrainArg};
 use crate::commands::{emit, fit_and_store, open, plot_into, results_csv};
 use crate::{config, engine};
 use orchestrator::InputError;
-use orchestrator::archive::Archive;
+use orchestrator::archive::{Archive, files};
 use orchestrator::report::two_grain::Engine;
 use orchestrator::report::{self, Input, TwoGrainMode};
 use orchestrator::rundir::write_atomic;
@@ -78,16 +79,30 @@ pub async fn run(args: ReportArgs) -> anyhow::Result<u8> {
     Ok(0)
 }
 
-/// Refuses (bad input) to replace an `archive.jsonl` in `out` that holds finished jobs of this
+/// The archive of a report directory: the folder, and the single file of older reports.
+fn archive_paths(out: &Path) -> [PathBuf; 2] {
+    [out.join("archive"), out.join(LEGACY_ARCHIVE)]
+}
+
+/// The single-file archive that reports wrote before the folder.
+const LEGACY_ARCHIVE: &str = "archive.jsonl";
+
+/// Refuses (bad input) to replace an archive in `out` (the folder, or an older report's
+/// `archive.jsonl`) that holds finished jobs of this
 /// sweep which the database lacks: on a new machine, a report from a database started afresh
 /// would otherwise overwrite the committed record of the work done elsewhere. Finished jobs that
 /// the database holds but the sweep no longer lists — its study file changed their
 /// arguments — are no loss: they stay in the database, and the new archive leaves them out,
 /// which is said on stderr.
 async fn keeps_the_archive(out: &Path, store: &Store, sweep: &SweepInfo, ours: &Archive) -> anyhow::Result<()> {
-    let path = out.join("archive.jsonl");
-    let Ok(text) = std::fs::read_to_string(&path) else { return Ok(()) };
-    let old = Archive::from_jsonl(&text).map_err(|e| InputError::Option(format!("{}: {e}; move it away to write a new one", path.display())))?;
+    for path in archive_paths(out).iter().filter(|p| p.exists()) {
+        keeps(path, store, sweep, ours).await?;
+    }
+    Ok(())
+}
+
+async fn keeps(path: &Path, store: &Store, sweep: &SweepInfo, ours: &Archive) -> anyhow::Result<()> {
+    let old = files::read(path).map_err(|e| InputError::Option(format!("{}: {e}; move it away to write a new one", path.display())))?;
     if old.sweep.name != sweep.name {
         return Ok(());
     }
@@ -183,8 +198,13 @@ async fn generate(
     };
     let files = report::build(&input);
     let done: Vec<_> = rows.iter().filter(|r| r.state == "done").cloned().collect();
+    let [folder, legacy] = archive_paths(&args.out);
+    written.push(files::write_folder(&folder, archive).map_err(|e| anyhow::anyhow!("{}: {e}", folder.display()))?);
+    if legacy.exists() {
+        std::fs::remove_file(&legacy).map_err(|e| anyhow::anyhow!("{}: {e}", legacy.display()))?;
+        eprintln!("sweep: {} is replaced by {}/ (the same records, a gzipped part per finished job)", legacy.display(), folder.display());
+    }
     for (name, text) in [
-        ("archive.jsonl", archive.to_jsonl()),
         ("results.csv", results_csv(&sweep.name, &done)),
         ("fits.csv", files.fits_csv),
         ("spectrum_fits.csv", files.spectra_csv),

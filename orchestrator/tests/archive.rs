@@ -4,6 +4,8 @@
 //! exit 2, one line naming the line, and no database left behind.
 
 use crate::util::*;
+use orchestrator::archive::files;
+use orchestrator::identity::sha256_hex;
 use std::path::Path;
 use std::time::Duration;
 
@@ -29,6 +31,28 @@ fn read(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
+/// The part files of an archive folder (`jobs/<hash>.jsonl.gz`), sorted.
+fn part_files(folder: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(folder.join(files::PARTS))
+        .unwrap()
+        .map(|e| format!("{}/{}", files::PARTS, e.unwrap().file_name().to_string_lossy()))
+        .collect();
+    names.sort();
+    names
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        if e.file_type().unwrap().is_dir() {
+            copy_dir(&e.path(), &to.join(e.file_name()));
+        } else {
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
 #[test]
 fn a_sweep_rebuilt_from_its_archive_is_the_same_sweep() {
     let study = study();
@@ -37,24 +61,48 @@ fn a_sweep_rebuilt_from_its_archive_is_the_same_sweep() {
     assert_eq!((status["done"].as_i64(), status["failed"].as_i64()), (Some(5), Some(3)), "{status}");
     // The report on the original database, with relative paths so that the text is comparable.
     sweep_ok(&study, here, &["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"]);
-    let archive = here.join("rep").join("archive.jsonl");
+    let folder = here.join("rep").join("archive");
     let exported = sweep_ok(&study, here, &["export", "--db", "res/study.sqlite", "--out", "-"]);
-    assert_eq!(exported.as_bytes(), read(&archive), "sweep export = archive.jsonl of the report");
+    let from_folder = files::read(&folder).expect("the report's archive folder reads back");
+    assert_eq!(from_folder.to_jsonl(), exported, "sweep export = the records of the report's archive folder");
     assert_eq!(exported.lines().count(), 1 + 1 + 8, "sweep, target, 8 jobs");
+    let index = std::fs::read_to_string(folder.join(files::INDEX)).unwrap();
+    assert_eq!(index.matches("\"record\":\"part\"").count(), 5, "a part per finished job: {index}");
+    assert_eq!(part_files(&folder).len(), 5);
+    assert!(!here.join("rep").join("archive.jsonl").exists());
 
-    // Another machine: only the archive.
+    // Another machine: only the archive folder.
     let other = tempfile::tempdir().unwrap();
-    std::fs::copy(&archive, other.path().join("archive.jsonl")).unwrap();
-    let said = sweep_ok(&study, other.path(), &["import", "archive.jsonl", "--db", "res/study.sqlite"]);
+    copy_dir(&folder, &other.path().join("archive"));
+    let said = sweep_ok(&study, other.path(), &["import", "archive", "--db", "res/study.sqlite"]);
     assert!(said.contains("8 jobs, 5 finished results added, 3 failed, 0 pending"), "{said}");
     sweep_ok(&study, other.path(), &["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"]);
-    for name in ["REPORT.md", "results.csv", "fits.csv", "spectrum_fits.csv", "comparison.csv", "two_grain.csv", "archive.jsonl"] {
-        let (a, b) = (read(&here.join("rep").join(name)), read(&other.path().join("rep").join(name)));
+    let mut names: Vec<String> = ["REPORT.md", "results.csv", "fits.csv", "spectrum_fits.csv", "comparison.csv", "two_grain.csv", "archive/index.jsonl"]
+        .map(String::from)
+        .to_vec();
+    names.extend(part_files(&folder).into_iter().map(|p| format!("archive/{p}")));
+    assert_eq!(part_files(&other.path().join("rep").join("archive")), part_files(&folder), "the same parts");
+    for name in names {
+        let (a, b) = (read(&here.join("rep").join(&name)), read(&other.path().join("rep").join(&name)));
         assert!(a == b, "{name} differs after the round trip:\n{}\n---\n{}", String::from_utf8_lossy(&a), String::from_utf8_lossy(&b));
     }
 
+    // The single-file forms import to the same sweep: plain (and an older report's
+    // archive.jsonl), and gzipped.
+    sweep_ok(&study, here, &["export", "--db", "res/study.sqlite", "--out", "exp/study.jsonl.gz"]);
+    let gz = read(&here.join("exp").join("study.jsonl.gz"));
+    assert!(files::is_gzip(&gz) && files::gunzip(&gz).unwrap() == exported, "export --out *.gz is the export gzipped");
+    for (name, bytes) in [("a.jsonl.gz", gz), ("a.jsonl", exported.clone().into_bytes())] {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join(name), bytes).unwrap();
+        let said = sweep_ok(&study, dir.path(), &["import", name, "--db", "x.sqlite"]);
+        assert!(said.contains("8 jobs, 5 finished results added, 3 failed, 0 pending"), "{name}: {said}");
+        let again = sweep_ok(&study, dir.path(), &["export", "--db", "x.sqlite", "--out", "-"]);
+        assert_eq!(again, exported, "{name}: import → export is the identity");
+    }
+
     // Importing again changes nothing; the stored results stay as they are.
-    let again = sweep_ok(&study, other.path(), &["import", "archive.jsonl", "--db", "res/study.sqlite"]);
+    let again = sweep_ok(&study, other.path(), &["import", "archive", "--db", "res/study.sqlite"]);
     assert!(again.contains("0 finished results added, 5 already there (kept)"), "{again}");
     let reexported = sweep_ok(&study, other.path(), &["export", "--db", "res/study.sqlite", "--out", "-"]);
     assert_eq!(reexported, exported, "export → import → export is the identity");
@@ -118,6 +166,59 @@ fn bad_archives_are_refused_with_one_line_and_no_database() {
         assert!(!dir.path().join("res").exists(), "{what}: nothing written");
     }
 
+    // An archive folder: each part is checked against the index, and the error names the part.
+    sweep_ok(&study, here, &["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"]);
+    let folder = here.join("rep").join("archive");
+    let index = std::fs::read_to_string(folder.join(files::INDEX)).unwrap();
+    let part = part_files(&folder)[0].clone();
+    let part_text = files::gunzip(&read(&folder.join(&part))).unwrap();
+    let mut bad_result: serde_json::Value = serde_json::from_str(part_text.trim_end()).unwrap();
+    bad_result["result"]["result"]["crater"]["volume_m3"] = serde_json::json!("big");
+    let bad_result = bad_result.to_string() + "\n";
+    let resealed = index.replace(&sha256_hex(part_text.as_bytes()), &sha256_hex(bad_result.as_bytes()));
+    type Change<'a> = Box<dyn Fn(&Path) + 'a>;
+    let folder_cases: Vec<(&str, Change, String)> = vec![
+        ("a part edited", Box::new(|d: &Path| std::fs::write(d.join(&part), files::gzip("{}\n")).unwrap()), format!("part {part}: its content is not the one")),
+        ("a part missing", Box::new(|d: &Path| std::fs::remove_file(d.join(&part)).unwrap()), format!("part {part}: cannot read it")),
+        ("a part not gzipped", Box::new(|d: &Path| std::fs::write(d.join(&part), "plain").unwrap()), "not a readable gzip file".into()),
+        (
+            "a part outside the folder",
+            Box::new(|d: &Path| std::fs::write(d.join(files::INDEX), index.replace(&part, "../../etc/passwd")).unwrap()),
+            "not a part name".into(),
+        ),
+        (
+            "a bad result, resealed",
+            Box::new(|d: &Path| {
+                std::fs::write(d.join(&part), files::gzip(&bad_result)).unwrap();
+                std::fs::write(d.join(files::INDEX), &resealed).unwrap();
+            }),
+            format!("{part} line 1: job"),
+        ),
+    ];
+    for (what, change, expected) in folder_cases {
+        let dir = tempfile::tempdir().unwrap();
+        copy_dir(&folder, &dir.path().join("archive"));
+        change(&dir.path().join("archive"));
+        let mut c = study.sweep(&["import", "archive", "--db", "res/x.sqlite"]);
+        c.current_dir(dir.path());
+        let out = output(c, Duration::from_secs(30));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{what}: one line: {err}");
+        assert!(err.contains(&expected) && err.contains("archive"), "{what}: expected {expected:?} in {err}");
+        assert!(!dir.path().join("res").exists(), "{what}: nothing written");
+    }
+    // A part record has no meaning in a single file.
+    let part_line = index.lines().find(|l| l.contains("\"record\":\"part\"")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("a.jsonl"), format!("{}\n{}\n{part_line}\n", lines[0], lines[1])).unwrap();
+    let mut c = study.sweep(&["import", "a.jsonl", "--db", "res/x.sqlite"]);
+    c.current_dir(dir.path());
+    let out = output(c, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("line 3: part"), "{err}");
+
     // A database whose sweep of that name is of another compat version is refused and kept.
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("a.jsonl"), &text).unwrap();
@@ -146,24 +247,45 @@ fn a_report_keeps_an_archive_with_work_its_database_lacks() {
     let here = study.dir.path();
     sweep_ok(&study, here, &["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"]);
     let rep = here.join("rep");
-    let before: Vec<Vec<u8>> = ["archive.jsonl", "REPORT.md"].iter().map(|n| read(&rep.join(n))).collect();
+    let kept = ["archive/index.jsonl", "REPORT.md"];
+    let before: Vec<Vec<u8>> = kept.iter().map(|n| read(&rep.join(n))).collect();
+    let parts_before = part_files(&rep.join("archive"));
     // The same study started afresh elsewhere, where N_p = 5 fails too: nothing done.
     let mut fresh = Study::new(&std::fs::read_to_string(&study.spec).unwrap());
     fresh.set("FAKE_IMPACT_FAIL_ALWAYS_NP", "5,20");
     assert_eq!(fresh.run(&[]).status.code(), Some(1));
     let (db, out) = (fresh.db.display().to_string(), rep.display().to_string());
-    let o = output(fresh.sweep(&["report", "--db", &db, "--out", &out, "--no-plot", "--two-grain", "stored"]), Duration::from_secs(60));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
-    assert!(err.contains("holds 5 finished jobs of sweep arch that") && err.contains("`sweep import"), "{err}");
-    let after: Vec<Vec<u8>> = ["archive.jsonl", "REPORT.md"].iter().map(|n| read(&rep.join(n))).collect();
-    assert!(before == after, "the report directory is as it was");
+    let refused = |what: &str| {
+        let o = output(fresh.sweep(&["report", "--db", &db, "--out", &out, "--no-plot", "--two-grain", "stored"]), Duration::from_secs(60));
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert_eq!(o.status.code(), Some(2), "{what}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{what}: {err}");
+        assert!(err.contains("holds 5 finished jobs of sweep arch that") && err.contains("`sweep import"), "{what}: {err}");
+    };
+    refused("the folder");
+    let after: Vec<Vec<u8>> = kept.iter().map(|n| read(&rep.join(n))).collect();
+    assert!(before == after && part_files(&rep.join("archive")) == parts_before, "the report directory is as it was");
+
+    // An older report's single file is guarded the same way, and replaced by the folder once
+    // its work is imported.
+    let exported = sweep_ok(&study, here, &["export", "--db", "res/study.sqlite", "--out", "-"]);
+    std::fs::rename(rep.join("archive"), here.join("folder-aside")).unwrap();
+    std::fs::write(rep.join("archive.jsonl"), &exported).unwrap();
+    refused("archive.jsonl");
+    assert_eq!(read(&rep.join("archive.jsonl")), exported.as_bytes(), "archive.jsonl is as it was");
     let archive = rep.join("archive.jsonl").display().to_string();
     let said = sweep_ok(&fresh, fresh.dir.path(), &["import", &archive, "--db", &db]);
     assert!(said.contains("5 finished results added"), "{said}");
-    sweep_ok(&fresh, fresh.dir.path(), &["report", "--db", &db, "--out", &out, "--no-plot", "--two-grain", "stored"]);
-    assert_eq!(read(&rep.join("archive.jsonl")), before[0], "the same finished work, so the same archive");
+    let o = output(fresh.sweep(&["report", "--db", &db, "--out", &out, "--no-plot", "--two-grain", "stored"]), Duration::from_secs(60));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("is replaced by"), "{err}");
+    assert!(!rep.join("archive.jsonl").exists(), "the single file is gone");
+    assert_eq!(read(&rep.join(kept[0])), before[0], "the same finished work, so the same archive");
+    assert_eq!(part_files(&rep.join("archive")), parts_before);
+    for p in &parts_before {
+        assert_eq!(read(&rep.join("archive").join(p)), read(&here.join("folder-aside").join(p)), "{p}: the same bytes");
+    }
 }
 
 /// A study file that drops some finished jobs (here one speed of the grid; in the paper study,
@@ -172,13 +294,12 @@ fn a_report_keeps_an_archive_with_work_its_database_lacks() {
 /// and the new archive holds the others.
 #[test]
 fn a_report_replaces_an_archive_whose_jobs_the_study_dropped() {
-    use orchestrator::archive::Archive;
     let study = study();
     let here = study.dir.path();
     let report = ["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"];
     sweep_ok(&study, here, &report);
-    let archive = here.join("rep").join("archive.jsonl");
-    let finished = || Archive::from_jsonl(&String::from_utf8(read(&archive)).unwrap()).unwrap().finished().count();
+    let folder = here.join("rep").join("archive");
+    let finished = || files::read(&folder).unwrap().finished().count();
     assert_eq!(finished(), 5);
     let text = std::fs::read_to_string(&study.spec).unwrap();
     let fewer = text.replacen("[25.0, 100.0, 150.0]", "[25.0, 150.0]", 1);
@@ -192,4 +313,5 @@ fn a_report_replaces_an_archive_whose_jobs_the_study_dropped() {
     assert!(o.status.success(), "{err}");
     assert!(err.contains("1 finished jobs of the old") && err.contains("no longer in sweep arch"), "{err}");
     assert_eq!(finished(), 4, "N_p = 5 at 100 m/s left the sweep and the archive");
+    assert_eq!(part_files(&folder).len(), 4, "its part is removed");
 }

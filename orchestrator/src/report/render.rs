@@ -837,6 +837,6 @@ fn figures(o: &mut String, input: &Input) {
     }
     let _ = writeln!(
         o,
-        "## Files\n\n- [`results.csv`](results.csv): one row per finished job with every observable (as `sweep results --format csv`)\n- [`fits.csv`](fits.csv): every fitted exponent with its 95 % interval; [`spectrum_fits.csv`](spectrum_fits.csv): the fitted U\n- [`comparison.csv`](comparison.csv): the table above\n- [`two_grain.csv`](two_grain.csv): the two-grain collisions\n- [`archive.jsonl`](archive.jsonl): the study, its jobs and every finished job's whole result.json; `sweep import` rebuilds the database from it, after which `sweep report` regenerates this report and `sweep run` goes on with the jobs that are left"
+        "## Files\n\n- [`results.csv`](results.csv): one row per finished job with every observable (as `sweep results --format csv`)\n- [`fits.csv`](fits.csv): every fitted exponent with its 95 % interval; [`spectrum_fits.csv`](spectrum_fits.csv): the fitted U\n- [`comparison.csv`](comparison.csv): the table above\n- [`two_grain.csv`](two_grain.csv): the two-grain collisions\n- [`archive/`](archive/index.jsonl): the study, its jobs and every finished job's whole result.json (`index.jsonl`, and a gzipped part per finished job in `jobs/`); `sweep import` rebuilds the database from it, after which `sweep report` regenerates this report and `sweep run` goes on with the jobs that are left"
     );
 }
