@@ -63,12 +63,15 @@ pub struct Run {
     pub energies_j: Vec<f64>,
     /// Mean depth of origin of the ejecta (m), if reported.
     pub mean_origin_depth_m: Option<f64>,
+    /// The crater reaches the volume slab's lower face ([`crate::frame`]).
+    pub box_limited: bool,
 }
 
 impl Run {
-    /// Whether the run's crater is resolved ([`crater_resolved`]).
+    /// Whether the run's crater is resolved ([`crater_resolved`]) and not box-limited
+    /// ([`crate::frame`]).
     pub fn crater_resolved(&self) -> bool {
-        crater_resolved(self.depth_m, self.radius_m)
+        !self.box_limited && crater_resolved(self.depth_m, self.radius_m)
     }
 
     /// The value of a quantity (see [`QUANTITIES`]); NaN for a crater quantity of a crater that
@@ -109,6 +112,7 @@ pub fn runs_from_rows(rows: &[JobRow]) -> Vec<Run> {
                 spectrum: r.spectrum,
                 energies_j: crate::ingest::ejecta_energies(&result),
                 mean_origin_depth_m: r.mean_origin_depth_m,
+                box_limited: r.box_limited,
             })
         })
         .collect()

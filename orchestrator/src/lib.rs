@@ -23,6 +23,7 @@
 pub mod archive;
 pub mod error;
 pub mod fit;
+pub mod frame;
 pub mod identity;
 pub mod ingest;
 pub mod plot;

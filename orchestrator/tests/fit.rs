@@ -49,6 +49,7 @@ fn synthetic(seed: u64, impacts: usize, sigma: f64, cell_sigma: f64) -> Vec<Run>
                     spectrum: false,
                     energies_j: vec![],
                     mean_origin_depth_m: None,
+                    box_limited: false,
                 });
             }
         }
@@ -241,6 +242,7 @@ fn the_spectrum_fit_recovers_u() {
             spectrum: true,
             energies_j: energies[k * 500..(k + 1) * 500].to_vec(),
             mean_origin_depth_m: None,
+            box_limited: false,
         })
         .collect();
     let (_, spectra) = compute_fits(&runs, 100, 400, 1);

@@ -177,8 +177,9 @@ fn report_from_the_database_matches_it_and_is_deterministic() {
     assert!(md.contains("| adhesion preset (§6, §11 #1) | `eq2`"), "model choices read from the jobs");
     // The frame row: the fake engine drifts by −2 nm per m/s, so the mean drift is −2 nm × the
     // mean speed of the 16 impacts (4 N_p × (25 + 100 + 150) m/s, plus 2 more at 150 and at 25).
-    let frame = md.lines().find(|l| l.starts_with("| frame of V, d, r, Y (§9) |")).expect("frame row");
-    assert!(frame.contains("| bed; bed drift"), "{frame}");
+    let frame = md.lines().find(|l| l.starts_with("| frame of V, d, r (§9) |")).expect("frame row");
+    assert!(frame.contains("| measured in: bed; bed drift"), "{frame}");
+    assert!(md.contains("| frame of Y, its depth of origin, energy fraction, U (§9, [P §4.1]) | fixed (lab)"), "the ejecta's frame row");
     let mean_drift_um = leading_number(frame.split("mean ").nth(1).expect("mean drift"));
     let expected_um = -2e-9 * (4.0 * 275.0 + 2.0 * 175.0) / 16.0 * 1e6;
     assert!((mean_drift_um / expected_um - 1.0).abs() < 5e-3, "{mean_drift_um} vs {expected_um}: {frame}");

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The two readings of the paper's sliding limit (Eq. 3, physics.md §11 #4) on grid cells of the
-paper study: each cell's grid impact (f_slide = ½Gπa² as printed, from results/paper-printed-slide-2026-12-22/archive.jsonl)
+paper study: each cell's grid impact (f_slide = ½Gπa² as printed, from results/paper-printed-slide-2026-12-22/archive.jsonl.gz)
 beside the same impact with f_slide = G a²/(2π) (`--contact-options
 '{"sliding_yield_factor": 1/π²}'`), and the paper's numbers where it gives them.
 
@@ -16,6 +16,9 @@ import math
 import os
 import subprocess
 import sys
+
+sys.path.insert(0, os.path.dirname(__file__))
+from archive_records import records  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TARGET = "results/cache/targets/d907c3659ff3bba00cb1bc02393e8c780cc8134495bc20848941dfc06b05ecd6.dump"
@@ -33,8 +36,7 @@ PAPER = {
 
 
 def grid_result(np_, v):
-    for line in open(os.path.join(ROOT, "results/paper-printed-slide-2026-12-22/archive.jsonl")):
-        d = json.loads(line)
+    for d in records(os.path.join(ROOT, "results/paper-printed-slide-2026-12-22/archive.jsonl.gz")):
         if d.get("record") != "job" or d.get("snapshot") or "params_json" not in d:
             continue
         p = json.loads(d["params_json"])["params"]

@@ -4,14 +4,14 @@ ln Y, every run alike, with a bootstrap over cells).
 
 At 5 m/s the grid's yields are counts of 0-8 grains, whose ln Y scatters by 1/√Y (35-100 %) from
 counting alone, while the fast cells count hundreds. Prints, over the finished grid runs with Y > 0
-(results/paper/archive.jsonl; no simulation), ε and ζ from:
+(results/paper/archive; no simulation), ε and ζ from:
   - ordinary least squares of ln Y (the report's estimator), all speeds and without 5 m/s;
   - weighted least squares with σ²(ln Y) = 1/Y + 0.15² (counting noise and the paper's 15 %
     run-to-run scatter of Y [P §2.2]; the weights of the report's monomer row 40c);
   - Poisson maximum likelihood of the counts (log link), which also keeps the runs with Y = 0.
 
 Usage (from the repository root):
-    python3 results/bench/yield_exponent.py [results/paper/archive.jsonl]
+    python3 results/bench/yield_exponent.py [results/paper/archive]
 """
 import os
 import sys
@@ -46,7 +46,7 @@ def poisson(rows):
 
 
 def main():
-    rows = grid_runs(sys.argv[1] if len(sys.argv) > 1 else "results/paper/archive.jsonl")
+    rows = grid_runs(sys.argv[1] if len(sys.argv) > 1 else "results/paper/archive")
     positive = [r for r in rows if r["Y_bed"] > 0]
     fast = [r for r in positive if r["v"] > 5]
     print("# %d finished grid runs, %d with Y > 0 (%d of them at 5 m/s: Y = %s)"

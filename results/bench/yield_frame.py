@@ -8,18 +8,21 @@ that is left behind at rest while the bed falls away from it then counts as ejec
 the original surface fixed in space (the paper's words: "removed by at least 3.5 µm above the
 original surface" [P §4.1]), it does not. Every result.json holds both (`analysis.frames.other`).
 
-Reads the finished grid runs from results/paper/archive.jsonl (no simulation) and prints per run
+Reads the finished grid runs from results/paper/archive (no simulation) and prints per run
 the drift, Y and the ML fit of U in both frames, row 24's ratio with either Y, then plain least-squares fits (no bootstrap, so not
 the report's intervals) of Y ∝ v^ε N_p^ζ and V ∝ E^ν per N_p regime, with V and Y each in both frames,
 over the runs with a resolved crater (d ≥ 2R) for V.
 
 Usage (from the repository root):
-    python3 results/bench/yield_frame.py [results/paper/archive.jsonl]
+    python3 results/bench/yield_frame.py [results/paper/archive]
 """
 import json
 import sys
 
 import numpy as np
+
+sys.path.insert(0, __import__("os").path.dirname(__file__))
+from archive_records import records  # noqa: E402
 
 R = 0.76e-6
 GRAIN_KG = 3.68e-15
@@ -28,8 +31,7 @@ OMEGA_M3 = 5.141e-18  # the study's volume per grain, box volume over grains (RE
 
 def grid_runs(path):
     rows = []
-    for line in open(path):
-        o = json.loads(line)
+    for o in records(path):
         if o["record"] != "job" or not o.get("result") or o.get("snapshot"):
             continue
         p = json.loads(o["params_json"])["params"]
@@ -51,7 +53,7 @@ def lstsq(rows, y, xs):
 
 
 def main():
-    rows = grid_runs(sys.argv[1] if len(sys.argv) > 1 else "results/paper/archive.jsonl")
+    rows = grid_runs(sys.argv[1] if len(sys.argv) > 1 else "results/paper/archive")
     print("# %d finished grid runs (fast mode, impact points pooled); drift = the bed's z displacement by the end time" % len(rows))
     print("# N_p | v (m/s) | drift (µm) | Y bed | Y lab | lab/bed | U bed (J) | U lab (J)")
     for r in rows:

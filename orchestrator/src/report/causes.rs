@@ -133,17 +133,17 @@ pub const LEADS: &[Cause] = &[
     },
     Cause {
         rows: &["24", "25a", "25b"],
-        text: "the frame of the yield. The free bottom lets the bed drift down with the projectile's momentum (by 20 µs 2.9–8.6 µm after \
-               N_p = 100–500 at 75–150 m/s), and the study counts ejecta in the bed's frame, where a grain the receding bed leaves behind at rest \
-               counts as ejected; against the original surface fixed in space (the paper's \"removed by at least 3.5 µm above the original surface\" \
-               [P §4.1], `frames.other` of every result) it does not. Where the drift exceeds 2.9 µm the lab-frame yield is 0.54–0.84 of ours \
-               (N_p = 200 at 150 m/s: 500 against 811, its fitted U 5.4e-15 J against 1.2e-15 J: the extra grains are slow). At N_p = 500, \
-               150 m/s the bed frame fails outright: the crater reaches the bottom of the volume slab (d = 60 µm in the 70.7 µm box), the bottom \
-               grains that define the drift are shoved at 1.12 m/s (22 µm by 20 µs), and the bed frame counts 8689 ejecta against 774 in the lab \
-               frame. That one run makes row 24's ratio Y N_p^{1/3}/(V/Ω) 0.56 ± 0.26 over the 12 runs with V > 2000 Ω (0.245 ± 0.009 with \
-               the lab-frame Y; the paper's 0.2): row 24's agreement is that run's artefact. Plain least-squares fits over the finished runs give \
-               ε = 1.45, ζ = 0.45 in the lab frame against 1.55, 0.54 in the bed's (the paper's 1 and 1/3)",
-        evidence: &["results/bench/yield-frame-2026-12-24.log"],
+        text: "the frame of the yield. The free bottom lets the bed drift down with the projectile's momentum, and the engine measures in \
+               the frame of the bed, shifted back by the drift of its bottom. The study counts the ejecta against the original surface fixed \
+               in space, as the paper does (\"removed by at least 3.5 µm above the original surface\" [P §4.1]; `frames.other` of every \
+               result, `orchestrator/src/frame.rs`): the bed does not drift as a rigid body. By the final dump the bottom of the bed sank \
+               8.6 µm after N_p = 500 at 75 m/s while its top layer far from the crater sank 6.5 µm (22 and 8.2 µm at 150 m/s, where the \
+               compression reaches the free bottom), so the bed frame lifts the surface layer over the cut and grains at rest count as \
+               ejecta: Y 709 against 385, 8689 against 774 in the fixed frame; where the drift stays below 1 µm the frames agree to a few \
+               grains. Counted in the bed frame, row 24 read 0.56 ± 0.26 (that one run; 0.236 ± 0.008 in the fixed frame, the paper's 0.2) \
+               and Eq. 11 ε = 1.55, ζ = 0.55 over the first 49 jobs (1.44, 0.46 in the fixed frame): neither frame gives the paper's 1 and \
+               1/3. At N_p = 500, 150 m/s the crater's floor reaches the volume slab's lower face, so its crater is box-limited and left out",
+        evidence: &["results/bench/yield-frame-2026-12-24.log", "results/bench/bed-rigidity-2026-12-24.log"],
         applies: always,
     },
     Cause {

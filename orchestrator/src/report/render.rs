@@ -281,17 +281,34 @@ fn resolved_craters(o: &mut String, input: &Input) {
     let flat: Vec<String> = input
         .rows
         .iter()
-        .filter(|r| r.state == "done" && r.is_grid_impact() && !r.crater_resolved())
+        .filter(|r| r.state == "done" && r.is_grid_impact() && !r.crater_resolved() && !r.box_limited)
         .map(|r| {
             let (d, rad) = (r.depth_m.unwrap_or(f64::NAN), r.radius_m.unwrap_or(f64::NAN));
             let opening = if rad > 0.0 { format!("r = {} R", sig(rad / GRAIN_RADIUS_M, 3)) } else { "no opening".into() };
             format!("{} (d = {} R, {opening}, Y = {})", cell_name(r.np as u32, r.v_m_s), sig(d / GRAIN_RADIUS_M, 2), r.ejecta_yield.unwrap_or(f64::NAN))
         })
         .collect();
+    let limited: Vec<String> = input
+        .rows
+        .iter()
+        .filter(|r| r.state == "done" && r.is_grid_impact() && r.box_limited)
+        .map(|r| {
+            let at = r.result_json.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()).and_then(|v| crate::frame::choice(&v)?.floor_and_slab_m);
+            let at = at.map_or(String::new(), |(floor, lo)| format!(": floor at z = {} µm, the slab's lower face at {} µm", sig(floor * 1e6, 3), sig(lo * 1e6, 3)));
+            format!("{}{at}", cell_name(r.np as u32, r.v_m_s))
+        })
+        .collect();
     if flat.is_empty() {
         let _ = writeln!(o, "Every finished grid run left a resolved crater.\n");
     } else {
         let _ = writeln!(o, "Left out of the crater quantities: {}.\n", flat.join("; "));
+    }
+    if !limited.is_empty() {
+        let _ = writeln!(
+            o,
+            "Box-limited craters, whose floor (in the fixed frame) reaches the volume slab's lower face z_bottom + 10 µm (physics.md §9): there the crater reaches the grains that define the bed's drift and leaves the slab, so V is truncated and no frame measures it; left out of the crater quantities too, their yield (fixed frame) counts (`orchestrator/src/frame.rs`): {}.\n",
+            limited.join("; ")
+        );
     }
 }
 
@@ -645,7 +662,11 @@ fn frame_row(o: &mut String, data: &Data) {
     };
     let _ = writeln!(
         o,
-        "| frame of V, d, r, Y (§9) | {measured}{note} | `analysis.frames` of the results | a slab fixed in space; the engine departs: the free bottom lets the bed drift, and A·Δz is no crater (README, physics choices) |"
+        "| frame of V, d, r (§9) | measured in: {measured}{note} | `analysis.frames` of the results | a slab fixed in space; the study departs: the free bottom lets the bed drift, and A·Δz is no crater (README, physics choices); a box-limited crater is taken in the fixed frame and left out |"
+    );
+    let _ = writeln!(
+        o,
+        "| frame of Y, its depth of origin, energy fraction, U (§9, [P §4.1]) | fixed (lab): `analysis.frames.other` where the engine measured in the bed's frame; the spectra keep the measured frame's ejecta | `analysis.frames.other` of the results | the original surface, fixed in space, as the paper (`orchestrator/src/frame.rs`) |"
     );
 }
 

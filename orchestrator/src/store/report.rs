@@ -68,6 +68,9 @@ pub struct JobRow {
     pub engine_version: Option<String>,
     pub ingestions: Option<i64>,
     pub result_json: Option<String>,
+    /// The crater reaches the volume slab's lower face ([`crate::frame`]); set by [`Store::rows`].
+    #[sqlx(skip)]
+    pub box_limited: bool,
 }
 
 impl JobRow {
@@ -84,10 +87,11 @@ impl JobRow {
         !self.snapshot && self.monomer_radius_factor().is_none()
     }
 
-    /// Whether the run left a crater that the measurement resolves ([`crate::fit::crater_resolved`]):
-    /// only then do its V, d, r and d/r describe a crater.
+    /// Whether the run left a crater that the measurement resolves ([`crate::fit::crater_resolved`])
+    /// and that is not box-limited ([`crate::frame`]): only then do its V, d, r and d/r describe a
+    /// crater.
     pub fn crater_resolved(&self) -> bool {
-        matches!((self.depth_m, self.radius_m), (Some(d), Some(r)) if crate::fit::crater_resolved(d, r))
+        !self.box_limited && matches!((self.depth_m, self.radius_m), (Some(d), Some(r)) if crate::fit::crater_resolved(d, r))
     }
 }
 
@@ -193,7 +197,9 @@ impl Store {
 
     /// Every job of a sweep with its result, in grid order.
     pub async fn rows(&self, sweep_id: i64) -> Result<Vec<JobRow>, StoreError> {
-        Ok(sqlx::query_as(include_str!("../../queries/sweep_rows.sql")).bind(sweep_id).fetch_all(&self.pool).await?)
+        let mut rows: Vec<JobRow> = sqlx::query_as(include_str!("../../queries/sweep_rows.sql")).bind(sweep_id).fetch_all(&self.pool).await?;
+        rows.iter_mut().for_each(crate::frame::apply);
+        Ok(rows)
     }
 
     /// Every attempt of the sweep's jobs.

@@ -411,6 +411,7 @@ pub(super) mod tests {
             engine_version: None,
             ingestions: Some(1),
             result_json: (state == "done").then(|| result.to_string()),
+            box_limited: false,
         }
     }
 
