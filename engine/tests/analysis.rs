@@ -522,14 +522,20 @@ fn a_rigidly_drifting_bed_is_measured_in_its_own_frame() {
     let other = f.other.as_ref().expect("the other frame");
     assert_eq!(other.frame, "lab");
     assert_eq!((other.volume_m3, other.depth_m, other.yield_count), (lab.crater.volume_m3, lab.crater.depth_m, 0));
+    // Other grains than the measured frame's: the other frame lists its own (here none).
+    let listed = other.ejecta.as_ref().expect("the lab frame's ejecta differ from the bed's");
+    assert!(listed.ids.is_empty() && listed.energies_j.is_empty());
     let back = lab.frames.expect("frames").other.expect("the other frame");
     assert_eq!(back.frame, "bed");
     assert_eq!((back.volume_m3, back.yield_count), (an.crater.volume_m3, 5));
+    let listed = back.ejecta.as_ref().expect("the bed frame's ejecta differ from the lab's");
+    assert_eq!((&listed.ids, &listed.energies_j), (&an.ejecta.ids, &an.ejecta.energies_j), "the bed frame's grains, as measured there");
     // Without drift both frames agree.
     let f0 = base.frames.expect("frames");
     assert!(f0.bed_drift_m.iter().all(|d| d.abs() < 1e-15));
     let other0 = f0.other.expect("the other frame");
     assert_eq!((other0.volume_m3, other0.depth_m, other0.yield_count), (base.crater.volume_m3, base.crater.depth_m, 5));
+    assert!(other0.ejecta.is_none(), "the same grains: not listed again");
     // Without the other frame only the drift is recorded.
     let only = analyze(&bed, &drifted, &AnalysisOptions { other_frame: false, ..opts.clone() }).unwrap();
     assert!(only.frames.expect("frames").other.is_none());

@@ -378,7 +378,7 @@ pub fn results_csv(sweep_name: &str, rows: &[JobRow]) -> String {
         ];
         f.extend(OBSERVABLES.iter().map(|c| c.1(r).map(csv_num).unwrap_or_default()));
         f.push(csv_field(&clusters(&result)));
-        f.push(orchestrator::ingest::ejecta_energies(&result).len().to_string());
+        f.push(orchestrator::frame::ejecta_energies(&result).len().to_string());
         f.push(csv_field(r.engine_version.as_deref().unwrap_or("")));
         f.push(csv_field(r.last_error.as_deref().unwrap_or("")));
         f.push(r.snapshot.to_string());

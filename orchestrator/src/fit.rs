@@ -110,7 +110,7 @@ pub fn runs_from_rows(rows: &[JobRow]) -> Vec<Run> {
                 aspect_ratio: r.aspect_ratio.unwrap_or(if radius > 0.0 { depth / radius } else { f64::NAN }),
                 ejecta_yield: r.ejecta_yield?,
                 spectrum: r.spectrum,
-                energies_j: crate::ingest::ejecta_energies(&result),
+                energies_j: crate::frame::ejecta_energies(&result),
                 mean_origin_depth_m: r.mean_origin_depth_m,
                 box_limited: r.box_limited,
             })

@@ -19,8 +19,10 @@
 //!   measures it: the run's crater quantities are reported in the lab frame and left out of the
 //!   crater fits and rows like an unresolved crater ([`JobRow::crater_resolved`]); its yield counts.
 //!
-//! The spectra of the energy-spectrum cells keep the measured frame's ejecta (result.json stores
-//! the energies of one frame only); in those cells the frames' yields differ by 0–2.5 %.
+//! The spectra take the lab frame's energies where the engine lists that frame's grains
+//! (`frames.other.ejecta`, recorded where they are not the measured frame's); results of engines
+//! before that list keep the measured frame's (in the spectrum cells of the paper grid the frames'
+//! yields differ by 0–2.5 %), as do the maps of where the ejecta come from.
 //! The rule is a pure function of the stored result, applied where rows are read
 //! ([`crate::store::Store::rows`]), so a database rebuilt from the archive reports the same.
 
@@ -55,6 +57,17 @@ pub fn choice(result: &Value) -> Option<Choice> {
         _ => None,
     };
     Some(Choice { box_limited: floor_and_slab_m.is_some_and(|(floor, lo)| floor <= lo), floor_and_slab_m })
+}
+
+/// The ejecta energies (J, finite and positive) for spectra, in the frame of the module's rule:
+/// the lab frame's list where the result has one, else the measured frame's.
+pub fn ejecta_energies(result: &Value) -> Vec<f64> {
+    let in_bed = result.pointer("/analysis/frames/measured_in").and_then(Value::as_str) == Some("bed");
+    let lab = result.pointer("/analysis/frames/other").filter(|o| in_bed && o.pointer("/frame").and_then(Value::as_str) == Some("lab"));
+    match lab.and_then(|o| o.pointer("/ejecta/energies_j")).and_then(Value::as_array) {
+        Some(list) => list.iter().filter_map(Value::as_f64).filter(|e| e.is_finite() && *e > 0.0).collect(),
+        None => crate::ingest::ejecta_energies(result),
+    }
 }
 
 /// `row` with its observables taken from the frames of the module's rule (a row measured in the
@@ -159,6 +172,18 @@ mod tests {
         let c = choice(&result(60.0)).unwrap();
         let (floor, lo) = c.floor_and_slab_m.unwrap();
         assert!((floor - 10e-6).abs() < 1e-12 && lo == 10e-6);
+    }
+
+    #[test]
+    fn spectra_take_the_lab_frames_grains_where_they_are_listed() {
+        let mut r = result(45.0);
+        r["ejecta"]["energies_j"] = json!([1e-15, 2e-15, 3e-15]);
+        assert_eq!(ejecta_energies(&r), vec![1e-15, 2e-15, 3e-15], "no list: the measured frame's");
+        r["analysis"]["frames"]["other"]["ejecta"] = json!({"ids": [4, 9], "energies_j": [2e-15, 0.0]});
+        assert_eq!(ejecta_energies(&r), vec![2e-15], "the lab frame's (zero energies dropped, as at ingestion)");
+        r["analysis"]["frames"]["measured_in"] = json!("lab");
+        r["analysis"]["frames"]["other"]["frame"] = json!("bed");
+        assert_eq!(ejecta_energies(&r).len(), 3, "measured in the lab frame: its own list");
     }
 
     #[test]

@@ -332,7 +332,7 @@ pub fn analyze(initial: &Snapshot, final_: &Snapshot, opts: &AnalysisOptions) ->
             };
             let m = measure(&reference, snap, opts, &mut timings);
             let e = ejecta_block(initial, snap, opts, &lat, &m.ejected, &index_i, z_s, m.cut_z, axis);
-            FrameValues::new(frame, &m.crater, &e)
+            FrameValues::new(frame, &m.crater, &e, &ejecta)
         });
         Frames {
             measured_in: if opts.bed_frame { "bed" } else { "lab" }.into(),
@@ -476,10 +476,28 @@ pub struct FrameValues {
     pub energy_fraction: Option<f64>,
     /// U of the ejecta energy spectrum (J).
     pub spectrum_u_j: Option<f64>,
+    /// This frame's ejected grains where they are not those of the measured frame (absent when
+    /// they are the same grains): their ids and energies, for spectra counted against the
+    /// original surface fixed in space [P §4.1] (the orchestrator's `frame` module).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ejecta: Option<FrameEjecta>,
+}
+
+/// The ejected grains of one frame: ids and translational energies ½m|v|² (J), in ascending id
+/// order (as [`Ejecta::ids`] and [`Ejecta::energies_j`]).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct FrameEjecta {
+    /// Ids of the ejected grains.
+    pub ids: Vec<u64>,
+    /// Their energies (J).
+    pub energies_j: Vec<f64>,
 }
 
 impl FrameValues {
-    fn new(frame: &str, c: &Crater, e: &Ejecta) -> Self {
+    /// The values of crater `c` and ejecta `e` in `frame`, with `e`'s grains listed where they
+    /// differ from those of the measured frame's `measured` ejecta.
+    fn new(frame: &str, c: &Crater, e: &Ejecta, measured: &Ejecta) -> Self {
+        let ejecta = (e.ids != measured.ids).then(|| FrameEjecta { ids: e.ids.clone(), energies_j: e.energies_j.clone() });
         FrameValues {
             frame: frame.into(),
             volume_m3: c.volume_m3,
@@ -491,6 +509,7 @@ impl FrameValues {
             mean_origin_depth_m: e.mean_origin_depth_m,
             energy_fraction: e.energy_fraction,
             spectrum_u_j: e.spectrum_u_j,
+            ejecta,
         }
     }
 }

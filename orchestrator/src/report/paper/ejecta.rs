@@ -3,7 +3,7 @@
 
 use super::{Comparison, Data, Done, EXEMPLARY, Unit, Verdict, cell_name, not_measured, plural, row, same_v, timeline};
 use crate::fit::fit_spectrum_u;
-use crate::ingest::ejecta_energies;
+use crate::frame::ejecta_energies;
 use crate::report::stats::{short, sig};
 
 /// Rows 32–36, in order.

@@ -4,7 +4,7 @@
 
 use super::{Comparison, Data, Done, Verdict, plural, row};
 use crate::fit::{fit_spectrum_u, spectrum_ci};
-use crate::ingest::ejecta_energies;
+use crate::frame::ejecta_energies;
 use crate::report::stats::{Estimate, interval, overlap, pm, short, sig};
 
 /// RBU12b's monomer radius in grain radii.
