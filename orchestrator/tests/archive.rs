@@ -41,6 +41,19 @@ fn part_files(folder: &Path) -> Vec<String> {
     names
 }
 
+/// `sweep import <archive>` in `dir` is refused: exit 2, one line naming the archive and holding
+/// `expected`, no database written.
+fn import_refused(study: &Study, dir: &Path, archive: &str, what: &str, expected: &str) {
+    let mut c = study.sweep(&["import", archive, "--db", "res/x.sqlite"]);
+    c.current_dir(dir);
+    let out = output(c, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{what}: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{what}: one line: {err}");
+    assert!(err.contains(expected) && err.contains(archive), "{what}: expected {expected:?} in {err}");
+    assert!(!dir.join("res").exists(), "{what}: nothing written");
+}
+
 fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
     for e in std::fs::read_dir(from).unwrap() {
@@ -156,14 +169,7 @@ fn bad_archives_are_refused_with_one_line_and_no_database() {
     for (what, archive, expected) in cases {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("a.jsonl"), &archive).unwrap();
-        let mut c = study.sweep(&["import", "a.jsonl", "--db", "res/x.sqlite"]);
-        c.current_dir(dir.path());
-        let out = output(c, Duration::from_secs(30));
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{what}: one line: {err}");
-        assert!(err.contains(&expected) && err.contains("a.jsonl"), "{what}: {err}");
-        assert!(!dir.path().join("res").exists(), "{what}: nothing written");
+        import_refused(&study, dir.path(), "a.jsonl", what, &expected);
     }
 
     // An archive folder: each part is checked against the index, and the error names the part.
@@ -199,25 +205,13 @@ fn bad_archives_are_refused_with_one_line_and_no_database() {
         let dir = tempfile::tempdir().unwrap();
         copy_dir(&folder, &dir.path().join("archive"));
         change(&dir.path().join("archive"));
-        let mut c = study.sweep(&["import", "archive", "--db", "res/x.sqlite"]);
-        c.current_dir(dir.path());
-        let out = output(c, Duration::from_secs(30));
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{what}: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{what}: one line: {err}");
-        assert!(err.contains(&expected) && err.contains("archive"), "{what}: expected {expected:?} in {err}");
-        assert!(!dir.path().join("res").exists(), "{what}: nothing written");
+        import_refused(&study, dir.path(), "archive", what, &expected);
     }
     // A part record has no meaning in a single file.
     let part_line = index.lines().find(|l| l.contains("\"record\":\"part\"")).unwrap();
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("a.jsonl"), format!("{}\n{}\n{part_line}\n", lines[0], lines[1])).unwrap();
-    let mut c = study.sweep(&["import", "a.jsonl", "--db", "res/x.sqlite"]);
-    c.current_dir(dir.path());
-    let out = output(c, Duration::from_secs(30));
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains("line 3: part"), "{err}");
+    import_refused(&study, dir.path(), "a.jsonl", "a part record in a single file", "line 3: part");
 
     // A database whose sweep of that name is of another compat version is refused and kept.
     let dir = tempfile::tempdir().unwrap();
