@@ -22,7 +22,8 @@
 //! The spectra take the lab frame's energies where the engine lists that frame's grains
 //! (`frames.other.ejecta`, recorded where they are not the measured frame's); results of engines
 //! before that list keep the measured frame's (in the spectrum cells of the paper grid the frames'
-//! yields differ by 0–2.5 %), as do the maps of where the ejecta come from.
+//! yields differ by 0–2.5 %), as do the maps of where the ejecta come from and the yield's
+//! sensitivity to the cut (`analysis.ejecta.yield_by_cut`, row 39).
 //! The rule is a pure function of the stored result, applied where rows are read
 //! ([`crate::store::Store::rows`]), so a database rebuilt from the archive reports the same.
 

@@ -171,3 +171,37 @@ fn files_that_are_not_sweep_databases_are_refused_and_left_alone() {
         assert!(err.to_string().contains("not a sweep database"), "{err}");
     });
 }
+
+/// Rows are read with the frame rule of `orchestrator::frame` applied (the yield of the fixed
+/// frame, a box-limited crater flagged), while the stored columns stay the engine's: every
+/// reader of rows — results CSV, fits, report, plots — sees the same values.
+#[test]
+fn rows_are_read_in_the_frames_of_the_frame_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    rt().block_on(async {
+        let store = Store::create(&dir.path().join("f.sqlite")).await.unwrap();
+        let jobs = [job(500, 150.0), job(50, 25.0)];
+        let sweep = new_sweep(&store, "f", &jobs).await;
+        let owner = Owner::this_process();
+        // (lab depth µm, lab yield), in claim (grid) order: N_p = 50's crater floor is far above
+        // the slab's lower face at 10 µm; N_p = 500's, 70 − 62 µm, below it.
+        for (lab_depth_um, lab_yield) in [(12.0, 51), (62.0, 774)] {
+            let c = store.claim_next(sweep, &owner).await.unwrap().unwrap();
+            store.begin_attempt(&c.hash, c.attempt, &owner, "local", false).await.unwrap();
+            let result = serde_json::json!({
+                "ejecta": {"yield": 900, "from_projectile": 1},
+                "analysis": {"surface": {"surface_z_m": 70e-6}, "crater": {"slab_z_m": [10e-6, 75e-6]},
+                             "frames": {"measured_in": "bed", "other": {"frame": "lab", "depth_m": lab_depth_um * 1e-6, "volume_m3": 2e-15, "yield": lab_yield}}}
+            });
+            let o = Observables { ejecta_yield: 900.0, from_projectile: Some(1.0), ..obs(1e-15) };
+            store.complete_job(&c.hash, c.attempt, Outcome::Done, Some(0), &o, &result.to_string()).await.unwrap();
+        }
+        let rows = store.rows(sweep).await.unwrap();
+        let got: Vec<(i64, Option<f64>, Option<f64>, bool, Option<f64>)> =
+            rows.iter().map(|r| (r.np, r.ejecta_yield, r.from_target, r.box_limited, r.volume_m3)).collect();
+        assert_eq!(got, vec![(50, Some(51.0), Some(50.0), false, Some(1e-15)), (500, Some(774.0), Some(773.0), true, Some(2e-15))]);
+        assert!(!rows[1].crater_resolved() && rows[0].crater_resolved());
+        let stored: Vec<(f64,)> = sqlx::query_as("SELECT ejecta_yield FROM results ORDER BY ejecta_yield").fetch_all(store.pool()).await.unwrap();
+        assert_eq!(stored, vec![(900.0,), (900.0,)], "the stored columns are the engine's");
+    });
+}

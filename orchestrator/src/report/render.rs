@@ -666,7 +666,7 @@ fn frame_row(o: &mut String, data: &Data) {
     );
     let _ = writeln!(
         o,
-        "| frame of Y, its depth of origin, energy fraction, U (§9, [P §4.1]) | fixed (lab): `analysis.frames.other` where the engine measured in the bed's frame; the spectra keep the measured frame's ejecta | `analysis.frames.other` of the results | the original surface, fixed in space, as the paper (`orchestrator/src/frame.rs`) |"
+        "| frame of Y, its depth of origin, energy fraction, U (§9, [P §4.1]) | fixed (lab): `analysis.frames.other` where the engine measured in the bed's frame; spectra from the lab frame's grains where the result lists them (`frames.other.ejecta`), else, as the maps of the ejecta's origin and the cut sensitivity (row 39), from the measured frame's | `analysis.frames.other` of the results | the original surface, fixed in space, as the paper (`orchestrator/src/frame.rs`) |"
     );
 }
 
