@@ -95,7 +95,10 @@ const LEGACY_ARCHIVE: &str = "archive.jsonl";
 /// arguments — are no loss: they stay in the database, and the new archive leaves them out,
 /// which is said on stderr.
 async fn keeps_the_archive(out: &Path, store: &Store, sweep: &SweepInfo, ours: &Archive) -> anyhow::Result<()> {
-    for path in archive_paths(out).iter().filter(|p| p.exists()) {
+    // A folder without its index holds no archive yet (a first write that stopped before the
+    // index): its parts are rewritten or removed by the next write.
+    let written = |p: &Path| if p.is_dir() { p.join(files::INDEX).exists() } else { p.exists() };
+    for path in archive_paths(out).iter().filter(|p| written(p)) {
         keeps(path, store, sweep, ours).await?;
     }
     Ok(())

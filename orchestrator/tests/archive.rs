@@ -309,3 +309,24 @@ fn a_report_replaces_an_archive_whose_jobs_the_study_dropped() {
     assert_eq!(finished(), 4, "N_p = 5 at 100 m/s left the sweep and the archive");
     assert_eq!(part_files(&folder).len(), 4, "its part is removed");
 }
+
+/// A report killed while writing the archive folder loses nothing and blocks nothing: before the
+/// index, parts without it are no archive (the next report writes it), and a part or temporary
+/// file that no index names is removed by the next write.
+#[test]
+fn an_archive_folder_interrupted_before_its_index_is_rewritten() {
+    let study = study();
+    let here = study.dir.path();
+    let report = ["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"];
+    sweep_ok(&study, here, &report);
+    let folder = here.join("rep").join("archive");
+    let index = read(&folder.join(files::INDEX));
+    let parts = part_files(&folder);
+    std::fs::remove_file(folder.join(files::INDEX)).unwrap();
+    let stray = files::part_name(&"ab".repeat(32));
+    std::fs::write(folder.join(&stray), b"half a part").unwrap();
+    std::fs::write(folder.join(files::PARTS).join(".x.jsonl.gz.tmp-1"), b"half").unwrap();
+    sweep_ok(&study, here, &report);
+    assert_eq!(read(&folder.join(files::INDEX)), index, "the same index");
+    assert_eq!(part_files(&folder), parts, "the stray part and the temporary file are gone");
+}
