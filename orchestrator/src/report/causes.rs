@@ -132,8 +132,8 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
-        rows: &["24", "25a", "25b"],
-        text: "the frame of the yield. The free bottom lets the bed drift down with the projectile's momentum, and the engine measures in \
+        rows: &["14b", "15b", "24", "25a", "25b"],
+        text: "the frame of the yield and of the volume. The free bottom lets the bed drift down with the projectile's momentum, and the engine measures in \
                the frame of the bed, shifted back by the drift of its bottom. The study counts the ejecta against the original surface fixed \
                in space, as the paper does (\"removed by at least 3.5 µm above the original surface\" [P §4.1]; `frames.other` of every \
                result, `orchestrator/src/frame.rs`): the bed does not drift as a rigid body. By the final dump the bottom of the bed sank \
@@ -142,8 +142,13 @@ pub const LEADS: &[Cause] = &[
                ejecta: Y 709 against 385, 8689 against 774 in the fixed frame; where the drift stays below 1 µm the frames agree to a few \
                grains. Counted in the bed frame, row 24 read 0.56 ± 0.26 (that one run; 0.236 ± 0.008 in the fixed frame, the paper's 0.2) \
                and Eq. 11 ε = 1.55, ζ = 0.55 over the first 49 jobs (1.44, 0.46 in the fixed frame): neither frame gives the paper's 1 and \
-               1/3. At N_p = 500, 150 m/s the crater's floor reaches the volume slab's lower face, so its crater is box-limited and left out",
-        evidence: &["results/bench/yield-frame-2026-12-24.log", "results/bench/bed-rigidity-2026-12-24.log"],
+               1/3. At N_p = 500, 150 m/s the crater's floor reaches the volume slab's lower face, so its crater is box-limited and left out. \
+               A third frame, the final state shifted back by the drift of the top layer far from the crater, puts Y between the two \
+               (449 at N_p = 500, 75 m/s; 624 at N_p = 200, 150 m/s, against 500 fixed and 811 bed) and V at ×0.91–1.15 of the bed frame's \
+               over the 7 runs whose bed drifted ≥ 1 µm and whose crater is not box-limited. Plain least-squares fits over the first 49 jobs move little with it: ε = 1.46, \
+               ζ = 0.47 (fixed frame 1.44, 0.45); for N_p ≥ 100, ν = 0.562 and α = 1.117 against 0.554 and 1.102 in the bed frame. No \
+               frame brings Eqs. 7, 8 or 11 to the paper's exponents",
+        evidence: &["results/bench/yield-frame-2026-12-24.log", "results/bench/bed-rigidity-2026-12-24.log", "results/bench/bed-frame-volume-2026-12-24.log"],
         applies: always,
     },
     Cause {
