@@ -355,7 +355,8 @@ pub fn results_csv(sweep_name: &str, rows: &[JobRow]) -> String {
     head.extend(OBSERVABLES.iter().map(|c| c.0));
     // `snapshot` and `monomer_radius_factor` last, so that the columns of earlier versions keep
     // their positions (empty for an aggregate projectile).
-    head.extend(["cluster_sizes", "ejecta_energies", "engine_version", "last_error", "snapshot", "monomer_radius_factor"]);
+    // Then the frames of the row's values (orchestrator::frame).
+    head.extend(["cluster_sizes", "ejecta_energies", "engine_version", "last_error", "snapshot", "monomer_radius_factor", "box_limited", "ejecta_frame"]);
     let mut out = head.join(",") + "\n";
     for r in rows {
         let result: Value =
@@ -383,6 +384,8 @@ pub fn results_csv(sweep_name: &str, rows: &[JobRow]) -> String {
         f.push(csv_field(r.last_error.as_deref().unwrap_or("")));
         f.push(r.snapshot.to_string());
         f.push(r.monomer_radius_factor().map(csv_num).unwrap_or_default());
+        f.push(if r.result_json.is_some() { r.box_limited.to_string() } else { String::new() });
+        f.push(if r.result_json.is_some() { orchestrator::frame::ejecta_frame(&result).to_string() } else { String::new() });
         out += &(f.join(",") + "\n");
     }
     out
@@ -408,6 +411,8 @@ pub async fn results(args: ResultsArgs) -> anyhow::Result<u8> {
                         "spectrum": r.spectrum, "snapshot": r.snapshot, "monomer_radius_factor": r.monomer_radius_factor(), "steps": r.steps, "dt_s": r.dt_s, "state": r.state,
                         "attempts": r.attempt, "failures": r.failures, "last_error": r.last_error,
                         "observables": obs,
+                        "box_limited": r.result_json.is_some().then_some(r.box_limited),
+                        "ejecta_frame": r.result_json.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()).map(|v| orchestrator::frame::ejecta_frame(&v)),
                         "result": r.result_json.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()),
                     })
                 })

@@ -60,6 +60,15 @@ pub fn choice(result: &Value) -> Option<Choice> {
     Some(Choice { box_limited: floor_and_slab_m.is_some_and(|(floor, lo)| floor <= lo), floor_and_slab_m })
 }
 
+/// The frame the row's ejecta values are in after [`apply`]: "lab", or "bed" for a result
+/// measured in the bed's frame without the lab frame's values beside them.
+pub fn ejecta_frame(result: &Value) -> &'static str {
+    let frames = result.pointer("/analysis/frames");
+    let in_bed = frames.and_then(|f| f.pointer("/measured_in")).and_then(Value::as_str) == Some("bed");
+    let lab_beside = frames.and_then(|f| f.pointer("/other/frame")).and_then(Value::as_str) == Some("lab");
+    if in_bed && !lab_beside { "bed" } else { "lab" }
+}
+
 /// The ejecta energies (J, finite and positive) for spectra, in the frame of the module's rule:
 /// the lab frame's list where the result has one, else the measured frame's.
 pub fn ejecta_energies(result: &Value) -> Vec<f64> {
@@ -185,6 +194,16 @@ mod tests {
         r["analysis"]["frames"]["measured_in"] = json!("lab");
         r["analysis"]["frames"]["other"]["frame"] = json!("bed");
         assert_eq!(ejecta_energies(&r).len(), 3, "measured in the lab frame: its own list");
+    }
+
+    #[test]
+    fn the_ejectas_frame_is_named() {
+        let mut r = result(45.0);
+        assert_eq!(ejecta_frame(&r), "lab", "the lab frame's values beside the bed's");
+        r["analysis"]["frames"]["other"] = Value::Null;
+        assert_eq!(ejecta_frame(&r), "bed", "measured in the bed's frame, no other frame");
+        r["analysis"].as_object_mut().unwrap().remove("frames");
+        assert_eq!(ejecta_frame(&r), "lab", "an engine before the bed frame measured in the lab's");
     }
 
     #[test]

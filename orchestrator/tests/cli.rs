@@ -158,6 +158,13 @@ fn a_sweep_with_the_fake_engine_gives_every_output() {
             assert_eq!(r[k], replayed[k], "{k}");
         }
     }
+    // The frames of the values: the fake engine measures in the bed's frame with the lab's
+    // beside it, and no crater of its reaches the slab's lower face.
+    for (col, want) in [("box_limited", "false"), ("ejecta_frame", "lab")] {
+        let k = head.iter().position(|c| *c == col).expect(col);
+        assert!(lines[1..].iter().all(|l| l.split(',').nth(k) == Some(want)), "{col}: {want} in every row");
+    }
+    assert!(rows.iter().all(|r| r["box_limited"] == false && r["ejecta_frame"] == "lab"));
     let snap_col = head.iter().position(|c| *c == "snapshot").expect("snapshot column");
     assert_eq!(lines[1..].iter().filter(|l| l.split(',').nth(snap_col) == Some("true")).count(), 2);
     assert!(rows.iter().all(|r| r["state"] == "done" && r["observables"]["depth_m"].as_f64().unwrap() > 0.0));
