@@ -411,5 +411,5 @@ fn an_unresolved_crater_stays_out_of_the_crater_quantities() {
     let r21 = table_row(&md, "21");
     assert!(r21[2].starts_with("N_p = 5, v = 1 m/s") && r21[4].contains("1 run of smaller E_tot left no resolved crater"), "{r21:?}");
     assert!(!table_row(&md, "23a")[4].ends_with("N_p = 1, v = 1 m/s"), "{:?}", table_row(&md, "23a"));
-    assert!(table_row(&md, "14a")[4].contains("1 run without a resolved crater left out"), "{:?}", table_row(&md, "14a"));
+    assert!(table_row(&md, "14a")[4].contains("1 run without a resolved crater or box-limited left out"), "{:?}", table_row(&md, "14a"));
 }

@@ -335,7 +335,7 @@ impl<'a> Data<'a> {
                         let left_out = match f.excluded {
                             0 => String::new(),
                             n if q == "yield" => format!("; {} with Y = 0 left out", plural(n as usize, "run")),
-                            n => format!("; {} without a resolved crater left out", plural(n as usize, "run")),
+                            n => format!("; {} without a resolved crater or box-limited left out", plural(n as usize, "run")),
                         };
                         c.ours = format!(
                             "{:.3} [{lo:.3}, {hi:.3}] ({}, {}{left_out})",
