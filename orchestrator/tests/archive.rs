@@ -19,6 +19,17 @@ fn study() -> Study {
     study
 }
 
+/// `sweep report` of the study into `rep/`, with relative paths.
+const REPORT: [&str; 8] = ["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"];
+
+/// The study, reported: its archive folder.
+fn reported() -> (Study, std::path::PathBuf) {
+    let study = study();
+    sweep_ok(&study, study.dir.path(), &REPORT);
+    let folder = study.dir.path().join("rep").join("archive");
+    (study, folder)
+}
+
 fn sweep_ok(study: &Study, dir: &Path, args: &[&str]) -> String {
     let mut c = study.sweep(args);
     c.current_dir(dir);
@@ -288,11 +299,8 @@ fn a_report_keeps_an_archive_with_work_its_database_lacks() {
 /// and the new archive holds the others.
 #[test]
 fn a_report_replaces_an_archive_whose_jobs_the_study_dropped() {
-    let study = study();
-    let here = study.dir.path();
-    let report = ["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"];
-    sweep_ok(&study, here, &report);
-    let folder = here.join("rep").join("archive");
+    let (study, folder) = reported();
+    let (here, report) = (study.dir.path(), REPORT);
     let finished = || files::read(&folder).unwrap().finished().count();
     assert_eq!(finished(), 5);
     let text = std::fs::read_to_string(&study.spec).unwrap();
@@ -315,11 +323,8 @@ fn a_report_replaces_an_archive_whose_jobs_the_study_dropped() {
 /// file that no index names is removed by the next write.
 #[test]
 fn an_archive_folder_interrupted_before_its_index_is_rewritten() {
-    let study = study();
-    let here = study.dir.path();
-    let report = ["report", "--db", "res/study.sqlite", "--out", "rep", "--no-plot", "--two-grain", "stored"];
-    sweep_ok(&study, here, &report);
-    let folder = here.join("rep").join("archive");
+    let (study, folder) = reported();
+    let (here, report) = (study.dir.path(), REPORT);
     let index = read(&folder.join(files::INDEX));
     let parts = part_files(&folder);
     std::fs::remove_file(folder.join(files::INDEX)).unwrap();
