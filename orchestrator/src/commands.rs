@@ -401,6 +401,7 @@ pub async fn results(args: ResultsArgs) -> anyhow::Result<u8> {
             let v: Vec<Value> = rows
                 .iter()
                 .map(|r| {
+                    let result = r.result_json.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok());
                     let mut obs = serde_json::Map::new();
                     for (name, get) in OBSERVABLES {
                         obs.insert(name.into(), get(r).map_or(Value::Null, Value::from));
@@ -412,8 +413,8 @@ pub async fn results(args: ResultsArgs) -> anyhow::Result<u8> {
                         "attempts": r.attempt, "failures": r.failures, "last_error": r.last_error,
                         "observables": obs,
                         "box_limited": r.result_json.is_some().then_some(r.box_limited),
-                        "ejecta_frame": r.result_json.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()).map(|v| orchestrator::frame::ejecta_frame(&v)),
-                        "result": r.result_json.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()),
+                        "ejecta_frame": result.as_ref().map(orchestrator::frame::ejecta_frame),
+                        "result": result,
                     })
                 })
                 .collect();

@@ -30,8 +30,7 @@
 use crate::store::JobRow;
 use serde_json::Value;
 
-/// The lab-frame values of a result whose primary frame is the bed's, and whether its crater is
-/// box-limited.
+/// Whether a result's crater is box-limited, and where its floor and the slab's face lie.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Choice {
     /// The crater reaches the slab's lower face (see the module doc).
@@ -40,14 +39,25 @@ pub struct Choice {
     pub floor_and_slab_m: Option<(f64, f64)>,
 }
 
-/// The module's rule for one result; `None` when the result records no frames (older engines,
-/// which measured in the lab frame).
-pub fn choice(result: &Value) -> Option<Choice> {
+/// The lab frame's values (`analysis.frames.other`) of a result the engine measured in the bed's
+/// frame; `None` for one measured in the lab frame, or without the other frame.
+fn lab_beside(result: &Value) -> Option<&Value> {
     let frames = result.pointer("/analysis/frames")?;
     let in_bed = frames.pointer("/measured_in").and_then(Value::as_str) == Some("bed");
-    let lab_depth = if in_bed {
-        let other = frames.pointer("/other").filter(|o| o.pointer("/frame").and_then(Value::as_str) == Some("lab"))?;
-        other.pointer("/depth_m").and_then(Value::as_f64)
+    frames.pointer("/other").filter(|o| in_bed && o.pointer("/frame").and_then(Value::as_str) == Some("lab"))
+}
+
+/// Whether the engine measured `result` in the bed's frame.
+fn measured_in_bed(result: &Value) -> bool {
+    result.pointer("/analysis/frames/measured_in").and_then(Value::as_str) == Some("bed")
+}
+
+/// The module's rule for one result; `None` when the result records no frames (older engines,
+/// which measured in the lab frame) or was measured in the bed's frame without the lab's values.
+pub fn choice(result: &Value) -> Option<Choice> {
+    result.pointer("/analysis/frames")?;
+    let lab_depth = if measured_in_bed(result) {
+        lab_beside(result)?.pointer("/depth_m").and_then(Value::as_f64)
     } else {
         result.pointer("/crater/depth_m").and_then(Value::as_f64)
     };
@@ -63,19 +73,14 @@ pub fn choice(result: &Value) -> Option<Choice> {
 /// The frame the row's ejecta values are in after [`apply`]: "lab", or "bed" for a result
 /// measured in the bed's frame without the lab frame's values beside them.
 pub fn ejecta_frame(result: &Value) -> &'static str {
-    let frames = result.pointer("/analysis/frames");
-    let in_bed = frames.and_then(|f| f.pointer("/measured_in")).and_then(Value::as_str) == Some("bed");
-    let lab_beside = frames.and_then(|f| f.pointer("/other/frame")).and_then(Value::as_str) == Some("lab");
-    if in_bed && !lab_beside { "bed" } else { "lab" }
+    if measured_in_bed(result) && lab_beside(result).is_none() { "bed" } else { "lab" }
 }
 
 /// The ejecta energies (J, finite and positive) for spectra, in the frame of the module's rule:
 /// the lab frame's list where the result has one, else the measured frame's.
 pub fn ejecta_energies(result: &Value) -> Vec<f64> {
-    let in_bed = result.pointer("/analysis/frames/measured_in").and_then(Value::as_str) == Some("bed");
-    let lab = result.pointer("/analysis/frames/other").filter(|o| in_bed && o.pointer("/frame").and_then(Value::as_str) == Some("lab"));
-    match lab.and_then(|o| o.pointer("/ejecta/energies_j")).and_then(Value::as_array) {
-        Some(list) => list.iter().filter_map(Value::as_f64).filter(|e| e.is_finite() && *e > 0.0).collect(),
+    match lab_beside(result).filter(|o| o.pointer("/ejecta/energies_j").is_some()) {
+        Some(lab) => crate::ingest::energies_at(lab, "/ejecta/energies_j"),
         None => crate::ingest::ejecta_energies(result),
     }
 }
@@ -86,8 +91,7 @@ pub fn apply(row: &mut JobRow) {
     let Some(result) = row.result_json.as_deref().and_then(|t| serde_json::from_str::<Value>(t).ok()) else { return };
     let Some(c) = choice(&result) else { return };
     row.box_limited = c.box_limited;
-    let in_bed = result.pointer("/analysis/frames/measured_in").and_then(Value::as_str) == Some("bed");
-    let Some(lab) = result.pointer("/analysis/frames/other").filter(|_| in_bed) else { return };
+    let Some(lab) = lab_beside(&result) else { return };
     // A value of the lab frame where the result records the key (null: not measured there).
     let take = |key: &str, to: &mut Option<f64>| {
         if let Some(v) = lab.get(key) {
