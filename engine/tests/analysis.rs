@@ -525,11 +525,20 @@ fn a_rigidly_drifting_bed_is_measured_in_its_own_frame() {
     // Other grains than the measured frame's: the other frame lists its own (here none).
     let listed = other.ejecta.as_ref().expect("the lab frame's ejecta differ from the bed's");
     assert!(listed.ids.is_empty() && listed.energies_j.is_empty());
+    assert!(listed.cluster_sizes.is_empty() && listed.origin_depths_m.is_empty() && listed.origin_radii_m.is_empty());
+    assert_eq!((listed.from_projectile, listed.from_target), (0, 0));
+    // The cut's sensitivity against the fixed surface: the lab frame's own counts, each cut's.
+    let cuts = |y: &[engine::analysis::ejecta::CutYield]| y.iter().map(|c| (c.cut_m, c.yield_count)).collect::<Vec<_>>();
+    assert_eq!(cuts(&other.yield_by_cut), cuts(&lab.ejecta.yield_by_cut));
+    assert_eq!(other.yield_by_cut.iter().find(|c| c.cut_m == 3.5e-6).map(|c| c.yield_count), Some(0));
     let back = lab.frames.expect("frames").other.expect("the other frame");
     assert_eq!(back.frame, "bed");
     assert_eq!((back.volume_m3, back.yield_count), (an.crater.volume_m3, 5));
     let listed = back.ejecta.as_ref().expect("the bed frame's ejecta differ from the lab's");
     assert_eq!((&listed.ids, &listed.energies_j), (&an.ejecta.ids, &an.ejecta.energies_j), "the bed frame's grains, as measured there");
+    assert_eq!((&listed.cluster_sizes, &listed.origin_depths_m, &listed.origin_radii_m), (&an.ejecta.cluster_sizes, &an.ejecta.origin_depths_m, &an.ejecta.origin_radii_m));
+    assert_eq!((listed.from_projectile, listed.from_target), (an.ejecta.from_projectile, an.ejecta.from_target));
+    assert_eq!(cuts(&back.yield_by_cut), cuts(&an.ejecta.yield_by_cut));
     // Without drift both frames agree.
     let f0 = base.frames.expect("frames");
     assert!(f0.bed_drift_m.iter().all(|d| d.abs() < 1e-15));

@@ -338,8 +338,7 @@ fn csv_field(s: &str) -> String {
 }
 
 fn clusters(result: &Value) -> String {
-    result
-        .pointer("/ejecta/cluster_sizes")
+    orchestrator::frame::ejecta_list(result, "cluster_sizes")
         .and_then(Value::as_object)
         .map(|m| m.iter().map(|(k, v)| format!("{k}:{v}")).collect::<Vec<_>>().join(";"))
         .unwrap_or_default()

@@ -19,11 +19,13 @@
 //!   measures it: the run's crater quantities are reported in the lab frame and left out of the
 //!   crater fits and rows like an unresolved crater ([`JobRow::crater_resolved`]); its yield counts.
 //!
-//! The spectra take the lab frame's energies where the engine lists that frame's grains
-//! (`frames.other.ejecta`, recorded where they are not the measured frame's); results of engines
-//! before that list keep the measured frame's (in the spectrum cells of the paper grid the frames'
-//! yields differ by 0–2.5 %), as do the maps of where the ejecta come from and the yield's
-//! sensitivity to the cut (`analysis.ejecta.yield_by_cut`, row 39).
+//! The per-grain lists and tables of the ejecta — energies (spectra), clusters (Table 1), origins
+//! (depths, distances from the axis), the split into projectile and target grains — come from the
+//! lab frame's grains where the engine lists them (`frames.other.ejecta`, recorded where they are
+//! not the measured frame's; [`ejecta_list`]), and the yield's sensitivity to the cut (row 39)
+//! from the lab frame's counts (`frames.other.yield_by_cut`; [`cut_yields`]). Results of engines
+//! before those lists keep the measured frame's ([`lists_in_bed`] names them; `sweep reanalyze`
+//! mends those whose run directory is kept).
 //! The rule is a pure function of the stored result, applied where rows are read
 //! ([`crate::store::Store::rows`]), so a database rebuilt from the archive reports the same.
 
@@ -76,13 +78,46 @@ pub fn ejecta_frame(result: &Value) -> &'static str {
     if measured_in_bed(result) && lab_beside(result).is_none() { "bed" } else { "lab" }
 }
 
-/// The ejecta energies (J, finite and positive) for spectra, in the frame of the module's rule:
-/// the lab frame's list where the result has one, else the measured frame's.
+/// The per-grain list or table `key` of the ejecta (`energies_j`, `cluster_sizes`,
+/// `origin_depths_m`, `origin_radii_m`, `from_projectile`, …; engine `analysis::Ejecta`) in the
+/// frame of the module's rule: the lab frame's where the engine lists that frame's grains, else
+/// the measured frame's (`ejecta`, or `analysis.ejecta` for the keys only the analysis carries).
+pub fn ejecta_list<'a>(result: &'a Value, key: &str) -> Option<&'a Value> {
+    lab_beside(result)
+        .and_then(|lab| lab.pointer("/ejecta")?.get(key))
+        .or_else(|| result.pointer("/ejecta")?.get(key))
+        .or_else(|| result.pointer("/analysis/ejecta")?.get(key))
+}
+
+/// The ejecta energies (J, finite and positive) for spectra, in the frame of [`ejecta_list`].
 pub fn ejecta_energies(result: &Value) -> Vec<f64> {
-    match lab_beside(result).filter(|o| o.pointer("/ejecta/energies_j").is_some()) {
-        Some(lab) => crate::ingest::energies_at(lab, "/ejecta/energies_j"),
-        None => crate::ingest::ejecta_energies(result),
+    ejecta_list(result, "energies_j")
+        .and_then(Value::as_array)
+        .map(|a| a.iter().filter_map(Value::as_f64).filter(|e| e.is_finite() && *e > 0.0).collect())
+        .unwrap_or_default()
+}
+
+/// The yield at the engine's other ejection heights (`yield_by_cut`: objects of `cut_m` and
+/// `yield`), counted against the same surface as the row's Y: the lab frame's where the engine
+/// records them beside a bed-frame result, else the measured frame's.
+pub fn cut_yields(result: &Value) -> Option<&Vec<Value>> {
+    lab_beside(result)
+        .and_then(|lab| lab.get("yield_by_cut"))
+        .or_else(|| result.pointer("/analysis/ejecta/yield_by_cut"))
+        .and_then(Value::as_array)
+}
+
+/// Whether the ejecta lists and cut counts of `result` are the measured bed frame's where the
+/// lab frame's count differs: an engine before the lab frame's lists (or without the other frame)
+/// measured it, so [`ejecta_list`] and [`cut_yields`] fall back to the bed's grains.
+pub fn lists_in_bed(result: &Value) -> bool {
+    if !measured_in_bed(result) {
+        return false;
     }
+    let Some(lab) = lab_beside(result) else { return true };
+    let listed = lab.get("yield_by_cut").is_some();
+    let same_count = lab.get("yield").and_then(Value::as_f64) == result.pointer("/ejecta/yield").and_then(Value::as_f64);
+    !listed && !same_count
 }
 
 /// `row` with its observables taken from the frames of the module's rule (a row measured in the
@@ -103,11 +138,14 @@ pub fn apply(row: &mut JobRow) {
     take("mean_origin_depth_m", &mut row.mean_origin_depth_m);
     take("energy_fraction", &mut row.energy_fraction);
     take("spectrum_u_j", &mut row.spectrum_u_j);
-    if row.ejecta_yield != measured_yield {
-        // The split by origin is stored for the measured frame only. The ejected projectile grains
-        // are reflected ones, far above the cut: counted from the dumps, the frames differ by at
-        // most one of them in the 10 runs whose yields differ (`results/bench/bed_rigidity.py`),
-        // so the frames' difference is taken as target grains.
+    let split = |key: &str| lab.pointer("/ejecta")?.get(key)?.as_f64();
+    if let (Some(p), Some(t)) = (split("from_projectile"), split("from_target")) {
+        (row.from_projectile, row.from_target) = (Some(p), Some(t));
+    } else if row.ejecta_yield != measured_yield {
+        // An engine that stored the split for the measured frame only. The ejected projectile
+        // grains are reflected ones, far above the cut: counted from the dumps, the frames differ
+        // by at most one of them in the 10 runs whose yields differ
+        // (`results/bench/bed_rigidity.py`), so the frames' difference is taken as target grains.
         row.from_target = match (row.ejecta_yield, row.from_projectile) {
             (Some(y), Some(p)) => Some((y - p).max(0.0)),
             _ => None,
@@ -198,6 +236,31 @@ mod tests {
         r["analysis"]["frames"]["measured_in"] = json!("lab");
         r["analysis"]["frames"]["other"]["frame"] = json!("bed");
         assert_eq!(ejecta_energies(&r).len(), 3, "measured in the lab frame: its own list");
+    }
+
+    #[test]
+    fn lists_clusters_origins_and_cut_counts_come_from_the_lab_frame_where_listed() {
+        let mut r = result(45.0);
+        r["ejecta"]["cluster_sizes"] = json!({"1": 480, "20": 1});
+        r["analysis"]["ejecta"] = json!({"origin_radii_m": [1e-6, 2e-6], "yield_by_cut": [{"cut_m": 3.5e-6, "yield": 500}]});
+        assert_eq!(ejecta_list(&r, "cluster_sizes"), Some(&json!({"1": 480, "20": 1})), "no lab list: the measured frame's");
+        assert_eq!(ejecta_list(&r, "origin_radii_m"), Some(&json!([1e-6, 2e-6])), "a key only the analysis block carries");
+        assert_eq!(cut_yields(&r).map(Vec::len), Some(1));
+        assert!(lists_in_bed(&r), "lab Y 300 against 500, no lab lists: the bed's grains");
+        r["analysis"]["frames"]["other"]["yield_by_cut"] = json!([{"cut_m": 3.0e-6, "yield": 330}, {"cut_m": 3.5e-6, "yield": 300}]);
+        r["analysis"]["frames"]["other"]["ejecta"] =
+            json!({"ids": [4, 9], "energies_j": [2e-15, 1e-15], "from_projectile": 1, "from_target": 299, "cluster_sizes": {"1": 290, "5": 2}, "origin_radii_m": [3e-6]});
+        assert!(!lists_in_bed(&r));
+        assert_eq!(ejecta_list(&r, "cluster_sizes"), Some(&json!({"1": 290, "5": 2})));
+        assert_eq!(ejecta_list(&r, "origin_radii_m"), Some(&json!([3e-6])));
+        assert_eq!(cut_yields(&r).map(Vec::len), Some(2), "the lab frame's counts");
+        let mut row = row(&r);
+        apply(&mut row);
+        assert_eq!((row.ejecta_yield, row.from_projectile, row.from_target), (Some(300.0), Some(1.0), Some(299.0)), "the lab frame's own split");
+        // The same count in both frames: the engine lists nothing, the measured frame's grains stand.
+        let mut same = result(45.0);
+        same["analysis"]["frames"]["other"]["yield"] = json!(500);
+        assert!(!lists_in_bed(&same));
     }
 
     #[test]

@@ -120,27 +120,3 @@ pub fn parse_result(text: &str, job: &JobParams) -> Result<(Observables, Value),
     };
     Ok((obs, v))
 }
-
-/// The ejecta energies (J) of a stored result, finite and positive only.
-pub fn ejecta_energies(result: &Value) -> Vec<f64> {
-    energies_at(result, "/ejecta/energies_j")
-}
-
-/// The finite, positive numbers of the array at `pointer` in `result` (empty if there is none).
-pub fn energies_at(result: &Value, pointer: &str) -> Vec<f64> {
-    result
-        .pointer(pointer)
-        .and_then(Value::as_array)
-        .map(|a| a.iter().filter_map(Value::as_f64).filter(|e| e.is_finite() && *e > 0.0).collect())
-        .unwrap_or_default()
-}
-
-/// Depths of origin (m) of the ejected target grains, if the engine reports them
-/// (`ejecta.origin_depths_m`, an optional extension of result.json).
-pub fn origin_depths(result: &Value) -> Vec<f64> {
-    result
-        .pointer("/ejecta/origin_depths_m")
-        .and_then(Value::as_array)
-        .map(|a| a.iter().filter_map(Value::as_f64).filter(|e| e.is_finite()).collect())
-        .unwrap_or_default()
-}

@@ -179,7 +179,10 @@ fn report_from_the_database_matches_it_and_is_deterministic() {
     // mean speed of the 16 impacts (4 N_p × (25 + 100 + 150) m/s, plus 2 more at 150 and at 25).
     let frame = md.lines().find(|l| l.starts_with("| frame of V, d, r (§9) |")).expect("frame row");
     assert!(frame.contains("| measured in: bed; bed drift"), "{frame}");
-    assert!(md.contains("| frame of Y, its depth of origin, energy fraction, U (§9, [P §4.1]) | fixed (lab)"), "the ejecta's frame row");
+    let ejecta_frame = md.lines().find(|l| l.starts_with("| frame of Y, its depth of origin, energy fraction, U; of the spectra")).expect("the ejecta's frame row");
+    assert!(ejecta_frame.contains("| fixed (lab)"), "{ejecta_frame}");
+    // The fake engine counts the same yield in both frames: no run keeps the bed's grains.
+    assert!(ejecta_frame.contains("every finished run's from the lab frame's grains"), "{ejecta_frame}");
     let mean_drift_um = leading_number(frame.split("mean ").nth(1).expect("mean drift"));
     let expected_um = -2e-9 * (4.0 * 275.0 + 2.0 * 175.0) / 16.0 * 1e6;
     assert!((mean_drift_um / expected_um - 1.0).abs() < 5e-3, "{mean_drift_um} vs {expected_um}: {frame}");

@@ -32,7 +32,7 @@ pub mod structure;
 pub mod surface;
 pub mod synthetic;
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::time::Instant;
 
 use serde::Serialize;
@@ -476,28 +476,51 @@ pub struct FrameValues {
     pub energy_fraction: Option<f64>,
     /// U of the ejecta energy spectrum (J).
     pub spectrum_u_j: Option<f64>,
+    /// The yield at the other ejection heights in this frame (as [`Ejecta::yield_by_cut`]): the
+    /// cut's sensitivity [P §4.1] against the same surface as this frame's Y. Recorded whatever
+    /// the grains, since a drift moves grains across every cut.
+    pub yield_by_cut: Vec<ejecta::CutYield>,
     /// This frame's ejected grains where they are not those of the measured frame (absent when
-    /// they are the same grains): their ids and energies, for spectra counted against the
-    /// original surface fixed in space [P §4.1] (the orchestrator's `frame` module).
+    /// they are the same grains): the per-grain lists and tables of [`Ejecta`], for spectra,
+    /// clusters and origins counted against the original surface fixed in space [P §4.1] (the
+    /// orchestrator's `frame` module).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ejecta: Option<FrameEjecta>,
 }
 
-/// The ejected grains of one frame: ids and translational energies ½m|v|² (J), in ascending id
-/// order (as [`Ejecta::ids`] and [`Ejecta::energies_j`]).
+/// The ejected grains of one frame, as the same fields of [`Ejecta`] define them (lists in
+/// ascending id order).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FrameEjecta {
     /// Ids of the ejected grains.
     pub ids: Vec<u64>,
-    /// Their energies (J).
+    /// Their translational energies ½m|v|² (J).
     pub energies_j: Vec<f64>,
+    /// Ejected projectile grains.
+    pub from_projectile: usize,
+    /// Ejected target grains.
+    pub from_target: usize,
+    /// Cluster size → number of clusters [P Table 1].
+    pub cluster_sizes: BTreeMap<usize, usize>,
+    /// Depth of origin of every ejected target grain (m) [P §4.2].
+    pub origin_depths_m: Vec<f64>,
+    /// Lateral distance of each origin from the impact axis (m) [P §3.1, Fig. 11].
+    pub origin_radii_m: Vec<f64>,
 }
 
 impl FrameValues {
     /// The values of crater `c` and ejecta `e` in `frame`, with `e`'s grains listed where they
     /// differ from those of the measured frame's `measured` ejecta.
     fn new(frame: &str, c: &Crater, e: &Ejecta, measured: &Ejecta) -> Self {
-        let ejecta = (e.ids != measured.ids).then(|| FrameEjecta { ids: e.ids.clone(), energies_j: e.energies_j.clone() });
+        let ejecta = (e.ids != measured.ids).then(|| FrameEjecta {
+            ids: e.ids.clone(),
+            energies_j: e.energies_j.clone(),
+            from_projectile: e.from_projectile,
+            from_target: e.from_target,
+            cluster_sizes: e.cluster_sizes.clone(),
+            origin_depths_m: e.origin_depths_m.clone(),
+            origin_radii_m: e.origin_radii_m.clone(),
+        });
         FrameValues {
             frame: frame.into(),
             volume_m3: c.volume_m3,
@@ -509,6 +532,7 @@ impl FrameValues {
             mean_origin_depth_m: e.mean_origin_depth_m,
             energy_fraction: e.energy_fraction,
             spectrum_u_j: e.spectrum_u_j,
+            yield_by_cut: e.yield_by_cut.clone(),
             ejecta,
         }
     }

@@ -134,10 +134,10 @@ impl Done<'_> {
             _ => crate::plot::omega_m3(0.36),
         }
     }
-    /// Cluster size → clusters of this run.
+    /// Cluster size → clusters of this run (the lab frame's grains where listed:
+    /// [`crate::frame::ejecta_list`]).
     pub fn clusters(&self) -> BTreeMap<u64, f64> {
-        self.result
-            .pointer("/ejecta/cluster_sizes")
+        crate::frame::ejecta_list(&self.result, "cluster_sizes")
             .and_then(Value::as_object)
             .map(|m| m.iter().filter_map(|(k, v)| Some((k.parse().ok()?, v.as_f64()?))).collect())
             .unwrap_or_default()

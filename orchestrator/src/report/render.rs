@@ -664,9 +664,24 @@ fn frame_row(o: &mut String, data: &Data) {
         o,
         "| frame of V, d, r (§9) | measured in: {measured}{note} | `analysis.frames` of the results | a slab fixed in space; the study departs: the free bottom lets the bed drift, and A·Δz is no crater (README, physics choices); a box-limited crater is taken in the fixed frame and left out |"
     );
+    // Results whose per-grain lists stay the bed's grains though the lab frame counts others.
+    let in_bed: Vec<String> = data
+        .done
+        .iter()
+        .filter(|d| crate::frame::lists_in_bed(&d.result))
+        .map(|d| format!("N_p = {}, v = {} m/s, impact {}", d.row.np, d.row.v_m_s, d.row.impact_index + 1))
+        .collect();
+    let lists = match in_bed.len() {
+        0 => "every finished run's from the lab frame's grains".to_string(),
+        n => format!(
+            "from the lab frame's grains but in {n} run{} whose lab-frame Y differs from the bed's but whose engine recorded only the bed frame's grains ({}; `sweep reanalyze` mends a run whose directory is kept)",
+            if n == 1 { "" } else { "s" },
+            in_bed.join("; ")
+        ),
+    };
     let _ = writeln!(
         o,
-        "| frame of Y, its depth of origin, energy fraction, U (§9, [P §4.1]) | fixed (lab): `analysis.frames.other` where the engine measured in the bed's frame; spectra from the lab frame's grains where the result lists them (`frames.other.ejecta`), else, as the maps of the ejecta's origin and the cut sensitivity (row 39), from the measured frame's | `analysis.frames.other` of the results | the original surface, fixed in space, as the paper (`orchestrator/src/frame.rs`) |"
+        "| frame of Y, its depth of origin, energy fraction, U; of the spectra, clusters, origin maps and cut sensitivity (§9, [P §4.1]) | fixed (lab): `analysis.frames.other` where the engine measured in the bed's frame; the per-grain lists (`frames.other.ejecta`, `frames.other.yield_by_cut`) {lists} | `analysis.frames.other` of the results | the original surface, fixed in space, as the paper (`orchestrator/src/frame.rs`) |"
     );
 }
 

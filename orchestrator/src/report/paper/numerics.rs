@@ -3,7 +3,6 @@
 
 use super::{Comparison, Data, Done, Unit, Verdict, not_measured, plural, row, show};
 use crate::report::stats::{Estimate, short, sig};
-use serde_json::Value;
 use std::collections::BTreeMap;
 
 /// Rows 37–39, in order.
@@ -19,9 +18,10 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
 /// (largest |Y(c)/Y(3.5 µm) − 1| over the heights, the (height, Y) pairs, Y(3.5 µm)).
 type CutChanges = (f64, Vec<(f64, f64)>, f64);
 
-/// [`CutChanges`] of `ejecta.yield_by_cut` of a run with Y(3.5 µm) ≥ 20.
+/// [`CutChanges`] of `ejecta.yield_by_cut` of a run with Y(3.5 µm) ≥ 20, counted against the
+/// same surface as its Y (the lab frame's counts where recorded: [`crate::frame::cut_yields`]).
 fn cut_changes(x: &Done) -> Option<CutChanges> {
-    let list = x.result.pointer("/analysis/ejecta/yield_by_cut").and_then(Value::as_array)?;
+    let list = crate::frame::cut_yields(&x.result)?;
     let by: Vec<(f64, f64)> = list.iter().filter_map(|e| Some((e.get("cut_m")?.as_f64()?, e.get("yield")?.as_f64()?))).collect();
     let &(_, y0) = by.iter().find(|(c, _)| (c - 3.5e-6).abs() < 1e-12)?;
     if y0 < 20.0 {

@@ -302,7 +302,7 @@ pub(super) fn ejecta_origin(d: &Data) -> Comparison {
     let mut radii: Vec<f64> = Vec::new();
     let mut used = 0;
     for x in &runs {
-        let Some(list) = x.result.pointer("/analysis/ejecta/origin_radii_m").and_then(|v| v.as_array()) else {
+        let Some(list) = crate::frame::ejecta_list(&x.result, "origin_radii_m").and_then(|v| v.as_array()) else {
             continue;
         };
         used += 1;
