@@ -158,6 +158,7 @@ async fn status_text(store: &Store, sweep: &SweepInfo, json: bool) -> anyhow::Re
     let rows = store.rows(sweep.id).await?;
     let stale = stale_count(store, &rows).await?;
     let census = slurm_census(store, sweep.id, &rows).await?;
+    let forecast = orchestrator::forecast::Forecast::of(&rows).filter(|f| f.unfinished > 0);
     let failed: Vec<Value> = rows
         .iter()
         .filter(|r| r.state == "failed")
@@ -174,6 +175,7 @@ async fn status_text(store: &Store, sweep: &SweepInfo, json: bool) -> anyhow::Re
             "attempts_by_outcome": s.attempts_by_outcome,
             "failed_jobs": failed,
             "slurm": census,
+            "forecast": forecast.as_ref().map(|f| json!({"worker_s_left": f.worker_s_left, "unfinished": f.unfinished, "basis": f.basis})),
         });
         out = format!("{}\n", serde_json::to_string_pretty(&v)?);
     } else {
@@ -184,6 +186,15 @@ async fn status_text(store: &Store, sweep: &SweepInfo, json: bool) -> anyhow::Re
         ));
         let by: Vec<String> = s.attempts_by_outcome.iter().map(|(k, n)| format!("{k} {n}")).collect();
         out.push_str(&format!("  attempts  {} ({})\n", s.attempts, by.join(", ")));
+        if let Some(f) = &forecast {
+            out.push_str(&format!(
+                "  left      ≈ {} on one worker, {} on two, for the {} unfinished jobs (each costed as the nearest of the {} finished ones; running jobs whole)\n",
+                crate::progress::human(std::time::Duration::from_secs_f64(f.worker_s_left)),
+                crate::progress::human(std::time::Duration::from_secs_f64(f.worker_s_left / 2.0)),
+                f.unfinished,
+                f.basis
+            ));
+        }
         if let Some(c) = &census {
             let arrays: Vec<String> = c.arrays.iter().map(u64::to_string).collect();
             out.push_str(&format!(

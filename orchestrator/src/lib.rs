@@ -11,6 +11,7 @@
 //! - [`ingest`]: `result.json` (interfaces.md) → the observables stored per job.
 //! - [`fit`]: log-log least squares (single and joint power laws), bootstrap intervals over cells
 //!   and impacts, and the maximum-likelihood fit of the ejecta energy spectrum (physics.md §9–§10).
+//! - [`forecast`]: the cost of a sweep's unfinished jobs from its finished ones (status, ETA).
 //! - [`plot`]: the paper's Figs. 1, 3, 5, 6, 8, 9 and 10 as SVG and PNG.
 //! - [`procs`]: liveness checks and signals for worker processes (no `unsafe`).
 //! - [`report`]: REPORT.md and CSV exports of a study regenerated from its database (`sweep report`),
@@ -23,6 +24,7 @@
 pub mod archive;
 pub mod error;
 pub mod fit;
+pub mod forecast;
 pub mod frame;
 pub mod identity;
 pub mod ingest;

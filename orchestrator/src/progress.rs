@@ -15,8 +15,11 @@ pub struct Progress {
     started: Instant,
     /// Planned steps of the jobs not yet finished or failed.
     steps_left: u64,
-    /// Planned steps of the jobs finished by this invocation (the ETA uses only these).
+    /// Planned steps of the jobs finished by this invocation (the rate ETA uses only these).
     steps_here: u64,
+    /// Wall time left as forecast from the finished jobs' cost, and when it was forecast
+    /// ([`Progress::set_forecast`]); the ETA then counts down from it.
+    forecast: Option<(f64, Instant)>,
 }
 
 /// "1h02m", "3m05s", "12s".
@@ -57,6 +60,7 @@ impl Progress {
             started: Instant::now(),
             steps_left,
             steps_here: 0,
+            forecast: None,
         };
         p.refresh();
         p
@@ -67,10 +71,18 @@ impl Progress {
         if left == 0 {
             return "0s".into();
         }
-        match eta_s(self.started.elapsed().as_secs_f64(), self.steps_here, self.steps_left) {
+        let forecast = self.forecast.map(|(s, at)| (s - at.elapsed().as_secs_f64()).max(0.0));
+        match forecast.or_else(|| eta_s(self.started.elapsed().as_secs_f64(), self.steps_here, self.steps_left)) {
             Some(s) => human(Duration::from_secs_f64(s)),
             None => "--".into(),
         }
+    }
+
+    /// The wall time left as forecast now (s; `orchestrator::forecast`), which the ETA prefers
+    /// to this invocation's rate per planned step; `None` keeps the rate.
+    pub fn set_forecast(&mut self, left_s: Option<f64>) {
+        self.forecast = left_s.filter(|s| s.is_finite()).map(|s| (s, Instant::now()));
+        self.refresh();
     }
 
     /// The planned steps left, recounted (after jobs failed together).
@@ -141,7 +153,7 @@ impl Progress {
     }
 }
 
-/// Seconds left: the wall time this invocation took per planned step of the jobs it finished,
+/// Seconds left without a forecast: the wall time this invocation took per planned step of the jobs it finished,
 /// times the planned steps left (`None` before its first job). By steps, not by jobs: a study's
 /// first jobs may be snapshot runs of 1e4 steps before impacts of 4e5, and a count of jobs then
 /// promised a fraction of the real time. Parallel workers are in the measured rate already.
@@ -172,5 +184,15 @@ mod tests {
         p.job_failed("c", 500, "bad input");
         assert_eq!((p.steps_left, p.done, p.failed), (0, 2, 1));
         assert_eq!(p.eta(), "0s");
+    }
+
+    #[test]
+    fn a_forecast_overrides_the_rate_and_counts_down() {
+        let mut p = Progress::new(3, 0, 0, 900);
+        assert_eq!(p.eta(), "--", "no job finished, no forecast");
+        p.set_forecast(Some(7200.0));
+        assert_eq!(p.eta(), "1h59m", "counting down from 2 h (a moment has passed)");
+        p.set_forecast(None);
+        assert_eq!(p.eta(), "--");
     }
 }

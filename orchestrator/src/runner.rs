@@ -19,6 +19,7 @@ use crate::engine::{self, Engine};
 use crate::progress::{Progress, human};
 use anyhow::Context;
 use orchestrator::InputError;
+use orchestrator::forecast::Forecast;
 use orchestrator::identity::{JobParams, TargetParams, parse_target_json, sha256_hex};
 use orchestrator::ingest::parse_result;
 use orchestrator::procs;
@@ -293,6 +294,7 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
     ));
     r.recover().await?;
     r.build_targets().await?;
+    r.refresh_forecast().await?;
     if !r.stopping {
         r.run_jobs().await?;
     }
@@ -450,6 +452,7 @@ impl Runner {
         let Ok((obs, _)) = parse_result(&text, params) else { return Ok(false) };
         self.store.begin_attempt(hash, attempt, &self.owner, self.backend.name(), false).await?;
         self.store.complete_job(hash, attempt, Outcome::Adopted, None, &obs, &text).await?;
+        self.refresh_forecast().await?;
         self.progress.job_done(&label(params), params.steps, Duration::ZERO, true);
         Ok(true)
     }
@@ -579,6 +582,7 @@ impl Runner {
                 let n = self.store.fail_target_jobs(self.sweep_id, &hash, &msg).await?;
                 self.progress.add_failed(n);
                 self.progress.set_steps_left(self.store.steps_left(self.sweep_id).await?);
+                self.refresh_forecast().await?;
                 self.progress.note(&format!("FAILED {msg}; {n} jobs cannot run"));
             }
             Ok(None)
@@ -603,6 +607,7 @@ impl Runner {
                     self.store.begin_attempt(&job.hash, job.attempt, &self.owner, self.backend.name(), false).await?;
                     self.store.finish_attempt(&job.hash, job.attempt, None, Outcome::Fatal, Some(&why)).await?;
                     self.store.fail_job(&job.hash, false, &why).await?;
+                    self.refresh_forecast().await?;
                     self.progress.job_failed(&label(&params), params.steps, &why);
                     continue;
                 }
@@ -618,6 +623,28 @@ impl Runner {
             self.settle_event(ev).await?;
             self.progress.set_running(self.backend.in_flight());
         }
+        Ok(())
+    }
+
+    /// The ETA of the local backend from what the finished jobs cost ([`Forecast`]): each
+    /// pending job's estimate, each running one's less the time since its launch, spread over the
+    /// workers but never below the longest job left. On SLURM the parallelism is the cluster's,
+    /// unknown here: the display keeps its rate per planned step.
+    async fn refresh_forecast(&mut self) -> anyhow::Result<()> {
+        if self.cfg.slurm.is_some() {
+            return Ok(());
+        }
+        let rows = self.store.rows(self.sweep_id).await?;
+        let left = Forecast::of(&rows).map(|f| {
+            let each: Vec<f64> = f
+                .per_job
+                .iter()
+                .map(|(hash, s)| self.flights.get(hash).map_or(*s, |fl| (s - fl.started.elapsed().as_secs_f64()).max(0.0)))
+                .collect();
+            let longest = each.iter().copied().fold(0.0, f64::max);
+            (each.iter().sum::<f64>() / self.cfg.workers.max(1) as f64).max(longest)
+        });
+        self.progress.set_forecast(left);
         Ok(())
     }
 
@@ -697,6 +724,7 @@ impl Runner {
             match ingested {
                 Ok((obs, text)) => {
                     self.store.complete_job(hash, attempt, Outcome::Done, rec.exit_code, &obs, &text).await?;
+                    self.refresh_forecast().await?;
                     self.progress.job_done(&name, params.steps, wall, false);
                     return Ok(());
                 }
@@ -741,6 +769,7 @@ impl Runner {
             };
             self.store.finish_attempt(hash, attempt, rec.exit_code, Outcome::Fatal, Some(&why)).await?;
             self.store.fail_job(hash, true, &msg).await?;
+            self.refresh_forecast().await?;
             self.progress.job_failed(&name, params.steps, &msg);
         } else {
             let outcome = if lost { Outcome::Lost } else { Outcome::Retryable };

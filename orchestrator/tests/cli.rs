@@ -341,6 +341,11 @@ fn sigkill_part_way_then_run_again_does_every_job_exactly_once() {
     let done_before = s["done"].as_i64().unwrap();
     assert!((2..12).contains(&done_before), "killed part-way: {s}");
     assert!(s["running"].as_i64().unwrap() >= 1, "jobs were running when killed: {s}");
+    // The work left, costed from the finished jobs (each of the fake engine's runs sleeps 1 s).
+    let f = &s["forecast"];
+    assert_eq!((f["unfinished"].as_i64(), f["basis"].as_i64()), (Some(12 - done_before), Some(done_before)), "{s}");
+    let per_job_s = f["worker_s_left"].as_f64().unwrap() / (12 - done_before) as f64;
+    assert!((0.9..10.0).contains(&per_job_s), "{per_job_s} s per job left: {s}");
     // The workers notice that the orchestrator is gone and stop their engines at a checkpoint.
     let dir = study.dir.path().display().to_string();
     assert!(wait_until(Duration::from_secs(20), || processes_with(&dir).is_empty()), "workers outlived the orchestrator");
@@ -350,6 +355,7 @@ fn sigkill_part_way_then_run_again_does_every_job_exactly_once() {
     assert!(out.status.success(), "{}", stderr(&out));
     assert!(stderr(&out).contains("recovered"), "{}", stderr(&out));
     assert_exactly_once(&study, 12);
+    assert!(study.status()["forecast"].is_null(), "nothing left to forecast");
 }
 
 #[test]
