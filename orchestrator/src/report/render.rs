@@ -674,11 +674,20 @@ fn frame_row(o: &mut String, data: &Data) {
         "| frame of V, d, r (§9) | measured in: {measured}{note} | `analysis.frames` of the results | a slab fixed in space; the study departs: the free bottom lets the bed drift, and A·Δz is no crater (README, physics choices); a box-limited crater is taken in the fixed frame and left out |"
     );
     // Results whose per-grain lists stay the bed's grains though the lab frame counts others.
-    let in_bed: Vec<String> = data
-        .done
-        .iter()
+    let kind = |d: &Done| {
+        if d.row.snapshot {
+            format!("snapshot run to {} µs", sig(d.simulated_s() * 1e6, 3))
+        } else if d.row.monomer_radius_factor().is_some() {
+            "monomer".to_string()
+        } else {
+            format!("impact {}", d.row.impact_index + 1)
+        }
+    };
+    let in_bed: Vec<String> = [&data.done, &data.snapshots, &data.monomers]
+        .into_iter()
+        .flatten()
         .filter(|d| crate::frame::lists_in_bed(&d.result))
-        .map(|d| format!("N_p = {}, v = {} m/s, impact {}", d.row.np, d.row.v_m_s, d.row.impact_index + 1))
+        .map(|d| format!("N_p = {}, v = {} m/s, {}", d.row.np, d.row.v_m_s, kind(d)))
         .collect();
     let lists = match in_bed.len() {
         0 => "every finished run's from the lab frame's grains".to_string(),
