@@ -158,7 +158,7 @@ async fn status_text(store: &Store, sweep: &SweepInfo, json: bool) -> anyhow::Re
     let rows = store.rows(sweep.id).await?;
     let stale = stale_count(store, &rows).await?;
     let census = slurm_census(store, sweep.id, &rows).await?;
-    let forecast = orchestrator::forecast::Forecast::of(&rows).filter(|f| f.unfinished > 0);
+    let forecast = orchestrator::forecast::Forecast::of(&store.job_costs(sweep.id).await?).filter(|f| f.unfinished > 0);
     let failed: Vec<Value> = rows
         .iter()
         .filter(|r| r.state == "failed")

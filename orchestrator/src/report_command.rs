@@ -189,6 +189,7 @@ async fn generate(
         sweep: sweep.clone(),
         spec_sha256,
         last_ingested_ms,
+        work_left: orchestrator::forecast::Forecast::of(&store.job_costs(sweep.id).await?),
         commit: commit_of(&db_dir),
         sweep_version: env!("CARGO_PKG_VERSION").into(),
         rows: &rows,

@@ -634,8 +634,8 @@ impl Runner {
         if self.cfg.slurm.is_some() {
             return Ok(());
         }
-        let rows = self.store.rows(self.sweep_id).await?;
-        let left = Forecast::of(&rows).map(|f| {
+        let costs = self.store.job_costs(self.sweep_id).await?;
+        let left = Forecast::of(&costs).map(|f| {
             let each: Vec<f64> = f
                 .per_job
                 .iter()

@@ -1,30 +1,24 @@
 #!/usr/bin/env python3
 """Leave-one-out check of the work-left forecast (orchestrator/src/forecast.rs) on a sweep's
 finished jobs: each finished job's cost predicted from the others by the same rule (nearest job by
-4|Δln steps| + 2|Δln v| + |Δln N_p|, scaled by planned steps), against its own cost (the engine's
-wall time of its last launch scaled to all its steps).
+4|Δln steps| + 2|Δln v| + |Δln N_p|, scaled by planned steps), against its own cost (all its
+simulated steps at the engine's rate of its last launch, as `JobCost::worker_s`).
 
     python3 results/bench/forecast_loo.py [results/paper.sqlite] [sweep name]
 """
-import json, math, sqlite3, statistics, sys
+import math, sqlite3, statistics, sys
 
 db = sys.argv[1] if len(sys.argv) > 1 else "results/paper.sqlite"
 name = sys.argv[2] if len(sys.argv) > 2 else "paper"
 con = sqlite3.connect(db)
 rows = con.execute(
-    """SELECT j.np, j.v_m_s, j.steps, r.result_json FROM sweep_jobs s JOIN sweeps w ON w.id = s.sweep_id
+    """SELECT j.np, j.v_m_s, j.steps, r.steps, r.target_grains, r.particle_steps_per_s
+       FROM sweep_jobs s JOIN sweeps w ON w.id = s.sweep_id
        JOIN jobs j ON j.hash = s.job_hash JOIN results r ON r.job_hash = j.hash
        WHERE w.name = ? AND j.state = 'done' ORDER BY s.position""", (name,)).fetchall()
 
-def cost(result):
-    run = json.loads(result).get("run", {})
-    wall, steps = run.get("wall_s"), run.get("steps")
-    resumed = run.get("resumed_from_step") or 0
-    if not wall or not steps or steps <= resumed:
-        return None
-    return wall * steps / (steps - resumed)
-
-jobs = [(np, v, st, c) for np, v, st, res in rows if (c := cost(res)) is not None]
+# JobCost::worker_s: all simulated steps at the rate of the last launch.
+jobs = [(np, v, st, run * (grains + np) / rate) for np, v, st, run, grains, rate in rows if run and grains and rate]
 dist = lambda a, b: 4 * abs(math.log(a[2] / b[2])) + 2 * abs(math.log(a[1] / b[1])) + abs(math.log(a[0] / b[0]))
 errs, total_pred, total_true = [], 0.0, 0.0
 for i, job in enumerate(jobs):

@@ -205,6 +205,8 @@ pub struct Input<'a> {
     pub spec_sha256: Option<String>,
     /// Newest ingestion of its results (ms since the epoch).
     pub last_ingested_ms: Option<i64>,
+    /// The work left, forecast from the finished jobs' cost ([`crate::forecast`]).
+    pub work_left: Option<crate::forecast::Forecast>,
     /// Git commit of the work tree holding the database, if any.
     pub commit: Option<String>,
     /// Version of `sweep`.

@@ -191,7 +191,7 @@ pub fn report_md(input: &Input, rows: &[Comparison]) -> String {
     );
     let counts = state_counts(input);
     // The work left, from the finished jobs' cost (`sweep status` prints the same).
-    let left = crate::forecast::Forecast::of(input.rows).filter(|f| f.unfinished > 0).map_or(String::new(), |f| {
+    let left = input.work_left.as_ref().filter(|f| f.unfinished > 0).map_or(String::new(), |f| {
         format!(
             "; work left ≈ {} h of one worker ({} unfinished jobs, each costed as the nearest of the {} finished ones: `orchestrator/src/forecast.rs`)",
             sig(f.worker_s_left / 3600.0, 2),

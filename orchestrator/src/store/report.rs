@@ -202,6 +202,11 @@ impl Store {
         Ok(rows)
     }
 
+    /// Each job's planned and measured cost (`queries/job_costs.sql`; [`crate::forecast`]).
+    pub async fn job_costs(&self, sweep_id: i64) -> Result<Vec<crate::forecast::JobCost>, StoreError> {
+        Ok(sqlx::query_as(include_str!("../../queries/job_costs.sql")).bind(sweep_id).fetch_all(&self.pool).await?)
+    }
+
     /// Every attempt of the sweep's jobs.
     pub async fn attempts(&self, sweep_id: i64) -> Result<Vec<AttemptRow>, StoreError> {
         Ok(sqlx::query_as(include_str!("../../queries/job_attempts.sql")).bind(sweep_id).fetch_all(&self.pool).await?)
