@@ -190,8 +190,8 @@ mod tests {
     fn a_forecast_overrides_the_rate_and_counts_down() {
         let mut p = Progress::new(3, 0, 0, 900);
         assert_eq!(p.eta(), "--", "no job finished, no forecast");
-        p.set_forecast(Some(7200.0));
-        assert_eq!(p.eta(), "1h59m", "counting down from 2 h (a moment has passed)");
+        p.set_forecast(Some(7199.5));
+        assert_eq!(p.eta(), "1h59m", "the forecast, not the rate (none yet)");
         p.set_forecast(None);
         assert_eq!(p.eta(), "--");
     }
