@@ -192,6 +192,9 @@ mod tests {
         assert_eq!(p.eta(), "--", "no job finished, no forecast");
         p.set_forecast(Some(7199.5));
         assert_eq!(p.eta(), "1h59m", "the forecast, not the rate (none yet)");
+        // Forecast 40 s ago at 100 s: 60 s less a moment.
+        p.forecast = Some((100.0, Instant::now() - Duration::from_secs(40)));
+        assert_eq!(p.eta(), "59s", "it counts down");
         p.set_forecast(None);
         assert_eq!(p.eta(), "--");
     }
