@@ -39,8 +39,15 @@ pub(super) fn cut_sensitivity(d: &Data) -> Comparison {
     let c = row("39", "yield-cutoff sensitivity (ejection height 3 µm or 5–10 µm instead of 3.5 µm)", "all", "≤ 5 % [P §4.1]", "F");
     let mut changes: Vec<f64> = Vec::new();
     let mut per_cut: std::collections::BTreeMap<i64, Vec<f64>> = std::collections::BTreeMap::new();
+    // Counts against the bed's shifted surface measure another cut: left out, and said.
+    let in_bed = |x: &Done| crate::frame::lists_in_bed(&x.result);
+    let mut left_out = 0;
     for x in &d.done {
         let Some((worst, by, y0)) = cut_changes(x) else { continue };
+        if in_bed(x) {
+            left_out += 1;
+            continue;
+        }
         changes.push(worst);
         for &(c, y) in by.iter().filter(|(c, _)| (c - 3.5e-6).abs() >= 1e-12) {
             per_cut.entry((c * 1e9).round() as i64).or_default().push(y / y0 - 1.0);
@@ -50,14 +57,17 @@ pub(super) fn cut_sensitivity(d: &Data) -> Comparison {
     // beyond 20 µs): whether the sensitivity is the slow ejecta still rising at 20 µs.
     let states = d.exemplary_states();
     let at = |pick: &dyn Fn(f64) -> bool| {
-        states.iter().rev().filter(|x| pick(x.end_state_s())).find_map(|x| Some((x.end_state_s(), cut_changes(x)?.0)))
+        states.iter().rev().filter(|x| pick(x.end_state_s())).find_map(|x| Some((x.end_state_s(), cut_changes(x)?.0, in_bed(x))))
     };
+    let frame = |bed: bool| if bed { " (counted in the bed's frame: the run predates the fixed frame's counts)" } else { "" };
     let later = match (at(&|t| (t - 20e-6).abs() <= 0.4e-6), at(&|t| t > 30e-6)) {
-        (Some((_, w20)), Some((t, wl))) => format!(
-            "; the exemplary impact run on to {} µs: largest change {} % there against {} % at 20 µs",
+        (Some((_, w20, bed20)), Some((t, wl, bedl))) => format!(
+            "; the exemplary impact run on to {} µs: largest change {} %{} there against {} %{} at 20 µs",
             short(t * 1e6, 3),
             short(wl * 100.0, 2),
-            short(w20 * 100.0, 2)
+            frame(bedl),
+            short(w20 * 100.0, 2),
+            frame(bed20)
         ),
         _ => String::new(),
     };
@@ -75,10 +85,14 @@ pub(super) fn cut_sensitivity(d: &Data) -> Comparison {
         .join(", ");
     Comparison {
         ours: format!(
-            "{} (mean over {} of the largest change per run; mean change at {by_cut}){}{later}",
+            "{} (mean over {} of the largest change per run; mean change at {by_cut}){}{}{later}",
             show(&e, Unit::Percent),
             plural(e.n, "run"),
-            if e.n < 5 { "; few runs so far" } else { "" }
+            if e.n < 5 { "; few runs so far" } else { "" },
+            match left_out {
+                0 => String::new(),
+                n => format!("; {} whose counts are the bed frame's left out", plural(n, "run")),
+            }
         ),
         verdict: Verdict::of(e.mean <= 0.10),
         value: Some(e.mean),

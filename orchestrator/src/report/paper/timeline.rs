@@ -508,6 +508,18 @@ pub(super) mod tests {
         let c = super::super::numerics::cut_sensitivity(&Data::new(&long, &[], &[], 100));
         assert!((c.value.unwrap() - 0.06).abs() < 1e-12, "{}", c.ours);
         assert!(c.ours.ends_with("; the exemplary impact run on to 50 µs: largest change 2 % there against 8 % at 20 µs"), "{}", c.ours);
+        // A run measured in the bed's frame whose fixed-frame Y differs but whose engine did not
+        // count the fixed frame's cuts measures another surface: left out of the mean, and said.
+        let mut bed = run([300.0, 100.0, 90.0, 80.0, 70.0]);
+        let mut result: serde_json::Value = serde_json::from_str(bed.result_json.as_deref().unwrap()).unwrap();
+        result["ejecta"] = json!({"yield": 100});
+        result["analysis"]["frames"] = json!({"measured_in": "bed", "other": {"frame": "lab", "yield": 90}});
+        bed.result_json = Some(result.to_string());
+        let mut mixed = rows.clone();
+        mixed.push(bed);
+        let c = super::super::numerics::cut_sensitivity(&Data::new(&mixed, &[], &[], 100));
+        assert!((c.value.unwrap() - 0.06).abs() < 1e-12, "the bed-frame run left out: {}", c.ours);
+        assert!(c.ours.contains("; 1 run whose counts are the bed frame's left out"), "{}", c.ours);
     }
 
     /// Row 32b: origins in a ring around the projectile's footprint agree, a plume from under it
