@@ -98,6 +98,16 @@ pub const CAUSES: &[Cause] = &[
 /// measured cause.
 pub const LEADS: &[Cause] = &[
     Cause {
+        rows: &["39"],
+        text: "the grains a higher cut misses are slow ejecta still in flight at 20 µs. In the fixed frame's final dumps of 18 grid runs with Y ≥ 20, \
+               the 10 µm cut counts 18 % fewer grains than the 3.5 µm one; of the 382 grains between the two heights 86 % still rise and 68 % would pass \
+               10 µm within another 20 µs at their speed (there is no gravity in the model), and the exemplary impact run on to 50 µs changes by 1.9 % \
+               (row 39's text). So the sensitivity measures how many ejecta are slow, the excess the fitted U shows (the lead for rows 33a–40b below), not \
+               grains the cut decides about",
+        evidence: &["results/bench/cut_band.py", "results/bench/cut-band-2026-12-24.log"],
+        applies: always,
+    },
+    Cause {
         rows: &["12"],
         text: "the compaction-wave speed depends on the times it is taken between, which the paper does not give (\"travels outward with a speed of roughly \
                1–1.25 m/s, while it loses intensity\"). The exemplary impact's shell maximum (row 12's track: 24.8 µm at 2 µs, 33 µm at 5 µs, 33.6 µm at \
