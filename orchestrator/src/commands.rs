@@ -188,9 +188,8 @@ async fn status_text(store: &Store, sweep: &SweepInfo, json: bool) -> anyhow::Re
         out.push_str(&format!("  attempts  {} ({})\n", s.attempts, by.join(", ")));
         if let Some(f) = &forecast {
             out.push_str(&format!(
-                "  left      ≈ {} on one worker, {} on two, for the {} unfinished jobs (each costed as the nearest of the {} finished ones; running jobs whole)\n",
+                "  left      ≈ {} of one worker's time for the {} unfinished jobs, to share among the workers (each job costed as the nearest of the {} finished ones; running jobs whole)\n",
                 crate::progress::human(std::time::Duration::from_secs_f64(f.worker_s_left)),
-                crate::progress::human(std::time::Duration::from_secs_f64(f.worker_s_left / 2.0)),
                 f.unfinished,
                 f.basis
             ));
