@@ -3,7 +3,7 @@
 //! Table 1 [P §4.1].
 
 use super::{Comparison, Data, Done, TABLE1, Unit, Verdict, cell_name, judge_cell, plural, row, same_v, show, table1_verdict, within_counting_noise};
-use crate::report::stats::{Estimate, sig};
+use crate::report::stats::{Estimate, short, sig};
 use std::collections::BTreeMap;
 
 /// Rows 23–31, in order.
@@ -117,8 +117,20 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         } else {
             let growing =
                 cells.iter().filter(|((np, _), ys)| Estimate::of(ys).is_some_and(|e| e.mean < *np as f64)).count();
+            // The cells that erode, with their mean Y against N_p: whether they lie at the edge of
+            // the paper's "v ≲ 25 m/s, N_p ≳ 10" or inside it.
+            let eroding: Vec<String> = cells
+                .iter()
+                .filter_map(|((np, v), ys)| {
+                    let e = Estimate::of(ys)?;
+                    (e.mean >= *np as f64).then(|| format!("{}: Y = {} ({} N_p)", cell_name(*np as u32, f64::from_bits(*v)), short(e.mean, 3), short(e.mean / *np as f64, 3)))
+                })
+                .collect();
             c.value = Some(growing as f64 / cells.len() as f64);
             c.ours = format!("{growing} of {} grow", plural(cells.len(), "cell"));
+            if !eroding.is_empty() {
+                c.ours += &format!("; not: {}", eroding.join("; "));
+            }
             c.verdict = Verdict::of(growing == cells.len());
         }
         out.push(c);

@@ -1,5 +1,5 @@
 //! Tests of the rows on the exemplary impact's compaction (9–10), the states of its figure,
-//! the increase of the depth of origin (35e) and the count of reflected grains (27), on
+//! the increase of the depth of origin (35e), the count of reflected grains (27) and net growth (26), on
 //! synthetic job rows.
 
 use super::timeline::tests::job;
@@ -136,4 +136,22 @@ fn column_peak_counting_noise() {
     let n_expected = 0.36 * 1.40 * 5e-16 / grain;
     assert!((n - n_expected).abs() < 1e-9 && (n - 137.1).abs() < 0.1, "{n}");
     assert!((sigma - 1.40 / n_expected.sqrt()).abs() < 1e-12 && (sigma - 0.1196).abs() < 1e-3, "{sigma}");
+}
+
+/// Row 26: a cell grows when its mean Y is below N_p; the ones that do not are named with Y/N_p.
+#[test]
+fn net_growth_names_the_cells_that_erode() {
+    let cell = |np: i64, v: f64, y: f64| {
+        let mut r = job(400_000, false, "done", json!({}));
+        (r.np, r.v_m_s, r.ejecta_yield, r.hash) = (np, v, Some(y), format!("{np}-{v}"));
+        r
+    };
+    let rows = [cell(10, 25.0, 19.0), cell(50, 25.0, 40.0), cell(20, 10.0, 4.0), cell(5, 25.0, 9.0), cell(50, 150.0, 300.0)];
+    let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
+    let c = all.iter().find(|c| c.id == "26").unwrap();
+    assert_eq!(c.verdict, Verdict::Disagrees);
+    assert_eq!(c.ours, "2 of 3 cells grow; not: N_p = 10, v = 25 m/s: Y = 19 (1.9 N_p)", "N_p = 5 and v = 150 m/s are outside the row");
+    let growing = [cell(50, 25.0, 40.0), cell(20, 10.0, 4.0)];
+    let c = super::comparisons(&Data::new(&growing, &[], &[], 100)).into_iter().find(|c| c.id == "26").unwrap();
+    assert_eq!((c.verdict, c.ours.as_str()), (Verdict::Agrees, "2 of 2 cells grow"));
 }
