@@ -209,7 +209,7 @@ fn show(e: &Estimate, unit: Unit) -> String {
     format!("{}{}", pm(e.mean * s, e.se.map(|x| x * s)), unit.suffix())
 }
 
-fn plural(n: usize, what: &str) -> String {
+pub(super) fn plural(n: usize, what: &str) -> String {
     format!("{n} {what}{}", if n == 1 { "" } else { "s" })
 }
 

@@ -2,7 +2,7 @@
 //! [`Input`](super::Input): no clock, no environment, so the same database gives the same bytes.
 
 use super::paper::{
-    Comparison, Data, Done, EXEMPLARY, RULES, TABLE1, Verdict, cell_name, mean_clusters, table1_verdict,
+    Comparison, Data, Done, EXEMPLARY, RULES, TABLE1, Verdict, cell_name, mean_clusters, plural, table1_verdict,
 };
 use super::stats::{Estimate, pm, short, sig, utc};
 use super::two_grain::{
@@ -692,8 +692,8 @@ fn frame_row(o: &mut String, data: &Data) {
     let lists = match in_bed.len() {
         0 => "every finished run's from the lab frame's grains".to_string(),
         n => format!(
-            "from the lab frame's grains but in {n} run{} whose lab-frame Y differs from the bed's but whose engine recorded only the bed frame's grains ({}; `sweep reanalyze` mends a run whose directory is kept)",
-            if n == 1 { "" } else { "s" },
+            "from the lab frame's grains, except in {} whose engine recorded only the bed frame's grains though the lab frame counts another Y ({}; `sweep reanalyze` mends a run whose directory is kept)",
+            plural(n, "run"),
             in_bed.join("; ")
         ),
     };

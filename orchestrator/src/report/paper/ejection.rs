@@ -115,17 +115,16 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         if cells.is_empty() {
             c.ours = "not yet run (no finished cell with v ≤ 25 m/s and N_p ≥ 10)".into();
         } else {
-            let growing =
-                cells.iter().filter(|((np, _), ys)| Estimate::of(ys).is_some_and(|e| e.mean < *np as f64)).count();
-            // The cells that erode, with their mean Y against N_p: whether they lie at the edge of
-            // the paper's "v ≲ 25 m/s, N_p ≳ 10" or inside it.
+            // The cells that erode (mean Y ≥ N_p), named with Y/N_p: whether they lie at the edge of
+            // the paper's "v ≲ 25 m/s, N_p ≳ 10" or inside it. Every cell holds a yield.
             let eroding: Vec<String> = cells
                 .iter()
                 .filter_map(|((np, v), ys)| {
-                    let e = Estimate::of(ys)?;
-                    (e.mean >= *np as f64).then(|| format!("{}: Y = {} ({} N_p)", cell_name(*np as u32, f64::from_bits(*v)), short(e.mean, 3), short(e.mean / *np as f64, 3)))
+                    let mean = Estimate::of(ys)?.mean;
+                    (mean >= *np as f64).then(|| format!("{}: Y = {} ({} N_p)", cell_name(*np as u32, f64::from_bits(*v)), short(mean, 3), short(mean / *np as f64, 3)))
                 })
                 .collect();
+            let growing = cells.len() - eroding.len();
             c.value = Some(growing as f64 / cells.len() as f64);
             c.ours = format!("{growing} of {} grow", plural(cells.len(), "cell"));
             if !eroding.is_empty() {
