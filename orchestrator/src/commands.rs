@@ -227,7 +227,7 @@ pub async fn fit_and_store(
     let fs = FitSpec { bootstrap: bootstrap.unwrap_or(settings.bootstrap), seed: seed.unwrap_or(settings.seed), ..settings };
     check_bootstrap(fs.bootstrap)?;
     let runs = runs_from_rows(&store.rows(sweep_id).await?);
-    let (fits, spectra) = compute_fits(&runs, fs.np_split, fs.bootstrap, fs.seed);
+    let (fits, spectra) = compute_fits(&runs, &fs);
     store.store_fits(sweep_id, &fits, &spectra, fs.bootstrap, fs.seed).await?;
     Ok((fits, spectra))
 }
@@ -259,14 +259,14 @@ pub fn fit_table(fits: &[FitRow], spectra: &[SpectrumFitRow], brief: bool) -> St
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "{:<13} {:<7} {:<15} {:>8}  {:<19} {:>10} {:>6}  {:>6}",
+        "{:<13} {:<7} {:<20} {:>8}  {:<19} {:>10} {:>6}  {:>6}",
         "quantity", "against", "regime", "exponent", "95% CI", "prefactor", "points", "paper"
     );
     for f in fits.iter().filter(|f| !brief || !(f.regime.starts_with("np=") || f.regime.starts_with("v="))) {
         let ci = format!("[{}, {}]", opt(f.ci_lo, 3), opt(f.ci_hi, 3));
         let _ = writeln!(
             out,
-            "{:<13} {:<7} {:<15} {:>8.3}  {:<19} {:>10.3e} {:>6}  {:>6}",
+            "{:<13} {:<7} {:<20} {:>8.3}  {:<19} {:>10.3e} {:>6}  {:>6}",
             f.quantity,
             f.against,
             f.regime,
@@ -439,7 +439,7 @@ pub async fn plot_into(store: &Store, sweep_id: i64, dir: &Path) -> anyhow::Resu
     let fs = spec.as_ref().map(|s| s.fit.clone()).unwrap_or_default();
     let rows = store.rows(sweep_id).await?;
     let runs = runs_from_rows(&rows);
-    let (fits, spectra) = compute_fits(&runs, fs.np_split, fs.bootstrap, fs.seed);
+    let (fits, spectra) = compute_fits(&runs, &fs);
     // Ω from the targets' measured filling factor, else the study's.
     let mut fills: Vec<f64> = rows.iter().filter_map(|r| r.target_filling_factor).filter(|f| *f > 0.0).collect();
     fills.sort_by(|a, b| a.total_cmp(b));

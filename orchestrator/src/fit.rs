@@ -5,7 +5,10 @@
 //! - Joint form y = c·v^a·N_p^b: least squares of ln y on (ln v, ln N_p); stored as two rows
 //!   (against v and against np) that share c.
 //! - Regimes: all runs, N_p < split and N_p ≥ split (the paper's 100), and per series (fixed N_p
-//!   against v, fixed v against N_p) — the paper's α grows from 1 to 4/3 with N_p.
+//!   against v, fixed v against N_p) — the paper's α grows from 1 to 4/3 with N_p. The laws
+//!   against E_tot and the joint forms are fitted a second time over the faster impacts only,
+//!   v ≥ the study's speed floor (regimes `v>=25 np<100`, `joint v>=25`, …; [`FitSpec`]): the
+//!   laws bend at low v, so an exponent depends on the range it is fitted over.
 //! - 95 % intervals: percentile bootstrap that resamples (N_p, v) cells with replacement and,
 //!   within each drawn cell, its impacts (shifted impact points) with replacement; so both the
 //!   cell-to-cell scatter about the law and the run-to-run scatter enter. Seeded per fit (hash of
@@ -17,6 +20,7 @@
 //! - Spectrum: maximum likelihood for p(E) = 2U·E/(E+U)³, i.e. N/U = 3·Σ 1/(E_k+U)
 //!   (physics.md §9), solved by bisection in ln U; impacts of a cell pooled.
 
+use crate::spec::FitSpec;
 use crate::store::{FitRow, JobRow, SpectrumFitRow};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -391,7 +395,10 @@ pub fn fit_joint(cells: &[Vec<(f64, f64, f64)>], bootstrap: u32, seed: u64) -> O
 }
 
 /// The paper's exponent for a fit row, where the paper states one (physics.md §10 #14–#25).
+/// A speed floor (`v>=25 …`, [`speed_floored`]) does not change which exponent the paper states.
 pub fn paper_exponent(quantity: &str, against: &str, regime: &str) -> Option<f64> {
+    let regime = unfloored(regime);
+    let regime = regime.as_str();
     let small = regime.ends_with("np<100");
     let large = regime.ends_with("np>=100");
     let pooled = regime == "all" || regime == "joint";
@@ -410,6 +417,36 @@ pub fn paper_exponent(quantity: &str, against: &str, regime: &str) -> Option<f64
         ("yield", "v") if small || large || pooled => Some(1.0),
         ("yield", "np") if small || large || pooled => Some(1.0 / 3.0),
         _ => None,
+    }
+}
+
+/// The name of a regime restricted to v ≥ `floor_m_s`: "np<100" → "v>=25 np<100", "all" →
+/// "v>=25", "joint np<100" → "joint v>=25 np<100", "joint" → "joint v>=25".
+pub fn speed_floored(regime: &str, floor_m_s: f64) -> String {
+    let floor = format!("v>={}", fmt_v(floor_m_s));
+    let (joint, rest) = match regime.strip_prefix("joint") {
+        Some(rest) => ("joint ", rest.trim_start()),
+        None => ("", regime),
+    };
+    match rest {
+        "" | "all" => format!("{joint}{floor}"),
+        _ => format!("{joint}{floor} {rest}"),
+    }
+}
+
+/// The regime without its speed floor: the inverse of [`speed_floored`].
+fn unfloored(regime: &str) -> String {
+    let (joint, rest) = match regime.strip_prefix("joint") {
+        Some(rest) => ("joint", rest.trim_start()),
+        None => ("", regime),
+    };
+    let Some(after) = rest.strip_prefix("v>=") else { return regime.to_string() };
+    let rest = after.split_once(' ').map_or("", |(_, r)| r);
+    match (joint, rest) {
+        ("", "") => "all".into(),
+        ("", r) => r.into(),
+        (j, "") => j.into(),
+        (j, r) => format!("{j} {r}"),
     }
 }
 
@@ -443,8 +480,10 @@ fn fmt_v(v: f64) -> String {
 
 /// Every fit of a sweep: single laws against energy, v and N_p in every regime, the joint forms,
 /// and the spectra of the spectrum cells.
-pub fn compute_fits(runs: &[Run], np_split: u32, bootstrap: u32, seed: u64) -> (Vec<FitRow>, Vec<SpectrumFitRow>) {
+pub fn compute_fits(runs: &[Run], spec: &FitSpec) -> (Vec<FitRow>, Vec<SpectrumFitRow>) {
+    let FitSpec { np_split, bootstrap, seed, speed_floor_m_s: floor } = *spec;
     let split = f64::from(np_split);
+    let fast = move |r: &Run| r.v_m_s >= floor * (1.0 - 1e-9);
     let small = format!("np<{np_split}");
     let large = format!("np>={np_split}");
     let mut nps: Vec<u32> = runs.iter().map(|r| r.np).collect();
@@ -463,6 +502,9 @@ pub fn compute_fits(runs: &[Run], np_split: u32, bootstrap: u32, seed: u64) -> (
             single.push((against, small.clone(), Box::new(move |r: &Run| f64::from(r.np) < split)));
             single.push((against, large.clone(), Box::new(move |r: &Run| f64::from(r.np) >= split)));
         }
+        // Eq. 7 over the faster impacts.
+        single.push(("energy", speed_floored(&small, floor), Box::new(move |r: &Run| fast(r) && f64::from(r.np) < split)));
+        single.push(("energy", speed_floored(&large, floor), Box::new(move |r: &Run| fast(r) && f64::from(r.np) >= split)));
         for &np in &nps {
             single.push(("v", format!("np={np}"), Box::new(move |r: &Run| r.np == np)));
         }
@@ -496,10 +538,13 @@ pub fn compute_fits(runs: &[Run], np_split: u32, bootstrap: u32, seed: u64) -> (
             }
         }
         // Joint forms y = c·v^a·N_p^b.
-        let joint: [(String, Keep); 3] = [
+        let joint: [(String, Keep); 6] = [
             ("joint".into(), Box::new(|_: &Run| true)),
             (format!("joint {small}"), Box::new(move |r: &Run| f64::from(r.np) < split)),
             (format!("joint {large}"), Box::new(move |r: &Run| f64::from(r.np) >= split)),
+            (speed_floored("joint", floor), Box::new(fast)),
+            (speed_floored(&format!("joint {small}"), floor), Box::new(move |r: &Run| fast(r) && f64::from(r.np) < split)),
+            (speed_floored(&format!("joint {large}"), floor), Box::new(move |r: &Run| fast(r) && f64::from(r.np) >= split)),
         ];
         for (regime, keep) in &joint {
             let chosen: Vec<&Run> = runs.iter().filter(|r| keep(r)).collect();

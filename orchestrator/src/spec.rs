@@ -121,11 +121,17 @@ pub struct FitSpec {
     pub bootstrap: u32,
     /// Seed of the bootstrap.
     pub seed: u64,
+    /// Lower speed of the second set of fits, "v>=floor" (m/s): the same laws over the faster
+    /// impacts only. The paper draws its exponents as lines "to guide the eye" [P Figs. 5, 6]
+    /// and does not say over which speeds; our laws bend at low v (the local exponents of
+    /// REPORT.md), so a fit's exponent depends on its range. The default, 25 m/s, is the paper's
+    /// own boundary between growth and erosion [P §4.1, Fig. 9b, §5].
+    pub speed_floor_m_s: f64,
 }
 
 impl Default for FitSpec {
     fn default() -> Self {
-        FitSpec { np_split: 100, bootstrap: 1000, seed: 2017 }
+        FitSpec { np_split: 100, bootstrap: 1000, seed: 2017, speed_floor_m_s: 25.0 }
     }
 }
 

@@ -111,6 +111,7 @@ fn run_and_plan_refuse_bad_study_files() {
         ("unknown_cells_key.toml", format!("{GOOD}[[cells]]\nnp = [5]\ncolour = 2\n").into_bytes()),
         ("shift_nan.toml", sub("np = [5, 10]", "np = [5, 10]\nshifts_m = [[0.0, nan]]").into_bytes()),
         ("few_bootstrap.toml", sub("bootstrap = 200", "bootstrap = 10").into_bytes()),
+        ("zero_floor.toml", sub("bootstrap = 200", "bootstrap = 200\nspeed_floor_m_s = 0").into_bytes()),
         ("good.toml", GOOD.as_bytes().to_vec()),
     ];
     for (name, bytes) in &files {
@@ -135,6 +136,7 @@ fn run_and_plan_refuse_bad_study_files() {
         (vec!["run", "unknown_cells_key.toml"], vec!["unknown field `colour`"]),
         (vec!["run", "shift_nan.toml"], vec!["grid.shifts_m[0][1] = NaN"]),
         (vec!["run", "few_bootstrap.toml"], vec!["fit.bootstrap = 10"]),
+        (vec!["run", "zero_floor.toml"], vec!["fit.speed_floor_m_s = 0: must be a positive speed in m/s"]),
         (vec!["run"], vec!["<SPEC>"]),
         (vec!["run", "good.toml", "--db", "db_dir"], vec!["--db db_dir: is a directory"]),
         (vec!["run", "good.toml", "--workers", "two"], vec!["'two'", "--workers"]),

@@ -2,10 +2,16 @@
 //! 95 % bootstrap intervals that cover it (and do so at about the nominal rate), the joint form
 //! in both regimes, the spectrum's U, and deterministic output.
 
-use orchestrator::fit::{Run, compute_fits, fit_joint, fit_single, fit_spectrum_u, ols1, ols2};
+use orchestrator::fit::{Run, compute_fits, fit_joint, fit_single, fit_spectrum_u, ols1, ols2, paper_exponent, speed_floored};
+use orchestrator::spec::FitSpec;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr_free::normal;
+
+/// The paper's regimes (split at N_p = 100, speed floor 25 m/s) with a bootstrap and seed.
+fn spec(bootstrap: u32, seed: u64) -> FitSpec {
+    FitSpec { bootstrap, seed, ..FitSpec::default() }
+}
 
 /// A standard normal without another dependency (Box–Muller).
 mod rand_distr_free {
@@ -82,7 +88,7 @@ fn exact_data_gives_exact_exponents() {
 #[test]
 fn the_papers_exponents_are_recovered_with_covering_intervals() {
     let runs = synthetic(7, 3, 0.05, 0.02);
-    let (rows, _) = compute_fits(&runs, 100, 1000, 2017);
+    let (rows, _) = compute_fits(&runs, &spec(1000, 2017));
     let truth = [
         ("volume", "v", "joint np<100", 1.0),
         ("volume", "np", "joint np<100", 2.0 / 3.0),
@@ -175,13 +181,13 @@ fn fits_are_deterministic_and_skip_non_positive_values() {
     let mut runs = synthetic(5, 2, 0.05, 0.0);
     runs[0].ejecta_yield = 0.0;
     runs[1].ejecta_yield = 0.0;
-    let (a, _) = compute_fits(&runs, 100, 300, 9);
-    let (b, _) = compute_fits(&runs, 100, 300, 9);
+    let (a, _) = compute_fits(&runs, &spec(300, 9));
+    let (b, _) = compute_fits(&runs, &spec(300, 9));
     assert_eq!(a, b);
     let y = row(&a, "yield", "v", "all");
     assert_eq!((y.points, y.excluded), (runs.len() as i64 - 2, 2));
     // Another seed moves the interval, not the estimate.
-    let (c, _) = compute_fits(&runs, 100, 300, 10);
+    let (c, _) = compute_fits(&runs, &spec(300, 10));
     let yc = row(&c, "yield", "v", "all");
     assert_eq!(yc.exponent, y.exponent);
     assert_ne!(yc.ci_lo, y.ci_lo);
@@ -192,7 +198,7 @@ fn fits_are_deterministic_and_skip_non_positive_values() {
 #[test]
 fn unresolved_craters_leave_the_crater_fits_but_not_the_yield_fits() {
     let runs = synthetic(8, 1, 0.05, 0.0);
-    let (clean, _) = compute_fits(&runs, 100, 200, 4);
+    let (clean, _) = compute_fits(&runs, &spec(200, 4));
     let mut with = runs.clone();
     // The N_p = 1, 5 m/s impact of the paper grid: V = 2 Ω, d = 0.30 µm, no opening, Y = 1.
     let flat = Run { volume_m3: 1.1e-17, depth_m: 0.3e-6, radius_m: 0.0, aspect_ratio: f64::NAN, ejecta_yield: 1.0, ..runs[0].clone() };
@@ -202,7 +208,7 @@ fn unresolved_craters_leave_the_crater_fits_but_not_the_yield_fits() {
     assert!(flat.quantity("volume").is_nan() && flat.quantity("yield") == 1.0);
     with.push(flat);
     with.push(shallow);
-    let (fits, _) = compute_fits(&with, 100, 200, 4);
+    let (fits, _) = compute_fits(&with, &spec(200, 4));
     for q in ["volume", "depth", "radius", "aspect_ratio"] {
         for (against, regime) in [("energy", "np<100"), ("v", "joint np<100"), ("np", "joint"), ("v", "np=1")] {
             let (a, b) = (row(&clean, q, against, regime), row(&fits, q, against, regime));
@@ -245,7 +251,7 @@ fn the_spectrum_fit_recovers_u() {
             box_limited: false,
         })
         .collect();
-    let (_, spectra) = compute_fits(&runs, 100, 400, 1);
+    let (_, spectra) = compute_fits(&runs, &spec(400, 1));
     assert_eq!(spectra.len(), 1);
     let s = &spectra[0];
     assert_eq!((s.np, s.ejecta, s.impacts), (50, 2000, 4));
@@ -282,4 +288,44 @@ fn few_cells_give_no_interval_or_at_least_the_t_interval() {
     let (lo, hi) = f.ci95_1.expect("two degrees of freedom give an interval");
     assert!(lo <= b1 - half_1 + 1e-12 && hi >= b1 + half_1 - 1e-12, "[{lo}, {hi}] narrower than {b1} ± {half_1}");
     assert!(lo <= 1.0 && 1.0 <= hi);
+}
+
+/// The laws bend at low v in the paper grid (REPORT.md's local exponents); the fits over
+/// v ≥ the speed floor see only the faster impacts. A depth law that is v^(1/3) from 25 m/s up
+/// and steeper below (v^1.2, continuous at 25 m/s): the floored joint fit recovers 1/3 exactly
+/// and whatever the slow impacts do leaves it unchanged, while the fit over every speed is pulled up.
+#[test]
+fn fits_above_the_speed_floor_see_only_the_faster_impacts() {
+    let bend = |runs: &mut Vec<Run>, slow_exponent: f64| {
+        for r in runs.iter_mut() {
+            let n = f64::from(r.np);
+            let above = 2e-6 * r.v_m_s.cbrt() * n.cbrt();
+            let at_floor = 2e-6 * 25f64.cbrt() * n.cbrt();
+            r.depth_m = if r.v_m_s >= 25.0 { above } else { at_floor * (r.v_m_s / 25.0).powf(slow_exponent) };
+        }
+    };
+    let mut runs = synthetic(3, 1, 0.0, 0.0);
+    bend(&mut runs, 1.2);
+    let (fits, _) = compute_fits(&runs, &spec(200, 1));
+    for regime in ["joint v>=25", "joint v>=25 np<100", "joint v>=25 np>=100"] {
+        let f = row(&fits, "depth", "v", regime);
+        assert!((f.exponent - 1.0 / 3.0).abs() < 1e-9, "{regime}: {}", f.exponent);
+        assert_eq!(f.points, (6 * NPS.iter().filter(|&&n| regime.contains("np<") == (n < 100) || !regime.contains("np")).count()) as i64);
+    }
+    assert!(row(&fits, "depth", "v", "joint").exponent > 0.5);
+    let mut steeper = runs.clone();
+    bend(&mut steeper, 2.0);
+    let (other, _) = compute_fits(&steeper, &spec(200, 1));
+    for (q, against, regime) in [("depth", "v", "joint v>=25"), ("depth", "np", "joint v>=25 np>=100"), ("volume", "energy", "v>=25 np<100")] {
+        let (a, b) = (row(&fits, q, against, regime), row(&other, q, against, regime));
+        assert_eq!((a.exponent, a.ci_lo, a.ci_hi), (b.exponent, b.ci_lo, b.ci_hi), "{q} {against} {regime}");
+    }
+    assert_ne!(row(&fits, "depth", "v", "joint").exponent, row(&other, "depth", "v", "joint").exponent);
+    // The floored regimes carry the paper's exponents of their unfloored ones.
+    for (q, against, regime) in [("depth", "v", "joint np<100"), ("volume", "energy", "np>=100"), ("yield", "np", "joint"), ("volume", "energy", "all")] {
+        let floored = speed_floored(regime, 25.0);
+        assert_eq!(paper_exponent(q, against, &floored), paper_exponent(q, against, regime), "{floored}");
+    }
+    assert_eq!(speed_floored("joint np<100", 25.0), "joint v>=25 np<100");
+    assert_eq!(speed_floored("np>=100", 12.5), "v>=12.5 np>=100");
 }

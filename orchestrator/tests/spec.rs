@@ -77,6 +77,7 @@ fn paper_toml_is_the_papers_grid() {
     assert_eq!(k4[4].shift_m, [0.0, -3e-6]);
     assert_eq!(k4[4].seed, spec.run.seed + 4);
     assert_eq!(spec.fit.np_split, 100);
+    assert_eq!(spec.fit.speed_floor_m_s, 25.0, "the paper's growth/erosion boundary [P §4.1, §5]");
     assert_eq!(spec.run.extra_args[0], "--fast");
     // Settled over two checks (2 µs), not the default one: in this model one check interval
     // stops the exemplary impact at 8 µs with V 3.5 % off (results/bench/stop-time-error-2026-12-22.log).

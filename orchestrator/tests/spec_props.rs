@@ -43,7 +43,7 @@ const SECTIONS: &[&str] = &["[target]", "[run]", "[grid]", "[[cells]]", "[fit]",
 
 const KEYS: &[&str] = &[
     "name", "description", "side_m", "height_m", "filling", "seed", "extra_args", "dt_s", "steps", "duration_s", "checkpoint_every",
-    "threads_per_job", "threads_flag", "max_attempts", "v_m_s", "np", "impacts", "shifts_m", "spectrum", "np_split", "bootstrap",
+    "threads_per_job", "threads_flag", "max_attempts", "v_m_s", "np", "impacts", "shifts_m", "spectrum", "np_split", "bootstrap", "speed_floor_m_s",
     "partition", "account", "time_limit_s", "max_running", "sbatch_args", "signal_before_s", "max_array_size", "shared_dir", "poll_s",
     "lost_after_s", "colour", "target.side_m", "\"v_m_s\"", "",
 ];
@@ -98,6 +98,7 @@ fn check(text: &str) -> Result<(), TestCaseError> {
                 prop_assert!(c.np >= 1 && c.v_m_s.is_finite() && c.v_m_s > 0.0, "{c:?}");
                 prop_assert!(c.impacts >= 1 && c.impacts as usize <= spec.shifts_m.len(), "{c:?}");
             }
+            prop_assert!(spec.fit.speed_floor_m_s.is_finite() && spec.fit.speed_floor_m_s > 0.0, "{:?}", spec.fit);
             let impacts = spec.impacts();
             prop_assert_eq!(impacts.len(), spec.cells.iter().map(|c| c.impacts as usize).sum::<usize>());
             for i in &impacts {

@@ -108,6 +108,19 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["14a", "14b", "15a", "15b", "16a", "16b", "25a", "25b"],
+        text: "the laws bend at low speed, so an exponent depends on the speeds it is fitted over (the local exponents and the fits over \
+               v ≥ 25 m/s under Power laws; the paper draws its exponents as lines \"to guide the eye\" [P Figs. 5, 6] and names no range). At 67 of \
+               128 jobs the slope of ln d against ln v falls from 1.3–1.5 between 5 and 10 m/s to 0.75–0.79 between 10 and 25 m/s and 0.3–0.45 above, \
+               that of ln V from 1.4–1.6 to 0.8–1.3 above 25 m/s, that of ln Y from 1.9–2.2 between 10 and 25 m/s to 0.7–1.3 above 75 m/s. Over \
+               v ≥ 25 m/s the depth's α′ is 0.40 and 0.41 (N_p below and above 100; the paper's 1/3 and 4/9), the volume's α for N_p < 100 1.11 \
+               (the paper's 1) and ε 1.14 instead of 1.47; but ν and α for N_p ≥ 100 fall further from the paper's (0.48 and 0.92 against 2/3 and \
+               4/3) and ζ rises to 0.51. The range accounts for the depth's exponents and most of ε, not for the volume's steepening with N_p that \
+               the paper reports nor for ζ",
+        evidence: &[],
+        applies: always,
+    },
+    Cause {
         rows: &["12"],
         text: "the compaction-wave speed depends on the times it is taken between, which the paper does not give (\"travels outward with a speed of roughly \
                1–1.25 m/s, while it loses intensity\"). The exemplary impact's shell maximum (row 12's track: 24.8 µm at 2 µs, 33 µm at 5 µs, 33.6 µm at \
@@ -276,6 +289,7 @@ mod tests {
             value: None,
             lo: None,
             hi: None,
+            fit: None,
         }
     }
 

@@ -99,6 +99,22 @@ pub struct Comparison {
     pub lo: Option<f64>,
     /// Upper end of our 95 % interval (same units).
     pub hi: Option<f64>,
+    /// For an exponent (rule E): the fit it reads and the paper's exponent, so that the same
+    /// row can be asked of another regime ([`Data::over_fast_impacts`]).
+    pub fit: Option<ExponentFit>,
+}
+
+/// The fit behind a row of rule E.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExponentFit {
+    /// Fitted quantity, as in the fits table (`volume`).
+    pub quantity: String,
+    /// Its abscissa (`energy`, `v`, `np`).
+    pub against: String,
+    /// Its regime (`joint np<100`).
+    pub regime: String,
+    /// The paper's exponent.
+    pub paper: f64,
 }
 
 /// A finished job with its parsed result.
@@ -321,6 +337,7 @@ impl<'a> Data<'a> {
             value: None,
             lo: None,
             hi: None,
+            fit: Some(ExponentFit { quantity: q.into(), against: against.into(), regime: regime.into(), paper }),
         };
         match self.fit(q, against, regime) {
             None => {
@@ -364,6 +381,15 @@ impl<'a> Data<'a> {
         c
     }
 
+    /// An exponent row asked again of the impacts at or above `floor_m_s` (the fits of regime
+    /// `v>=floor …`, [`crate::fit::speed_floored`]); `None` for rows that are not exponents.
+    pub fn over_fast_impacts(&self, c: &Comparison, floor_m_s: f64) -> Option<Comparison> {
+        let f = c.fit.as_ref()?;
+        let regime = crate::fit::speed_floored(&f.regime, floor_m_s);
+        let (law, what) = c.quantity.split_once(": ").unwrap_or((&c.quantity, ""));
+        Some(self.exponent(&c.id, law, what, (&f.quantity, &f.against, &regime), f.paper, &c.paper))
+    }
+
     /// Rule C: a per-cell quantity (mean ± SE over the cell's impacts) against the paper's value.
     #[allow(clippy::too_many_arguments)]
     fn per_cell(
@@ -390,6 +416,7 @@ impl<'a> Data<'a> {
             value: None,
             lo: None,
             hi: None,
+            fit: None,
         };
         if runs.is_empty() {
             c.ours = self.not_run(cells);
@@ -431,6 +458,7 @@ fn row(id: &str, quantity: &str, conditions: &str, paper: &str, rule: &'static s
         value: None,
         lo: None,
         hi: None,
+        fit: None,
     }
 }
 

@@ -252,7 +252,7 @@ pub fn report_md(input: &Input, rows: &[Comparison]) -> String {
     o.push_str(&super::causes::section(rows, &run_args));
 
     exemplary(&mut o, &data, rows);
-    exponents(&mut o, input, rows);
+    exponents(&mut o, input, &data, rows);
     clusters(&mut o, &data);
     spectra(&mut o, input, rows);
     two_grain(&mut o, input);
@@ -380,25 +380,38 @@ fn exemplary(o: &mut String, data: &Data, rows: &[Comparison]) {
     let _ = writeln!(o, "Verdicts: {}.\n", v.join("; "));
 }
 
-/// The main exponents and the per-series α(N_p).
-fn exponents(o: &mut String, input: &Input, rows: &[Comparison]) {
+/// The main exponents (over every speed and over the impacts at or above the study's speed
+/// floor), the local exponents between adjacent speeds, and the per-series α(N_p).
+fn exponents(o: &mut String, input: &Input, data: &Data, rows: &[Comparison]) {
+    let floor = input.fit_spec.speed_floor_m_s;
     let _ = writeln!(o, "## Power laws (Eqs. 7, 8, 10, 11)\n");
-    let _ = writeln!(o, "| Eq. | exponent | ours [95 % interval] | paper | verdict |");
-    let _ = writeln!(o, "|---|---|---|---|---|");
+    let _ = writeln!(
+        o,
+        "Each law fitted over every speed (the verdict of the comparison table) and again over the impacts at v ≥ {floor} m/s \
+         (`fit.speed_floor_m_s`; the paper's boundary between growth and erosion [P §4.1, Fig. 9b, §5]): the laws bend at low v \
+         (the local exponents below), and the paper, which draws its exponents as lines \"to guide the eye\" [P Figs. 5, 6], \
+         does not say over which speeds it read them.\n"
+    );
+    let _ = writeln!(o, "| Eq. | exponent | ours, every speed [95 % interval] | paper | verdict | ours, v ≥ {floor} m/s [95 % interval] | verdict |");
+    let _ = writeln!(o, "|---|---|---|---|---|---|---|");
     for id in ["14a", "14b", "15a", "15b", "15c", "16a", "16b", "16c", "25a", "25b"] {
         if let Some(c) = find(rows, id) {
+            let fast = data.over_fast_impacts(c, floor);
             let _ = writeln!(
                 o,
-                "| {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} | {} |",
                 cell(&c.quantity),
                 cell(&c.conditions),
                 cell(&c.ours),
                 cell(&c.paper),
-                c.verdict.word()
+                c.verdict.word(),
+                fast.as_ref().map_or("–".into(), |f| cell(&f.ours)),
+                fast.as_ref().map_or("", |f| f.verdict.word())
             );
         }
     }
     o.push('\n');
+    local_exponents(o, data);
     let series: Vec<_> = input
         .fits
         .iter()
@@ -433,6 +446,43 @@ fn exponents(o: &mut String, input: &Input, rows: &[Comparison]) {
         o,
         "Every fit (single laws against E_tot, v and N_p in each regime and series, joint forms) is in [`fits.csv`](fits.csv).\n"
     );
+}
+
+/// The slopes of ln q against ln v between adjacent speeds ([`super::slopes`]).
+fn local_exponents(o: &mut String, data: &Data) {
+    let windows = super::slopes::local_slopes(data);
+    if windows.is_empty() {
+        return;
+    }
+    let (small, large) = (format!("N_p < {}", data.np_split), format!("N_p ≥ {}", data.np_split));
+    let _ = writeln!(
+        o,
+        "Local exponents: the slope d ln q / d ln v between adjacent speeds, for each projectile size with a finished impact at both \
+         (cell means), then mean ± standard error over the sizes (their number in parentheses). A power law has the same slope in every window.\n"
+    );
+    let mut head = String::from("| v (m/s) |");
+    let mut rule = String::from("|---|");
+    for (q, symbol) in super::slopes::QUANTITIES {
+        for regime in [&small, &large] {
+            let _ = write!(head, " {symbol} of {q}, {regime} |");
+            rule.push_str("---|");
+        }
+    }
+    let _ = writeln!(o, "{head}\n{rule}");
+    for w in &windows {
+        let mut line = format!("| {}–{} |", w.lo_m_s, w.hi_m_s);
+        for per_q in &w.slopes {
+            for e in per_q {
+                let text = e.map_or("–".to_string(), |e| match e.se {
+                    Some(se) => format!("{:.2} ± {se:.2} ({})", e.mean, e.n),
+                    None => format!("{:.2} (1)", e.mean),
+                });
+                let _ = write!(line, " {text} |");
+            }
+        }
+        let _ = writeln!(o, "{line}");
+    }
+    let _ = writeln!(o, "| paper | 1 | 4/3 | 1/3 | 4/9 | 1 | 1 |\n");
 }
 
 /// Table 1 side by side.

@@ -105,6 +105,7 @@ struct RawFit {
     np_split: Option<u32>,
     bootstrap: Option<u32>,
     seed: Option<u64>,
+    speed_floor_m_s: Option<f64>,
 }
 
 fn one() -> u64 {
@@ -294,9 +295,13 @@ pub(super) fn validate(raw: RawSpec, path: &Path, text: &str) -> Result<Spec, St
         np_split: raw.fit.np_split.unwrap_or(d.np_split),
         bootstrap: raw.fit.bootstrap.unwrap_or(d.bootstrap),
         seed: raw.fit.seed.unwrap_or(d.seed),
+        speed_floor_m_s: raw.fit.speed_floor_m_s.unwrap_or(d.speed_floor_m_s),
     };
     if fit.np_split < 2 {
         return Err(format!("fit.np_split = {}: must be ≥ 2", fit.np_split));
+    }
+    if !(fit.speed_floor_m_s.is_finite() && fit.speed_floor_m_s > 0.0) {
+        return Err(format!("fit.speed_floor_m_s = {}: must be a positive speed in m/s", fit.speed_floor_m_s));
     }
     if fit.bootstrap < 100 {
         return Err(format!("fit.bootstrap = {}: use at least 100 replicates for a 95 % interval", fit.bootstrap));

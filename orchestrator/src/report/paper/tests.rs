@@ -155,3 +155,50 @@ fn net_growth_names_the_cells_that_erode() {
     let c = super::comparisons(&Data::new(&growing, &[], &[], 100)).into_iter().find(|c| c.id == "26").unwrap();
     assert_eq!((c.verdict, c.ours.as_str()), (Verdict::Agrees, "2 of 2 cells grow"));
 }
+
+/// The local exponents: a depth that goes as v^1.2 up to 10 m/s and as v^(1/3) from there, a
+/// volume ∝ v and a yield ∝ v² give those slopes in each window, in both regimes; a cell enters
+/// with the mean of its impacts (two impacts at 1.5× and 0.5× the law average to it), and an
+/// unresolved crater (d < 2R) or a box-limited one leaves V and d but not Y.
+#[test]
+fn local_exponents_are_the_slopes_between_adjacent_speeds() {
+    let law = |np: i64, v: f64| {
+        let n = np as f64;
+        let depth = if v <= 10.0 { 1e-6 * n.cbrt() * (v / 5.0).powf(1.2) } else { 1e-6 * n.cbrt() * 2f64.powf(1.2) * (v / 10.0).cbrt() };
+        (1e-17 * v * n, depth, v * v * n.cbrt())
+    };
+    let run = |np: i64, v: f64, k: usize, factor: f64| {
+        let (vol, depth, y) = law(np, v);
+        let mut r = job(400_000, false, "done", json!({}));
+        (r.np, r.v_m_s, r.hash) = (np, v, format!("{np}-{v}-{k}"));
+        (r.volume_m3, r.depth_m, r.radius_m, r.ejecta_yield) = (Some(vol * factor), Some(depth.max(2e-6) * factor), Some(5e-6), Some(y * factor));
+        r
+    };
+    let mut rows = Vec::new();
+    for np in [10, 50, 200, 500] {
+        for v in [5.0, 10.0, 25.0, 50.0] {
+            rows.push(run(np, v, 0, 1.0));
+        }
+    }
+    rows.retain(|r| !(r.np == 50 && r.v_m_s == 25.0));
+    rows.push(run(50, 25.0, 1, 1.5));
+    rows.push(run(50, 25.0, 2, 0.5));
+    // N_p = 20 only at 10 and 25 m/s, with a dent at 10 m/s and a box-limited crater at 25 m/s.
+    let mut dent = run(20, 10.0, 0, 1.0);
+    dent.depth_m = Some(1.0e-6);
+    let mut deep = run(20, 25.0, 0, 1.0);
+    deep.box_limited = true;
+    rows.extend([dent, deep]);
+    let d = Data::new(&rows, &[], &[], 100);
+    let windows = crate::report::slopes::local_slopes(&d);
+    assert_eq!(windows.iter().map(|w| (w.lo_m_s, w.hi_m_s)).collect::<Vec<_>>(), [(5.0, 10.0), (10.0, 25.0), (25.0, 50.0)]);
+    for (w, depth_slope) in windows.iter().zip([1.2, 1.0 / 3.0, 1.0 / 3.0]) {
+        for regime in 0..2 {
+            let [v, dd, y] = [0, 1, 2].map(|q| w.slopes[q][regime].unwrap());
+            assert!((v.mean - 1.0).abs() < 1e-9 && (dd.mean - depth_slope).abs() < 1e-9 && (y.mean - 2.0).abs() < 1e-9, "{w:?}");
+            // Sizes 10 and 50 (and 20 for Y between 10 and 25 m/s) below 100; 200 and 500 above.
+            let yield_sizes = if regime == 0 && w.lo_m_s == 10.0 { 3 } else { 2 };
+            assert_eq!((v.n, dd.n, y.n), (2, 2, yield_sizes), "{w:?}");
+        }
+    }
+}
