@@ -8,7 +8,8 @@
 //!   against v, fixed v against N_p) — the paper's α grows from 1 to 4/3 with N_p. The laws
 //!   against E_tot and the joint forms are fitted a second time over the faster impacts only,
 //!   v ≥ the study's speed floor (regimes `v>=25 np<100`, `joint v>=25`, …; [`FitSpec`]): the
-//!   laws bend at low v, so an exponent depends on the range it is fitted over.
+//!   laws bend at low v, so an exponent depends on the range it is fitted over ([`local`]: the
+//!   slopes between adjacent speeds).
 //! - 95 % intervals: percentile bootstrap that resamples (N_p, v) cells with replacement and,
 //!   within each drawn cell, its impacts (shifted impact points) with replacement; so both the
 //!   cell-to-cell scatter about the law and the run-to-run scatter enter. Seeded per fit (hash of
@@ -19,6 +20,9 @@
 //!   excluded from the crater fits; their yield is a count like any other and stays in.
 //! - Spectrum: maximum likelihood for p(E) = 2U·E/(E+U)³, i.e. N/U = 3·Σ 1/(E_k+U)
 //!   (physics.md §9), solved by bisection in ln U; impacts of a cell pooled.
+
+mod local;
+pub use local::{LOCAL_QUANTITIES, Window, local_exponents};
 
 use crate::spec::FitSpec;
 use crate::store::{FitRow, JobRow, SpectrumFitRow};

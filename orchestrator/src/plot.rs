@@ -4,6 +4,7 @@
 //! the paper's guide lines (Fig. 8: Y = 0.05 V/Ω and Y·N_p^{1/3} = 0.2 V/Ω; Fig. 9b: Y = N_p),
 //! and the pooled ejecta energy spectra of the spectrum cells with the fitted
 //! p(E) = 2U·E/(E+U)³ (Eq. 13). Lengths are plotted in µm and volumes in µm³, as in the paper.
+//! Beyond the paper: the local exponents d ln q / d ln v between adjacent speeds ([`local`]).
 //!
 //! Text is rendered with DejaVu Sans from the `dejavu` crate (Bitstream Vera licence), registered
 //! with plotters' `ab_glyph` feature, so PNGs need no system fonts. Every file is written under a
@@ -16,7 +17,9 @@ use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
+mod local;
 mod profiles;
+pub use local::plot_local_exponents;
 pub use profiles::plot_compaction;
 
 /// A figure could not be written.
@@ -515,6 +518,7 @@ pub fn plot_all(
         }
     }
     files.extend(render(dir, "fig10_spectra", &[a, b])?);
+    files.extend(plot_local_exponents(dir, runs, np_split)?);
     Ok(files)
 }
 

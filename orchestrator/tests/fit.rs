@@ -2,7 +2,7 @@
 //! 95 % bootstrap intervals that cover it (and do so at about the nominal rate), the joint form
 //! in both regimes, the spectrum's U, and deterministic output.
 
-use orchestrator::fit::{Run, compute_fits, fit_joint, fit_single, fit_spectrum_u, ols1, ols2, paper_exponent, speed_floored};
+use orchestrator::fit::{Run, compute_fits, fit_joint, fit_single, fit_spectrum_u, local_exponents, ols1, ols2, paper_exponent, speed_floored};
 use orchestrator::spec::FitSpec;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -328,4 +328,54 @@ fn fits_above_the_speed_floor_see_only_the_faster_impacts() {
     }
     assert_eq!(speed_floored("joint np<100", 25.0), "joint v>=25 np<100");
     assert_eq!(speed_floored("np>=100", 12.5), "v>=12.5 np>=100");
+}
+
+/// The local exponents: a depth that goes as v^1.2 up to 10 m/s and as v^(1/3) from there, a
+/// volume ∝ v and a yield ∝ v² give those slopes in each window, in both regimes; a cell enters
+/// with the mean of its impacts (two impacts at 1.5× and 0.5× the law average to it), and an
+/// unresolved crater (d < 2R) or a box-limited one leaves V and d but not Y.
+#[test]
+fn local_exponents_are_the_slopes_between_adjacent_speeds() {
+    let run = |np: u32, v: f64, factor: f64| {
+        let n = f64::from(np);
+        let depth = if v <= 10.0 { 1e-6 * n.cbrt() * (v / 5.0).powf(1.2) } else { 1e-6 * n.cbrt() * 2f64.powf(1.2) * (v / 10.0).cbrt() };
+        Run {
+            np,
+            v_m_s: v,
+            energy_j: 0.5 * n * 3.68e-15 * v * v,
+            volume_m3: 1e-17 * v * n * factor,
+            depth_m: depth * factor,
+            radius_m: 5e-6,
+            aspect_ratio: depth / 5e-6,
+            ejecta_yield: v * v * n.cbrt() * factor,
+            spectrum: false,
+            energies_j: vec![],
+            mean_origin_depth_m: None,
+            box_limited: false,
+        }
+    };
+    let mut runs = Vec::new();
+    for np in [10, 50, 200, 500] {
+        for v in [5.0, 10.0, 25.0, 50.0] {
+            if (np, v) != (50, 25.0) {
+                runs.push(run(np, v, 1.0));
+            }
+        }
+    }
+    runs.extend([run(50, 25.0, 1.5), run(50, 25.0, 0.5)]);
+    // N_p = 20 only at 10 and 25 m/s: a dent (d < 2R) at 10 m/s, a box-limited crater at 25 m/s.
+    runs.push(Run { depth_m: 1.0e-6, ..run(20, 10.0, 1.0) });
+    runs.push(Run { box_limited: true, ..run(20, 25.0, 1.0) });
+    let windows = local_exponents(&runs, 100);
+    assert_eq!(windows.iter().map(|w| (w.lo_m_s, w.hi_m_s)).collect::<Vec<_>>(), [(5.0, 10.0), (10.0, 25.0), (25.0, 50.0)]);
+    for (w, depth_slope) in windows.iter().zip([1.2, 1.0 / 3.0, 1.0 / 3.0]) {
+        for regime in 0..2 {
+            let [v, d, y] = [0, 1, 2].map(|q| &w.slopes[q][regime]);
+            assert!(v.iter().all(|k| (k - 1.0).abs() < 1e-9) && y.iter().all(|k| (k - 2.0).abs() < 1e-9), "{w:?}");
+            assert!(d.iter().all(|k| (k - depth_slope).abs() < 1e-9), "{w:?}");
+            // Sizes 10 and 50 (and 20 for Y between 10 and 25 m/s) below 100; 200 and 500 above.
+            let yield_sizes = if regime == 0 && w.lo_m_s == 10.0 { 3 } else { 2 };
+            assert_eq!((v.len(), d.len(), y.len()), (2, 2, yield_sizes), "{w:?}");
+        }
+    }
 }

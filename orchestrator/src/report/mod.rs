@@ -14,7 +14,6 @@
 //! - [`stats`]: mean ± standard error, Student-t intervals, number formatting.
 //! - [`causes`]: the measured causes of disagreement, printed for the rows that disagree.
 //! - [`coverage`]: which cells have run, as a table of N_p against v.
-//! - [`slopes`]: the local exponents, d ln q / d ln v between adjacent speeds of the grid.
 //! - [`fast_mode`]: fast mode's error in the study itself, each check of a fast run against the
 //!   same impact run without fast mode.
 
@@ -23,7 +22,6 @@ mod coverage;
 pub mod fast_mode;
 pub mod paper;
 pub mod render;
-pub mod slopes;
 pub mod stats;
 pub mod two_grain;
 

@@ -448,23 +448,28 @@ fn exponents(o: &mut String, input: &Input, data: &Data, rows: &[Comparison]) {
     );
 }
 
-/// The slopes of ln q against ln v between adjacent speeds ([`super::slopes`]).
+/// The slopes of ln q against ln v between adjacent speeds ([`crate::fit::local_exponents`]),
+/// over the same runs as the fits.
 fn local_exponents(o: &mut String, data: &Data) {
-    let windows = super::slopes::local_slopes(data);
+    use crate::fit::LOCAL_QUANTITIES;
+    let windows = crate::fit::local_exponents(&crate::fit::runs_from_rows(data.rows), data.np_split);
     if windows.is_empty() {
         return;
     }
-    let (small, large) = (format!("N_p < {}", data.np_split), format!("N_p ≥ {}", data.np_split));
+    let regimes = [format!("N_p < {}", data.np_split), format!("N_p ≥ {}", data.np_split)];
     let _ = writeln!(
         o,
         "Local exponents: the slope d ln q / d ln v between adjacent speeds, for each projectile size with a finished impact at both \
-         (cell means), then mean ± standard error over the sizes (their number in parentheses). A power law has the same slope in every window.\n"
+         (cell means), then mean ± standard error over the sizes (their number in parentheses); figure `fig_local_exponents`. \
+         A power law has the same slope in every window.\n"
     );
     let mut head = String::from("| v (m/s) |");
     let mut rule = String::from("|---|");
-    for (q, symbol) in super::slopes::QUANTITIES {
-        for regime in [&small, &large] {
-            let _ = write!(head, " {symbol} of {q}, {regime} |");
+    let mut paper = String::from("| paper |");
+    for (_, symbol, exponents) in LOCAL_QUANTITIES {
+        for (regime, exponent) in regimes.iter().zip(exponents) {
+            let _ = write!(head, " {symbol}, {regime} |");
+            let _ = write!(paper, " {exponent} |");
             rule.push_str("---|");
         }
     }
@@ -472,8 +477,8 @@ fn local_exponents(o: &mut String, data: &Data) {
     for w in &windows {
         let mut line = format!("| {}–{} |", w.lo_m_s, w.hi_m_s);
         for per_q in &w.slopes {
-            for e in per_q {
-                let text = e.map_or("–".to_string(), |e| match e.se {
+            for sizes in per_q {
+                let text = Estimate::of(sizes).map_or("–".to_string(), |e| match e.se {
                     Some(se) => format!("{:.2} ± {se:.2} ({})", e.mean, e.n),
                     None => format!("{:.2} (1)", e.mean),
                 });
@@ -482,7 +487,7 @@ fn local_exponents(o: &mut String, data: &Data) {
         }
         let _ = writeln!(o, "{line}");
     }
-    let _ = writeln!(o, "| paper | 1 | 4/3 | 1/3 | 4/9 | 1 | 1 |\n");
+    let _ = writeln!(o, "{paper}\n");
 }
 
 /// Table 1 side by side.
