@@ -249,6 +249,27 @@ trait Figure {
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String>;
 }
 
+/// A panel that draws itself on its share of a figure.
+trait DrawPanel {
+    fn draw_on<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+/// Panels side by side on a white figure.
+struct SideBySide<P>(Vec<P>);
+
+impl<P: DrawPanel> Figure for SideBySide<P> {
+    fn panels(&self) -> usize {
+        self.0.len()
+    }
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        for (area, p) in root.split_evenly((1, self.0.len())).iter().zip(&self.0) {
+            p.draw_on(area)?;
+        }
+        root.present().map_err(|e| e.to_string())
+    }
+}
+
 /// Log-log panels side by side.
 struct LogPanels<'a>(&'a [Panel]);
 

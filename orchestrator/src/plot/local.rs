@@ -3,7 +3,7 @@
 //! with the paper's exponents as dashed levels. A power law is a flat line here; the paper's
 //! exponents are lines "to guide the eye" over 5–200 m/s [P Figs. 5, 6, 9].
 
-use super::{COLORS, Figure, PlotError, Series, draw_legend, register_fonts, render_figure, span, tick};
+use super::{COLORS, DrawPanel, PlotError, SideBySide, Series, draw_legend, register_fonts, render_figure, span, tick};
 use crate::fit::{LOCAL_QUANTITIES, Run, local_exponents};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -17,18 +17,9 @@ struct SlopePanel {
     levels: Vec<(String, f64)>,
 }
 
-struct SlopePanels(Vec<SlopePanel>);
-
-impl Figure for SlopePanels {
-    fn panels(&self) -> usize {
-        self.0.len()
-    }
-    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        for (area, p) in root.split_evenly((1, self.0.len())).iter().zip(&self.0) {
-            draw_slopes(area, p)?;
-        }
-        root.present().map_err(|e| e.to_string())
+impl DrawPanel for SlopePanel {
+    fn draw_on<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_slopes(area, self)
     }
 }
 
@@ -129,7 +120,7 @@ pub fn plot_local_exponents(dir: &Path, runs: &[Run], np_split: u32) -> Result<V
         .collect();
     register_fonts();
     std::fs::create_dir_all(dir).map_err(|e| PlotError::Io(dir.display().to_string(), e))?;
-    render_figure(dir, "fig_local_exponents", &SlopePanels(panels))
+    render_figure(dir, "fig_local_exponents", &SideBySide(panels))
 }
 
 /// "4/3" → 1.333…, "1" → 1.

@@ -1,7 +1,7 @@
 //! The figure like the paper's Fig. 3: the exemplary impact's relative density in the column
 //! below the impact point and in the shells around it, on linear axes [P §3.1, Fig. 3].
 
-use super::{COLORS, Figure, PlotError, Series, draw_legend, register_fonts, render_figure};
+use super::{COLORS, DrawPanel, PlotError, SideBySide, Series, draw_legend, register_fonts, render_figure};
 use crate::report::paper::ProfileState;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -17,18 +17,9 @@ struct LinearPanel {
     levels: Vec<(String, f64)>,
 }
 
-struct LinearPanels(Vec<LinearPanel>);
-
-impl Figure for LinearPanels {
-    fn panels(&self) -> usize {
-        self.0.len()
-    }
-    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> Result<(), String> {
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
-        for (area, p) in root.split_evenly((1, self.0.len())).iter().zip(&self.0) {
-            draw_linear(area, p)?;
-        }
-        root.present().map_err(|e| e.to_string())
+impl DrawPanel for LinearPanel {
+    fn draw_on<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        draw_linear(area, self)
     }
 }
 
@@ -121,7 +112,7 @@ pub fn plot_compaction(dir: &Path, states: &[ProfileState]) -> Result<Vec<PathBu
     }
     register_fonts();
     std::fs::create_dir_all(dir).map_err(|e| PlotError::Io(dir.display().to_string(), e))?;
-    render_figure(dir, "fig3_compaction", &LinearPanels(vec![column, shells]))
+    render_figure(dir, "fig3_compaction", &SideBySide(vec![column, shells]))
 }
 
 #[cfg(test)]
