@@ -130,11 +130,68 @@ async fn stale_count(store: &Store, rows: &[JobRow]) -> anyhow::Result<usize> {
         .count())
 }
 
+/// The folder holding the sweep's `runs/`: next to the database, or the study's `slurm.shared_dir`.
+async fn run_dirs_base(store: &Store, sweep_id: i64) -> anyhow::Result<PathBuf> {
+    let shared = stored_spec(store, sweep_id).await?.and_then(|s| s.slurm.shared_dir);
+    Ok(shared.unwrap_or_else(|| store.path().parent().map(Path::to_path_buf).unwrap_or_default()))
+}
+
+/// How far each running job has come, from its run directory's checkpoints
+/// ([`RunDir::progress`]), as JSON: the job, its cell and impact point, the newest checkpoint's
+/// step and age, the planned steps, this attempt's rate and the time to the planned end (fast
+/// mode may stop it earlier).
+async fn running_progress(store: &Store, sweep_id: i64, rows: &[JobRow]) -> anyhow::Result<Vec<Value>> {
+    let base = run_dirs_base(store, sweep_id).await?;
+    let now = orchestrator::now_ms();
+    Ok(rows
+        .iter()
+        .filter(|r| r.state == "running")
+        .map(|r| {
+            let p = RunDir::new(base.join("runs").join(&r.hash)).progress();
+            let left_s = p.and_then(|p| {
+                let rate = p.steps_per_s?;
+                let since_s = (now - p.checkpoint_ms).max(0) as f64 / 1e3;
+                Some(((r.steps as f64 - p.checkpoint_step as f64) / rate - since_s).max(0.0))
+            });
+            json!({
+                "job": r.hash, "np": r.np, "v_m_s": r.v_m_s, "shift_x_m": r.shift_x_m, "shift_y_m": r.shift_y_m,
+                "steps": r.steps,
+                "checkpoint_step": p.map(|p| p.checkpoint_step),
+                "checkpoint_age_s": p.map(|p| (now - p.checkpoint_ms).max(0) as f64 / 1e3),
+                "steps_per_s": p.and_then(|p| p.steps_per_s),
+                "planned_end_in_s": left_s,
+            })
+        })
+        .collect())
+}
+
+/// One line of `sweep status` for a running job ([`running_progress`]).
+fn running_line(j: &Value) -> String {
+    let human = |s: f64| crate::progress::human(std::time::Duration::from_secs_f64(s));
+    let cell = format!(
+        "np={} v={} m/s at ({}, {}) µm",
+        j["np"],
+        j["v_m_s"].as_f64().unwrap_or(f64::NAN),
+        j["shift_x_m"].as_f64().unwrap_or(0.0) * 1e6,
+        j["shift_y_m"].as_f64().unwrap_or(0.0) * 1e6
+    );
+    let Some(step) = j["checkpoint_step"].as_u64() else { return format!("  running   {cell}: no checkpoint yet\n") };
+    let steps = j["steps"].as_f64().unwrap_or(f64::NAN);
+    let mut line = format!(
+        "  running   {cell}: step {step} of {steps} ({:.0} %) at its newest checkpoint, {} ago",
+        100.0 * step as f64 / steps,
+        human(j["checkpoint_age_s"].as_f64().unwrap_or(0.0))
+    );
+    if let (Some(rate), Some(left)) = (j["steps_per_s"].as_f64(), j["planned_end_in_s"].as_f64()) {
+        line.push_str(&format!("; {rate:.0} steps/s, the planned end in ≈ {} (fast mode may stop it sooner)", human(left)));
+    }
+    line + "\n"
+}
+
 /// Where the SLURM tasks of the sweep's running jobs are (`None` if none was submitted to
 /// SLURM). The run directories are next to the database, or in the study's `slurm.shared_dir`.
 async fn slurm_census(store: &Store, sweep_id: i64, rows: &[JobRow]) -> anyhow::Result<Option<slurm::Census>> {
-    let shared = stored_spec(store, sweep_id).await?.and_then(|s| s.slurm.shared_dir);
-    let base = shared.unwrap_or_else(|| store.path().parent().map(Path::to_path_buf).unwrap_or_default());
+    let base = run_dirs_base(store, sweep_id).await?;
     let jobs: Vec<(RunDir, u32)> = rows
         .iter()
         .filter(|r| r.state == "running")
@@ -158,6 +215,7 @@ async fn status_text(store: &Store, sweep: &SweepInfo, json: bool) -> anyhow::Re
     let rows = store.rows(sweep.id).await?;
     let stale = stale_count(store, &rows).await?;
     let census = slurm_census(store, sweep.id, &rows).await?;
+    let running = running_progress(store, sweep.id, &rows).await?;
     let forecast = orchestrator::forecast::Forecast::of(&store.job_costs(sweep.id).await?).filter(|f| f.unfinished > 0);
     let failed: Vec<Value> = rows
         .iter()
@@ -174,6 +232,7 @@ async fn status_text(store: &Store, sweep: &SweepInfo, json: bool) -> anyhow::Re
             "failures": s.failures,
             "attempts_by_outcome": s.attempts_by_outcome,
             "failed_jobs": failed,
+            "running_jobs": running,
             "slurm": census,
             "forecast": forecast.as_ref().map(|f| json!({"worker_s_left": f.worker_s_left, "unfinished": f.unfinished, "basis": f.basis})),
         });
@@ -186,6 +245,9 @@ async fn status_text(store: &Store, sweep: &SweepInfo, json: bool) -> anyhow::Re
         ));
         let by: Vec<String> = s.attempts_by_outcome.iter().map(|(k, n)| format!("{k} {n}")).collect();
         out.push_str(&format!("  attempts  {} ({})\n", s.attempts, by.join(", ")));
+        for j in &running {
+            out.push_str(&running_line(j));
+        }
         if let Some(f) = &forecast {
             out.push_str(&format!(
                 "  left      ≈ {} of one worker's time for the {} unfinished jobs, to share among the workers (each job costed as the nearest of the {} finished ones; running jobs whole)\n",

@@ -175,6 +175,24 @@ pub fn has_checkpoint(dir: &Path) -> bool {
     })
 }
 
+/// How far a running attempt has come, read from the engine's checkpoints (one every
+/// `--checkpoint-every` steps, named by their step: `engine::io::checkpoint::list_checkpoints`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttemptProgress {
+    /// Step of the newest checkpoint.
+    pub checkpoint_step: u64,
+    /// When it was written (ms since the epoch).
+    pub checkpoint_ms: i64,
+    /// Steps per second between the two newest checkpoints, where this attempt wrote both (a
+    /// checkpoint of an earlier attempt would count the pause between them).
+    pub steps_per_s: Option<f64>,
+}
+
+fn modified_ms(path: &Path) -> Option<i64> {
+    let t = path.metadata().ok()?.modified().ok()?;
+    i64::try_from(t.duration_since(std::time::UNIX_EPOCH).ok()?.as_millis()).ok()
+}
+
 /// Paths of the files of one run directory.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct RunDir {
@@ -211,6 +229,20 @@ impl RunDir {
     pub fn read_heartbeat(&self) -> Option<Heartbeat> {
         read_json::<Heartbeat>(&self.heartbeat()).ok().flatten()
     }
+    /// The progress of the attempt that `worker.json` describes; `None` before its engine wrote
+    /// a checkpoint or without a heartbeat.
+    pub fn progress(&self) -> Option<AttemptProgress> {
+        let started_ms = self.read_heartbeat()?.started_ms;
+        let checkpoints = engine::io::checkpoint::list_checkpoints(&self.dir);
+        let (step, path) = checkpoints.first()?;
+        let checkpoint_ms = modified_ms(path)?;
+        let steps_per_s = checkpoints.get(1).and_then(|(before, before_path)| {
+            let before_ms = modified_ms(before_path)?;
+            (before_ms >= started_ms && checkpoint_ms > before_ms && step > before)
+                .then(|| (step - before) as f64 / ((checkpoint_ms - before_ms) as f64 / 1e3))
+        });
+        Some(AttemptProgress { checkpoint_step: *step, checkpoint_ms, steps_per_s })
+    }
     /// Removes the previous attempt's worker files before a new attempt starts.
     pub fn clear_attempt_files(&self) -> io::Result<()> {
         for p in [self.exit(), self.heartbeat()] {
@@ -221,5 +253,41 @@ impl RunDir {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::{Duration, UNIX_EPOCH};
+
+    fn heartbeat(dir: &RunDir, started_ms: i64) {
+        let h = Heartbeat { attempt: 2, worker_pid: 1, engine_pid: Some(2), host: "h".into(), started_ms, heartbeat_ms: started_ms };
+        write_json_atomic(&dir.heartbeat(), &h).unwrap();
+    }
+
+    fn checkpoint(dir: &RunDir, step: u64, written_ms: u64) {
+        let path = engine::io::checkpoint::checkpoint_path(&dir.dir, step);
+        let f = std::fs::File::create(&path).unwrap();
+        f.set_modified(UNIX_EPOCH + Duration::from_millis(written_ms)).unwrap();
+    }
+
+    /// The newest checkpoint's step, and the rate between the two newest where this attempt
+    /// wrote both: 20,000 steps in 200 s are 100 steps/s; a checkpoint of the attempt before
+    /// (written before this one started) gives no rate.
+    #[test]
+    fn progress_reads_the_newest_checkpoints_of_this_attempt() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = RunDir::new(tmp.path());
+        assert_eq!(dir.progress(), None, "no heartbeat, no checkpoint");
+        heartbeat(&dir, 1_000_000);
+        assert_eq!(dir.progress(), None, "no checkpoint yet");
+        checkpoint(&dir, 280_000, 900_000);
+        checkpoint(&dir, 300_000, 1_100_000);
+        let p = dir.progress().unwrap();
+        assert_eq!((p.checkpoint_step, p.checkpoint_ms, p.steps_per_s), (300_000, 1_100_000, None), "280000 is the earlier attempt's");
+        checkpoint(&dir, 320_000, 1_300_000);
+        let p = dir.progress().unwrap();
+        assert_eq!((p.checkpoint_step, p.steps_per_s), (320_000, Some(100.0)));
     }
 }

@@ -346,6 +346,17 @@ fn sigkill_part_way_then_run_again_does_every_job_exactly_once() {
     assert_eq!((f["unfinished"].as_i64(), f["basis"].as_i64()), (Some(12 - done_before), Some(done_before)), "{s}");
     let per_job_s = f["worker_s_left"].as_f64().unwrap() / (12 - done_before) as f64;
     assert!((0.9..10.0).contains(&per_job_s), "{per_job_s} s per job left: {s}");
+    // How far the running jobs had come, from their newest checkpoints (every 100 of 1000 steps,
+    // 100 steps per 0.1 s of the fake engine's sleep).
+    let running = s["running_jobs"].as_array().unwrap();
+    assert_eq!(running.len() as i64, s["running"].as_i64().unwrap(), "{s}");
+    for j in running {
+        let step = j["checkpoint_step"].as_u64().unwrap_or(0);
+        assert!(step % 100 == 0 && (100..=1000).contains(&step) && j["steps"] == 1000, "{j}");
+        if let Some(rate) = j["steps_per_s"].as_f64() {
+            assert!((50.0..2000.0).contains(&rate), "{rate} steps/s: {j}");
+        }
+    }
     // The workers notice that the orchestrator is gone and stop their engines at a checkpoint.
     let dir = study.dir.path().display().to_string();
     assert!(wait_until(Duration::from_secs(20), || processes_with(&dir).is_empty()), "workers outlived the orchestrator");

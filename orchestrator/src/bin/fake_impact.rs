@@ -4,7 +4,8 @@
 //! `run … --out DIR [--resume]`, `collide --v V [--adhesion eq2|dmt-reduced] [--dt DT] --json`,
 //! `reanalyze --run DIR`
 //! with exit statuses 0 / 1 / 2 / 75 — but simulates nothing: a run
-//! sleeps through its steps, writes a checkpoint (`DIR/checkpoint.json`, the step reached) every
+//! sleeps through its steps, writes a checkpoint (`DIR/checkpoint.json`, the step reached, and
+//! `DIR/checkpoint-<step>.bin` as the engine names them) every
 //! `--checkpoint-every` steps and on SIGTERM/SIGUSR1/SIGINT (then exits 75), continues from it
 //! with `--resume`, and finally writes `result.json` with synthetic, physically shaped
 //! observables from a deterministic hash of the parameters (so a resumed run gives exactly the
@@ -228,7 +229,16 @@ fn run(args: &[String]) -> Result<(), Fail> {
         let _ = signal_hook::flag::register(sig, stop.clone());
     }
     let run_ms: f64 = std::env::var("FAKE_IMPACT_RUN_MS").ok().and_then(|s| s.parse().ok()).unwrap_or(0.0);
-    let save = |step: u64| write_atomic(&ckpt, serde_json::json!({"step": step, "steps": steps}).to_string().as_bytes());
+    // The step in `checkpoint.json`, and beside it a file named as the engine names its
+    // checkpoints (`checkpoint-<step>.bin`, the two newest kept), which `sweep status` reads.
+    let save = |step: u64| -> Result<(), Fail> {
+        write_atomic(&ckpt, serde_json::json!({"step": step, "steps": steps}).to_string().as_bytes())?;
+        write_atomic(&engine::io::checkpoint::checkpoint_path(&out, step), step.to_string().as_bytes())?;
+        for (_, old) in engine::io::checkpoint::list_checkpoints(&out).into_iter().skip(2) {
+            let _ = std::fs::remove_file(old);
+        }
+        Ok(())
+    };
     let started = std::time::Instant::now();
     while step < steps {
         let chunk = every.min(steps - step);
