@@ -506,7 +506,7 @@ pub async fn plot_into(store: &Store, sweep_id: i64, dir: &Path) -> anyhow::Resu
     let mut fills: Vec<f64> = rows.iter().filter_map(|r| r.target_filling_factor).filter(|f| *f > 0.0).collect();
     fills.sort_by(|a, b| a.total_cmp(b));
     let filling = fills.get(fills.len() / 2).copied().or(spec.map(|s| s.target.filling)).unwrap_or(0.36);
-    let mut files = orchestrator::plot::plot_all(dir, &runs, &fits, &spectra, fs.np_split, filling)?;
+    let mut files = orchestrator::plot::plot_all(dir, &runs, &fits, &spectra, &fs, filling)?;
     files.extend(orchestrator::plot::plot_timeline(dir, &orchestrator::report::paper::exemplary_timeline(&rows))?);
     files.extend(orchestrator::plot::plot_compaction(dir, &orchestrator::report::paper::exemplary_profiles(&rows))?);
     Ok(files)

@@ -424,6 +424,26 @@ pub fn paper_exponent(quantity: &str, against: &str, regime: &str) -> Option<f64
     }
 }
 
+/// The exponents the paper states for Eqs. 7, 8, 10 and 11 (physics.md §10 #14–#25), each as
+/// the fit that measures it: (symbol, quantity, against, regime), regimes named for `np_split`.
+/// REPORT.md's rule-E rows read the same fits.
+pub fn headline_exponents(np_split: u32) -> [(&'static str, &'static str, &'static str, String); 10] {
+    let (small, large) = (format!("np<{np_split}"), format!("np>={np_split}"));
+    let (joint_small, joint_large) = (format!("joint {small}"), format!("joint {large}"));
+    [
+        ("ν (Eq. 7), N_p < split", "volume", "energy", small),
+        ("ν (Eq. 7), N_p ≥ split", "volume", "energy", large),
+        ("α (Eq. 8), N_p < split", "volume", "v", joint_small.clone()),
+        ("α (Eq. 8), N_p ≥ split", "volume", "v", joint_large.clone()),
+        ("β (Eq. 8)", "volume", "np", "joint".into()),
+        ("α′ (Eq. 10), N_p < split", "depth", "v", joint_small),
+        ("α′ (Eq. 10), N_p ≥ split", "depth", "v", joint_large),
+        ("β′ (Eq. 10)", "depth", "np", "joint".into()),
+        ("ε (Eq. 11)", "yield", "v", "joint".into()),
+        ("ζ (Eq. 11)", "yield", "np", "joint".into()),
+    ]
+}
+
 /// The name of a regime restricted to v ≥ `floor_m_s`: "np<100" → "v>=25 np<100", "all" →
 /// "v>=25", "joint np<100" → "joint v>=25 np<100", "joint" → "joint v>=25".
 pub fn speed_floored(regime: &str, floor_m_s: f64) -> String {

@@ -4,7 +4,8 @@
 //! the paper's guide lines (Fig. 8: Y = 0.05 V/Ω and Y·N_p^{1/3} = 0.2 V/Ω; Fig. 9b: Y = N_p),
 //! and the pooled ejecta energy spectra of the spectrum cells with the fitted
 //! p(E) = 2U·E/(E+U)³ (Eq. 13). Lengths are plotted in µm and volumes in µm³, as in the paper.
-//! Beyond the paper: the local exponents d ln q / d ln v between adjacent speeds ([`local`]).
+//! Beyond the paper: the local exponents d ln q / d ln v between adjacent speeds ([`local`]) and
+//! the paper's exponents beside ours ([`exponents`]).
 //!
 //! Text is rendered with DejaVu Sans from the `dejavu` crate (Bitstream Vera licence), registered
 //! with plotters' `ab_glyph` feature, so PNGs need no system fonts. Every file is written under a
@@ -17,8 +18,10 @@ use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
+mod exponents;
 mod local;
 mod profiles;
+pub use exponents::plot_exponents;
 pub use local::plot_local_exponents;
 pub use profiles::plot_compaction;
 
@@ -412,9 +415,10 @@ pub fn plot_all(
     runs: &[Run],
     fits: &[FitRow],
     spectra: &[SpectrumFitRow],
-    np_split: u32,
+    fit_spec: &crate::spec::FitSpec,
     filling: f64,
 ) -> Result<Vec<PathBuf>, PlotError> {
+    let np_split = fit_spec.np_split;
     register_fonts();
     std::fs::create_dir_all(dir).map_err(|e| PlotError::Io(dir.display().to_string(), e))?;
     let um3 = 1e18;
@@ -540,6 +544,7 @@ pub fn plot_all(
     }
     files.extend(render(dir, "fig10_spectra", &[a, b])?);
     files.extend(plot_local_exponents(dir, runs, np_split)?);
+    files.extend(plot_exponents(dir, fits, fit_spec)?);
     Ok(files)
 }
 

@@ -121,7 +121,7 @@ fn a_sweep_with_the_fake_engine_gives_every_output() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.starts_with("quantity"), "ends with the table: {stdout}");
     assert!(stdout.contains("ejecta energy spectra"));
-    assert!(stdout.trim_end().ends_with("(12 files)"), "and the path of the plots: {stdout}");
+    assert!(stdout.trim_end().ends_with("(14 files)"), "and the path of the plots: {stdout}");
 
     let s = study.status();
     for (k, v) in [("total", 13), ("done", 13), ("running", 0), ("pending", 0), ("failed", 0), ("attempts", 13)] {
@@ -202,11 +202,11 @@ fn a_sweep_with_the_fake_engine_gives_every_output() {
     let spectra = study.query_i64("SELECT 'spectra', COUNT(*) FROM spectrum_fits");
     assert_eq!(spectra[0].1, 1, "one spectrum cell");
 
-    // plot: SVG and PNG of Figs. 5, 6, 8, 9, 10 and the local exponents.
+    // plot: SVG and PNG of Figs. 5, 6, 8, 9, 10, the local exponents and the exponents beside the paper's.
     let figs = study.dir.path().join("figs2");
     let out = output(study.sweep(&["plot", "--db", &db, "--out", &figs.display().to_string()]), Duration::from_secs(60));
     assert!(out.status.success(), "{}", stderr(&out));
-    for name in ["fig5_volume", "fig6_depth", "fig8_yield_volume", "fig9_yield", "fig10_spectra", "fig_local_exponents"] {
+    for name in ["fig5_volume", "fig6_depth", "fig8_yield_volume", "fig9_yield", "fig10_spectra", "fig_local_exponents", "fig_exponents"] {
         let png = std::fs::read(figs.join(format!("{name}.png"))).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png");
         assert!(png.len() > 10_000, "{name}.png has content");
@@ -214,7 +214,7 @@ fn a_sweep_with_the_fake_engine_gives_every_output() {
         assert!(svg.contains("<svg") && svg.contains("<text"), "{name}.svg");
     }
     assert!(std::fs::read_to_string(figs.join("fig5_volume.svg")).unwrap().contains("V vs v"));
-    assert_eq!(listing(&figs).len(), 12, "no temporary files left");
+    assert_eq!(listing(&figs).len(), 14, "no temporary files left");
 }
 
 #[test]

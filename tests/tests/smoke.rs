@@ -118,7 +118,7 @@ fn the_smoke_sweep_runs_with_the_real_engine() {
         assert!(f["exponent"].as_f64().unwrap().is_finite(), "{f}");
         assert!(f["points"].as_i64().unwrap() >= 3, "{f}");
     }
-    for name in ["fig5_volume", "fig6_depth", "fig8_yield_volume", "fig9_yield", "fig10_spectra", "fig_local_exponents"] {
+    for name in ["fig5_volume", "fig6_depth", "fig8_yield_volume", "fig9_yield", "fig10_spectra", "fig_local_exponents", "fig_exponents"] {
         for ext in ["svg", "png"] {
             let p = plots.join(format!("{name}.{ext}"));
             assert!(std::fs::metadata(&p).map(|m| m.len() > 0).unwrap_or(false), "{}", p.display());

@@ -390,7 +390,7 @@ fn exponents(o: &mut String, input: &Input, data: &Data, rows: &[Comparison]) {
         "Each law fitted over every speed (the verdict of the comparison table) and again over the impacts at v ≥ {floor} m/s \
          (`fit.speed_floor_m_s`; the paper's boundary between growth and erosion [P §4.1, Fig. 9b, §5]): the laws bend at low v \
          (the local exponents below), and the paper, which draws its exponents as lines \"to guide the eye\" [P Figs. 5, 6], \
-         does not say over which speeds it read them.\n"
+         does not say over which speeds it read them. Figure `fig_exponents` shows the table.\n"
     );
     let _ = writeln!(o, "| Eq. | exponent | ours, every speed [95 % interval] | paper | verdict | ours, v ≥ {floor} m/s [95 % interval] | verdict |");
     let _ = writeln!(o, "|---|---|---|---|---|---|---|");

@@ -114,7 +114,8 @@ pub struct FitRow {
     pub quantity: String,
     /// energy, v or np.
     pub against: String,
-    /// all, np<100, np>=100, np=N, v=V, joint, joint np<100, joint np>=100.
+    /// all, np<100, np>=100, np=N, v=V, joint, joint np<100, joint np>=100, and the same laws
+    /// over the faster impacts (v>=25 np<100, joint v>=25, …: [`crate::fit::speed_floored`]).
     pub regime: String,
     /// single or joint.
     pub form: String,

@@ -155,3 +155,17 @@ fn net_growth_names_the_cells_that_erode() {
     let c = super::comparisons(&Data::new(&growing, &[], &[], 100)).into_iter().find(|c| c.id == "26").unwrap();
     assert_eq!((c.verdict, c.ours.as_str()), (Verdict::Agrees, "2 of 2 cells grow"));
 }
+
+/// The power-law rows read the fits that `fig_exponents` draws ([`crate::fit::headline_exponents`]),
+/// in the same order, each with the paper's exponent of its fit.
+#[test]
+fn exponent_rows_read_the_headline_fits() {
+    let all = super::comparisons(&Data::new(&[], &[], &[], 100));
+    let rows: Vec<_> = all.iter().filter_map(|c| c.fit.as_ref()).collect();
+    let headline = crate::fit::headline_exponents(100);
+    assert_eq!(rows.len(), headline.len());
+    for (f, (symbol, q, against, regime)) in rows.iter().zip(&headline) {
+        assert_eq!((f.quantity.as_str(), f.against.as_str(), f.regime.as_str()), (*q, *against, regime.as_str()), "{symbol}");
+        assert_eq!(Some(f.paper), crate::fit::paper_exponent(q, against, regime), "{symbol}");
+    }
+}
