@@ -109,14 +109,15 @@ pub const LEADS: &[Cause] = &[
     },
     Cause {
         rows: &["14a", "14b", "15a", "15b", "16a", "16b", "25a", "25b"],
-        text: "the laws bend at low speed, so an exponent depends on the speeds it is fitted over (the local exponents and the fits over \
-               v ≥ 25 m/s under Power laws; the paper draws its exponents as lines \"to guide the eye\" [P Figs. 5, 6] and names no range). At 67 of \
-               128 jobs the slope of ln d against ln v falls from 1.3–1.5 between 5 and 10 m/s to 0.75–0.79 between 10 and 25 m/s and 0.3–0.45 above, \
-               that of ln V from 1.4–1.6 to 0.8–1.3 above 25 m/s, that of ln Y from 1.9–2.2 between 10 and 25 m/s to 0.7–1.3 above 75 m/s. Over \
-               v ≥ 25 m/s the depth's α′ is 0.40 and 0.41 (N_p below and above 100; the paper's 1/3 and 4/9), the volume's α for N_p < 100 1.11 \
-               (the paper's 1) and ε 1.14 instead of 1.47; but ν and α for N_p ≥ 100 fall further from the paper's (0.48 and 0.92 against 2/3 and \
-               4/3) and ζ rises to 0.51. The range accounts for the depth's exponents and most of ε, not for the volume's steepening with N_p that \
-               the paper reports nor for ζ",
+        text: "the laws bend at low speed, so an exponent depends on the speeds it is fitted over (the local exponents, `fig_local_exponents`, and \
+               the fits over v ≥ 25 m/s under Power laws; the paper draws its exponents as lines \"to guide the eye\" [P Figs. 5, 6] and names no range). \
+               At 73 of 128 jobs the slope of ln d against ln v falls from 1.3–1.5 between 5 and 10 m/s and 0.75–0.79 between 10 and 25 m/s to \
+               0.3–0.5 above 25 m/s (but for the single grain, N_p = 1), that of ln Y from 1.9–2.2 between 10 and 25 m/s to 0.7–1.3 above 50 m/s, that \
+               of ln V from 1.4–1.6 between 5 and 10 m/s to 0.8–1.2 above 25 m/s. Fitted over v ≥ 25 m/s, α′ is 0.40 [0.35, 0.46] and 0.41 [0.39, 0.45] \
+               for N_p below and above 100 (the paper's 1/3, just outside, and 4/9, inside), α for N_p < 100 1.11 (the paper's 1, inside) and ε 1.13 \
+               instead of 1.48; but ν and α for N_p ≥ 100 fall further from the paper's (0.48 and 0.92 against 2/3 and 4/3) and ζ rises to 0.52. The \
+               range accounts for most of the depth's and the yield's velocity exponents, not for the volume's steepening with N_p that the paper \
+               reports nor for ζ",
         evidence: &[],
         applies: always,
     },
