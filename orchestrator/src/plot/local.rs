@@ -111,10 +111,12 @@ pub fn plot_local_exponents(dir: &Path, runs: &[Run], np_split: u32) -> Result<V
                     s
                 })
                 .collect();
-            let mut levels = vec![(format!("paper, {}: {}", regimes[0], paper[0]), fraction(paper[0]))];
-            if paper[1] != paper[0] {
-                levels.push((format!("paper, {}: {}", regimes[1], paper[1]), fraction(paper[1])));
-            }
+            // One level where both regimes share the paper's exponent (ε = 1).
+            let levels = if paper[1] == paper[0] {
+                vec![(format!("paper: {}", paper[0]), fraction(paper[0]))]
+            } else {
+                (0..2).map(|k| (format!("paper, {}: {}", regimes[k], paper[k]), fraction(paper[k]))).collect()
+            };
             SlopePanel { title: format!("({}) {symbol} between adjacent speeds", ['a', 'b', 'c'][q]), series, levels }
         })
         .collect();
@@ -166,7 +168,7 @@ mod tests {
         for text in ["(a) α of V between adjacent speeds", "(c) ε of Y", "paper, N_p ≥ 100: 4/3", "paper, N_p &lt; 100: 1/3", "N_p ≥ 100"] {
             assert!(svg.contains(text), "{text}");
         }
-        assert!(!svg.contains("paper, N_p ≥ 100: 1<"), "Y's regimes share the paper's ε = 1: one level");
+        assert!(svg.contains("paper: 1") && !svg.contains("paper, N_p ≥ 100: 1"), "Y's regimes share the paper's ε = 1: one level");
         assert_eq!((fraction("4/9"), fraction("1")), (4.0 / 9.0, 1.0));
     }
 }
