@@ -140,29 +140,27 @@ async fn run_dirs_base(store: &Store, sweep_id: i64) -> anyhow::Result<PathBuf> 
 /// ([`RunDir::progress`]), as JSON: the job, its cell and impact point, the newest checkpoint's
 /// step and age, the planned steps, this attempt's rate and the time to the planned end (fast
 /// mode may stop it earlier).
-async fn running_progress(store: &Store, sweep_id: i64, rows: &[JobRow]) -> anyhow::Result<Vec<Value>> {
-    let base = run_dirs_base(store, sweep_id).await?;
+fn running_progress(base: &Path, rows: &[JobRow]) -> Vec<Value> {
     let now = orchestrator::now_ms();
-    Ok(rows
+    rows
         .iter()
         .filter(|r| r.state == "running")
         .map(|r| {
             let p = RunDir::new(base.join("runs").join(&r.hash)).progress();
-            let left_s = p.and_then(|p| {
-                let rate = p.steps_per_s?;
-                let since_s = (now - p.checkpoint_ms).max(0) as f64 / 1e3;
-                Some(((r.steps as f64 - p.checkpoint_step as f64) / rate - since_s).max(0.0))
+            let age_s = p.map(|p| (now - p.checkpoint_ms).max(0) as f64 / 1e3);
+            let left_s = p.zip(age_s).and_then(|(p, age_s)| {
+                Some(((r.steps as f64 - p.checkpoint_step as f64) / p.steps_per_s? - age_s).max(0.0))
             });
             json!({
                 "job": r.hash, "np": r.np, "v_m_s": r.v_m_s, "shift_x_m": r.shift_x_m, "shift_y_m": r.shift_y_m,
                 "steps": r.steps,
                 "checkpoint_step": p.map(|p| p.checkpoint_step),
-                "checkpoint_age_s": p.map(|p| (now - p.checkpoint_ms).max(0) as f64 / 1e3),
+                "checkpoint_age_s": age_s,
                 "steps_per_s": p.and_then(|p| p.steps_per_s),
                 "planned_end_in_s": left_s,
             })
         })
-        .collect())
+        .collect()
 }
 
 /// One line of `sweep status` for a running job ([`running_progress`]).
@@ -190,14 +188,13 @@ fn running_line(j: &Value) -> String {
 
 /// Where the SLURM tasks of the sweep's running jobs are (`None` if none was submitted to
 /// SLURM). The run directories are next to the database, or in the study's `slurm.shared_dir`.
-async fn slurm_census(store: &Store, sweep_id: i64, rows: &[JobRow]) -> anyhow::Result<Option<slurm::Census>> {
-    let base = run_dirs_base(store, sweep_id).await?;
+async fn slurm_census(base: &Path, rows: &[JobRow]) -> Option<slurm::Census> {
     let jobs: Vec<(RunDir, u32)> = rows
         .iter()
         .filter(|r| r.state == "running")
         .map(|r| (RunDir::new(base.join("runs").join(&r.hash)), u32::try_from(r.attempt).unwrap_or(0)))
         .collect();
-    Ok(slurm::census(&jobs).await)
+    slurm::census(&jobs).await
 }
 
 /// `sweep status`.
@@ -214,8 +211,10 @@ async fn status_text(store: &Store, sweep: &SweepInfo, json: bool) -> anyhow::Re
     let s = store.status(sweep.id).await?;
     let rows = store.rows(sweep.id).await?;
     let stale = stale_count(store, &rows).await?;
-    let census = slurm_census(store, sweep.id, &rows).await?;
-    let running = running_progress(store, sweep.id, &rows).await?;
+    // One read of the stored study for both: where the run directories are.
+    let base = run_dirs_base(store, sweep.id).await?;
+    let census = slurm_census(&base, &rows).await;
+    let running = running_progress(&base, &rows);
     let forecast = orchestrator::forecast::Forecast::of(&store.job_costs(sweep.id).await?).filter(|f| f.unfinished > 0);
     let failed: Vec<Value> = rows
         .iter()

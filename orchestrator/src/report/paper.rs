@@ -386,8 +386,9 @@ impl<'a> Data<'a> {
     pub fn over_fast_impacts(&self, c: &Comparison, floor_m_s: f64) -> Option<Comparison> {
         let f = c.fit.as_ref()?;
         let regime = crate::fit::speed_floored(&f.regime, floor_m_s);
-        let (law, what) = c.quantity.split_once(": ").unwrap_or((&c.quantity, ""));
-        Some(self.exponent(&c.id, law, what, (&f.quantity, &f.against, &regime), f.paper, &c.paper))
+        let mut fast = self.exponent(&c.id, "", "", (&f.quantity, &f.against, &regime), f.paper, &c.paper);
+        fast.quantity.clone_from(&c.quantity);
+        Some(fast)
     }
 
     /// Rule C: a per-cell quantity (mean ± SE over the cell's impacts) against the paper's value.
