@@ -83,6 +83,17 @@ pub const CAUSES: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["26"],
+        text: "the paper's \"below approximately 25 m/s [...] for N_p larger than around 10\" does not hold at its own edge by its own numbers. Its Eq. 11, \
+               Y ∝ v N_p^{1/3}, through its exemplary Y = 291 (N_p = 50, 150 m/s) gives at 25 m/s Y/N_p = 2.84 for N_p = 10, 1.79 for 20, 1.36 for 30 and \
+               0.97 for 50, and through its Y = 69 of N_p = 5 at 100 m/s 2.17, 1.37, 1.04 and 0.74: the cells of the row's edge, v = 25 m/s with N_p = 10–50, \
+               erode or sit on the boundary by the paper's own law. Its boundary Y = N_p lies at v* = 8.8–11.5 m/s for N_p = 10, 14–18 for 20, 26–34 for 50 \
+               and 41–53 for 100 (the two anchorings): it rises as N_p^{2/3}, so \"below 25 m/s\" ensures growth by that law only from N_p ≈ 30–50 on. Our boundary is \
+               in the row's text, from the cell means over every speed",
+        evidence: &[],
+        applies: always,
+    },
+    Cause {
         rows: &["35a", "35b"],
         text: "the depth of origin is measured below z_s, the mean height of the probe-accessible surface, which lies 0.92 µm below the highest grain centre of the \
                target: many ejecta stood out of that mean surface. Rows 35c and 35d measure it below the highest grain instead (in the study of 2026-12-14, \

@@ -131,6 +131,10 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
                 c.ours += &format!("; not: {}", eroding.join("; "));
             }
             c.verdict = Verdict::of(growing == cells.len());
+            let boundaries = growth_boundaries(d);
+            if !boundaries.is_empty() {
+                c.ours += &format!("; Y = N_p (ln Y interpolated in ln v) at v {}", boundaries.join(", "));
+            }
         }
         out.push(c);
     }
@@ -218,5 +222,86 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
             c.verdict = v;
         }
         out.push(c);
+    }
+}
+
+/// Where a projectile of N_p grains ejects as many grains as it brings, Y = N_p: the boundary
+/// between growth and erosion of the target, the thin line of [P Fig. 9b], which the paper puts
+/// at "approximately 25 m/s" for N_p ≳ 10 [P §4.1, §5].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum GrowthBoundary {
+    /// Y ≥ N_p already at the slowest speed run.
+    Below(f64),
+    /// Y/N_p rises through 1 here.
+    At(f64),
+    /// Y < N_p up to the fastest speed run.
+    Above(f64),
+}
+
+/// The growth boundary of one N_p from its cell means `(v, mean Y)`, sorted by v: the first rise
+/// of Y/N_p through 1 between adjacent speeds, interpolated linearly in ln Y against ln v (the
+/// local form of Eq. 11's power law), or in Y against v where the slower cell ejected nothing.
+fn growth_boundary(np: f64, cells: &[(f64, f64)]) -> Option<GrowthBoundary> {
+    let (first, last) = (cells.first()?, cells.last()?);
+    if first.1 >= np {
+        return Some(GrowthBoundary::Below(first.0));
+    }
+    for w in cells.windows(2) {
+        let ((v0, y0), (v1, y1)) = (w[0], w[1]);
+        if y0 < np && y1 >= np {
+            let v = if y0 > 0.0 {
+                v0 * ((v1 / v0).ln() * (np / y0).ln() / (y1 / y0).ln()).exp()
+            } else {
+                v0 + (v1 - v0) * np / y1
+            };
+            return Some(GrowthBoundary::At(v));
+        }
+    }
+    Some(GrowthBoundary::Above(last.0))
+}
+
+/// Row 26's growth boundary of every N_p ≥ 10 with finished cells, from the cell means of Y
+/// over every speed: "19 m/s (N_p = 10), 25 (20), > 50 (200)".
+fn growth_boundaries(d: &Data) -> Vec<String> {
+    let mut by_np: BTreeMap<i64, BTreeMap<u64, Vec<f64>>> = BTreeMap::new();
+    for x in d.done.iter().filter(|x| x.row.np >= 10) {
+        if let Some(y) = x.row.ejecta_yield {
+            by_np.entry(x.row.np).or_default().entry(x.row.v_m_s.to_bits()).or_default().push(y);
+        }
+    }
+    let mut first = true;
+    by_np
+        .into_iter()
+        .filter_map(|(np, by_v)| {
+            let mut cells: Vec<(f64, f64)> =
+                by_v.into_iter().filter_map(|(v, ys)| Some((f64::from_bits(v), Estimate::of(&ys)?.mean))).collect();
+            cells.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let unit = if std::mem::take(&mut first) { " m/s" } else { "" };
+            let at = match growth_boundary(np as f64, &cells)? {
+                GrowthBoundary::Below(v) => format!("< {}{unit}", short(v, 3)),
+                GrowthBoundary::At(v) => format!("≈ {}{unit}", short(v, 2)),
+                GrowthBoundary::Above(v) => format!("> {}{unit}", short(v, 3)),
+            };
+            Some(format!("{at} (N_p = {np})"))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{GrowthBoundary, growth_boundary};
+
+    /// The boundary of a power law Y = c v² crosses N_p where c v² = N_p, exactly in ln–ln;
+    /// a slower cell without ejecta interpolates linearly; no crossing is bounded by the grid.
+    #[test]
+    fn the_growth_boundary_is_where_the_yield_reaches_the_projectile() {
+        let law = |v: f64| 0.04 * v * v;
+        let cells: Vec<(f64, f64)> = [5.0, 10.0, 25.0, 50.0].iter().map(|&v| (v, law(v))).collect();
+        let GrowthBoundary::At(v) = growth_boundary(20.0, &cells).unwrap() else { panic!() };
+        assert!((v - (20.0f64 / 0.04).sqrt()).abs() < 1e-9, "{v}");
+        assert_eq!(growth_boundary(0.5, &cells), Some(GrowthBoundary::Below(5.0)));
+        assert_eq!(growth_boundary(500.0, &cells), Some(GrowthBoundary::Above(50.0)));
+        assert_eq!(growth_boundary(10.0, &[(5.0, 0.0), (10.0, 20.0)]), Some(GrowthBoundary::At(7.5)));
+        assert_eq!(growth_boundary(10.0, &[]), None);
     }
 }

@@ -150,10 +150,14 @@ fn net_growth_names_the_cells_that_erode() {
     let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
     let c = all.iter().find(|c| c.id == "26").unwrap();
     assert_eq!(c.verdict, Verdict::Disagrees);
-    assert_eq!(c.ours, "2 of 3 cells grow; not: N_p = 10, v = 25 m/s: Y = 19 (1.9 N_p)", "N_p = 5 and v = 150 m/s are outside the row");
+    assert_eq!(
+        c.ours,
+        "2 of 3 cells grow; not: N_p = 10, v = 25 m/s: Y = 19 (1.9 N_p); Y = N_p (ln Y interpolated in ln v) at v < 25 m/s (N_p = 10), > 10 (N_p = 20), ≈ 30 (N_p = 50)",
+        "N_p = 5 and v = 150 m/s are outside the row; the boundary reads every speed"
+    );
     let growing = [cell(50, 25.0, 40.0), cell(20, 10.0, 4.0)];
     let c = super::comparisons(&Data::new(&growing, &[], &[], 100)).into_iter().find(|c| c.id == "26").unwrap();
-    assert_eq!((c.verdict, c.ours.as_str()), (Verdict::Agrees, "2 of 2 cells grow"));
+    assert_eq!((c.verdict, c.ours.as_str()), (Verdict::Agrees, "2 of 2 cells grow; Y = N_p (ln Y interpolated in ln v) at v > 10 m/s (N_p = 20), > 25 (N_p = 50)"));
 }
 
 /// The power-law rows read the fits that `fig_exponents` draws ([`crate::fit::headline_exponents`]),
