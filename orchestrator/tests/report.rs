@@ -148,6 +148,23 @@ fn report_from_the_database_matches_it_and_is_deterministic() {
     let row = table_row(md, "25a");
     assert_eq!((leading_number(&row[4]) * 1000.0).round() as i64, eps[0].1, "#25a {row:?}");
     assert!(row[5] == "agrees" || row[5] == "disagrees", "{row:?}");
+    // The size-exponent table reads the joint fits of each side of the split, over every speed and
+    // over v ≥ 25 m/s: each cell is its stored exponent, or "–" where the side has no fit (here
+    // N_p ≥ 100 holds one size, 150, so no exponent of N_p).
+    let size_row = md.lines().find(|l| l.starts_with("| ζ of Y ∝ v^ε N_p^ζ (Eq. 11) | 1/3 |")).expect("size-exponent row of ζ");
+    let cells: Vec<&str> = size_row.trim_matches('|').split(" | ").map(str::trim).collect();
+    let regimes = ["joint", "joint np<100", "joint np>=100", "joint v>=25", "joint v>=25 np<100", "joint v>=25 np>=100"];
+    for (cell, regime) in cells[2..].iter().zip(regimes) {
+        let stored = study.query_i64(&format!(
+            "SELECT 'z', CAST(ROUND(exponent * 1000) AS INTEGER) FROM fits WHERE quantity = 'yield' AND against = 'np' AND regime = '{regime}'"
+        ));
+        match stored.first() {
+            Some((_, z)) => assert_eq!((leading_number(cell) * 1000.0).round() as i64, *z, "ζ {regime}: {cell}"),
+            None => assert_eq!(*cell, "–", "ζ {regime}"),
+        }
+    }
+    assert_eq!(cells.len(), 8, "{size_row}");
+    assert!(cells[2..].iter().filter(|c| **c != "–").count() >= 4, "{size_row}");
 
     // The depth of origin below the highest grain (#35d) is the one below z_s (#35b) plus the
     // target's top-grain height above z_s (0.9 µm in the fake engine's surface record).

@@ -133,6 +133,19 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["15c", "25b"],
+        text: "the size dependence is not one power law: small and large projectiles follow different ones, and the large follow the paper's. \
+               Fitted jointly on each side of N_p = 100 (the table of size exponents under Power laws), at 75 of 128 jobs β is 1.01 [0.83, 1.15] \
+               for N_p < 100 and 0.74 [0.65, 0.83] for N_p ≥ 100, 0.69 [0.67, 0.71] over v ≥ 25 m/s (the paper's 2/3), and ζ over v ≥ 25 m/s \
+               0.57 [0.52, 0.62] and 0.35 [0.28, 0.42] (the paper's 1/3 inside for the large), while β′ stays at 0.30–0.33 on both sides (the \
+               paper's 1/3). Per speed, the slope of ln V against ln N_p of the large projectiles falls from 0.79 ± 0.04 and 0.77 ± 0.01 at 5 and \
+               10 m/s to 0.67–0.70 at 25–75 m/s — the paper's 2/3, \"closer to one\" for large, slow projectiles [P §3.2] — while that of the \
+               small lies at 0.92–1.30 from 10 to 75 m/s; ln Y's is 0.27–0.39 for the large and 0.60–0.61 for the small at 25–75 m/s. The fits \
+               over all sizes average the two: what differs from the paper is the small projectiles' V ∝ N_p and Y ∝ N_p^0.6",
+        evidence: &["results/bench/size_exponents.py", "results/bench/size-exponents-2026-12-24.log"],
+        applies: always,
+    },
+    Cause {
         rows: &["12"],
         text: "the compaction-wave speed depends on the times it is taken between, which the paper does not give (\"travels outward with a speed of roughly \
                1–1.25 m/s, while it loses intensity\"). The exemplary impact's shell maximum (row 12's track: 24.8 µm at 2 µs, 33 µm at 5 µs, 33.6 µm at \

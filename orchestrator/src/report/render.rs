@@ -442,10 +442,52 @@ fn exponents(o: &mut String, input: &Input, data: &Data, rows: &[Comparison]) {
         }
         o.push('\n');
     }
+    size_exponents(o, input, data.np_split);
     let _ = writeln!(
         o,
         "Every fit (single laws against E_tot, v and N_p in each regime and series, joint forms) is in [`fits.csv`](fits.csv).\n"
     );
+}
+
+/// The exponents of N_p (β, β′, ζ of Eqs. 8, 10, 11) of the joint fits over all projectile sizes
+/// and over each side of the size split, over every speed and over v ≥ the floor: the paper gives
+/// one value for all sizes (β "does not change with velocity" [P §3.2]), so a regime whose
+/// exponent differs from the other's shows where the joint fit over all sizes mixes two laws.
+fn size_exponents(o: &mut String, input: &Input, np_split: u32) {
+    let floor = input.fit_spec.speed_floor_m_s;
+    let regimes = ["joint".to_string(), format!("joint np<{np_split}"), format!("joint np>={np_split}")];
+    let fit = |q: &str, regime: &str| {
+        input.fits.iter().find(|f| f.quantity == q && f.against == "np" && f.regime == regime).map(|f| match (f.ci_lo, f.ci_hi) {
+            (Some(lo), Some(hi)) => format!("{:.3} [{lo:.3}, {hi:.3}]", f.exponent),
+            _ => format!("{:.3}", f.exponent),
+        })
+    };
+    if !regimes.iter().any(|r| fit("volume", r).is_some() || fit("yield", r).is_some()) {
+        return;
+    }
+    let _ = writeln!(
+        o,
+        "The size exponents over all projectile sizes and on each side of N_p = {np_split} (joint fits; the paper gives one value for all sizes):\n"
+    );
+    let _ = writeln!(
+        o,
+        "| exponent | paper | all N_p | N_p < {np_split} | N_p ≥ {np_split} | all N_p, v ≥ {floor} m/s | N_p < {np_split}, v ≥ {floor} m/s | N_p ≥ {np_split}, v ≥ {floor} m/s |"
+    );
+    let _ = writeln!(o, "|---|---|---|---|---|---|---|---|");
+    for (q, name, paper) in [
+        ("volume", "β of V ∝ v^α N_p^β (Eq. 8)", "2/3 (→ 1 for large, slow projectiles)"),
+        ("depth", "β′ of d ∝ v^α′ N_p^β′ (Eq. 10)", "1/3"),
+        ("yield", "ζ of Y ∝ v^ε N_p^ζ (Eq. 11)", "1/3"),
+    ] {
+        let cells: Vec<String> = regimes
+            .iter()
+            .cloned()
+            .chain(regimes.iter().map(|r| crate::fit::speed_floored(r, floor)))
+            .map(|r| fit(q, &r).unwrap_or_else(|| "–".into()))
+            .collect();
+        let _ = writeln!(o, "| {name} | {paper} | {} |", cells.join(" | "));
+    }
+    o.push('\n');
 }
 
 /// The slopes of ln q against ln v between adjacent speeds ([`crate::fit::local_exponents`]),
