@@ -65,12 +65,15 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
             "0.2 [P Eq. 12, Fig. 8b]",
             "C",
         );
-        let values: Vec<f64> = d
+        // Only a crater the measurement resolves and the box does not truncate has a volume
+        // (crate::fit::crater_resolved, crate::frame), as in row 22.
+        let by_run: Vec<(f64, f64)> = d
             .done
             .iter()
-            .filter(|x| x.row.volume_m3.is_some_and(|v| v > 2000.0 * x.omega_m3()))
-            .filter_map(|x| Some(x.row.ejecta_yield? * (x.row.np as f64).cbrt() * x.omega_m3() / x.row.volume_m3?))
+            .filter(|x| x.row.crater_resolved() && x.row.volume_m3.is_some_and(|v| v > 2000.0 * x.omega_m3()))
+            .filter_map(|x| Some((x.row.v_m_s, x.row.ejecta_yield? * (x.row.np as f64).cbrt() * x.omega_m3() / x.row.volume_m3?)))
             .collect();
+        let values: Vec<f64> = by_run.iter().map(|r| r.1).collect();
         match Estimate::of(&values) {
             None => {
                 c.ours = if n_done == 0 {
@@ -84,6 +87,23 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
                 c.lo = e.ci95().map(|c| c.0);
                 c.hi = e.ci95().map(|c| c.1);
                 c.ours = format!("{} ({})", show(&e, Unit::Plain), plural(e.n, "run"));
+                // Eq. 12 is Eq. 11 over Eq. 8 with ε = α [P §4.1]: where they differ the ratio moves
+                // with the speed, and the mean depends on the speeds of the large craters.
+                let mut speeds: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+                for (v, r) in &by_run {
+                    speeds.entry(v.to_bits()).or_default().push(*r);
+                }
+                if speeds.len() > 1 {
+                    let mut per: Vec<(f64, Estimate)> =
+                        speeds.into_iter().filter_map(|(v, rs)| Some((f64::from_bits(v), Estimate::of(&rs)?))).collect();
+                    per.sort_by(|a, b| a.0.total_cmp(&b.0));
+                    let list: Vec<String> = per
+                        .iter()
+                        .enumerate()
+                        .map(|(i, (v, e))| format!("{} ({}{}, {})", sig(e.mean, 2), short(*v, 3), if i == 0 { " m/s" } else { "" }, e.n))
+                        .collect();
+                    c.ours += &format!("; by speed (mean, v, runs): {}", list.join(", "));
+                }
                 c.verdict = judge_cell(&e, 0.2, 0.0);
             }
         }

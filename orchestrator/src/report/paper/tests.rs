@@ -138,6 +138,27 @@ fn column_peak_counting_noise() {
     assert!((sigma - 1.40 / n_expected.sqrt()).abs() < 1e-12 && (sigma - 0.1196).abs() < 1e-3, "{sigma}");
 }
 
+/// Row 24: the mean of Y N_p^{1/3} Ω / V over the resolved craters above 2000 Ω, the box-limited
+/// one (its V truncated) left out, with the mean at each speed.
+#[test]
+fn the_yield_volume_ratio_leaves_box_limited_craters_out_and_shows_each_speed() {
+    let omega = crate::plot::omega_m3(0.36);
+    let volume = 4000.0 * omega;
+    let run = |v: f64, ratio: f64, box_limited: bool| {
+        let mut r = job(400_000, false, "done", json!({"v": volume}));
+        r.v_m_s = v;
+        r.ejecta_yield = Some(ratio * volume / (omega * 50f64.cbrt()));
+        r.box_limited = box_limited;
+        r.hash = format!("{v}-{ratio}-{box_limited}");
+        r
+    };
+    let rows = [run(25.0, 0.2, false), run(150.0, 0.3, false), run(150.0, 5.0, true)];
+    let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
+    let c = all.iter().find(|c| c.id == "24").unwrap();
+    assert!((c.value.unwrap() - 0.25).abs() < 1e-12, "{:?}", c.value);
+    assert!(c.ours.starts_with("0.25") && c.ours.contains("(2 runs); by speed (mean, v, runs): 0.20 (25 m/s, 1), 0.30 (150, 1)"), "{}", c.ours);
+}
+
 /// Row 26: a cell grows when its mean Y is below N_p; the ones that do not are named with Y/N_p.
 #[test]
 fn net_growth_names_the_cells_that_erode() {
