@@ -256,33 +256,87 @@ pub const LEADS: &[Cause] = &[
     },
 ];
 
+/// Each cause or lead of `list` that applies to a study whose finished runs had the engine
+/// arguments `runs`, with those of its rows that disagree (a cause or lead without one is left out).
+fn shown<'a>(list: &'static [Cause], rows: &[Comparison], runs: &[Vec<String>]) -> Vec<(&'static Cause, Vec<&'static str>)> {
+    let disagrees = |id: &str| rows.iter().any(|c| c.id == id && c.verdict == Verdict::Disagrees);
+    list.iter()
+        .filter(|c| (c.applies)(runs))
+        .map(|c| (c, c.rows.iter().copied().filter(|id| disagrees(id)).collect::<Vec<&str>>()))
+        .filter(|(_, ids)| !ids.is_empty())
+        .collect()
+}
+
+/// The disagreeing rows, sorted by what is known of them, each list in table order.
+#[derive(Debug, Default, PartialEq)]
+pub struct Tally {
+    /// Rows with a measured cause.
+    pub explained: Vec<String>,
+    /// Rows without a cause but with a measured lead.
+    pub led: Vec<String>,
+    /// Rows with neither.
+    pub open: Vec<String>,
+}
+
+/// The disagreeing rows of `rows` by cause, lead or neither, for a study whose finished runs had
+/// the engine arguments `runs`.
+pub fn tally(rows: &[Comparison], runs: &[Vec<String>]) -> Tally {
+    let explained: Vec<&str> = shown(CAUSES, rows, runs).into_iter().flat_map(|(_, ids)| ids).collect();
+    let led: Vec<&str> = shown(LEADS, rows, runs).into_iter().flat_map(|(_, ids)| ids).collect();
+    let mut t = Tally::default();
+    for c in rows.iter().filter(|c| c.verdict == Verdict::Disagrees) {
+        let id = c.id.clone();
+        if explained.contains(&c.id.as_str()) {
+            t.explained.push(id);
+        } else if led.contains(&c.id.as_str()) {
+            t.led.push(id);
+        } else {
+            t.open.push(id);
+        }
+    }
+    t
+}
+
+/// The summary's sentence on the disagreeing rows ("" when none disagrees).
+pub fn summary(rows: &[Comparison], runs: &[Vec<String>]) -> String {
+    let t = tally(rows, runs);
+    let n = t.explained.len() + t.led.len() + t.open.len();
+    if n == 0 {
+        return String::new();
+    }
+    let part = |ids: &[String], what: &str| match ids.len() {
+        0 => format!("none {what}"),
+        1 => format!("1 {what} (row {})", ids[0]),
+        k => format!("{k} {what} (rows {})", ids.join(", ")),
+    };
+    format!(
+        "Of the {n} that disagree, {}, {} and {}; see \"Why ours differs\".",
+        part(&t.explained, "with a measured cause"),
+        part(&t.led, "with a measured lead but no cause yet"),
+        part(&t.open, "with neither")
+    )
+}
+
 /// The section "Why ours differs" for the rows of the table, of a study whose finished runs had
 /// the engine arguments `runs`.
 pub fn section(rows: &[Comparison], runs: &[Vec<String>]) -> String {
     let mut o = String::from("## Why ours differs (measured causes)\n\n");
-    let disagrees = |id: &str| rows.iter().any(|c| c.id == id && c.verdict == Verdict::Disagrees);
-    let mut explained: Vec<&str> = Vec::new();
-    // Each cause or lead that applies, with the rows of it that disagree (none: not printed).
-    let shown = |list: &'static [Cause]| {
-        list.iter()
-            .filter(|c| (c.applies)(runs))
-            .map(|c| (c, c.rows.iter().copied().filter(|id| disagrees(id)).collect::<Vec<&str>>()))
-            .filter(|(_, ids)| !ids.is_empty())
-            .collect::<Vec<_>>()
-    };
-    for (cause, ids) in shown(CAUSES) {
-        explained.extend(&ids);
+    for (cause, ids) in shown(CAUSES, rows, runs) {
         o.push_str(&bullet(cause, &ids));
     }
-    let leads: String = shown(LEADS).into_iter().map(|(lead, ids)| bullet(lead, &ids)).collect();
-    let open: Vec<&str> =
-        rows.iter().filter(|c| c.verdict == Verdict::Disagrees && !explained.contains(&c.id.as_str())).map(|c| c.id.as_str()).collect();
-    if explained.is_empty() && open.is_empty() {
+    let leads: String = shown(LEADS, rows, runs).into_iter().map(|(lead, ids)| bullet(lead, &ids)).collect();
+    let t = tally(rows, runs);
+    let open: Vec<&str> = rows
+        .iter()
+        .filter(|c| c.verdict == Verdict::Disagrees && !t.explained.contains(&c.id))
+        .map(|c| c.id.as_str())
+        .collect();
+    if t.explained.is_empty() && open.is_empty() {
         o.push_str("No row disagrees.\n");
     } else if open.is_empty() {
         o.push_str("\nEvery disagreeing row has a measured cause above.\n");
     } else {
-        let gap = if explained.is_empty() { "" } else { "\n" };
+        let gap = if t.explained.is_empty() { "" } else { "\n" };
         let what = if open.len() == 1 { "row" } else { "rows" };
         let _ = writeln!(
             o,
@@ -370,5 +424,26 @@ mod tests {
         assert!(lead.contains("- **Rows 34a, 34c**: the fitted U.") && lead.contains("spectrum-fit-method-2026-12-24.log"), "{s}");
         let none = section(&[comparison("34a", Verdict::Agrees)], &[]);
         assert!(!none.contains("Measured, but not"), "{none}");
+    }
+
+    /// The summary sorts the disagreeing rows into those with a cause, those with only a lead and
+    /// those with neither, in table order; agreeing rows and rows not measured are not counted.
+    #[test]
+    fn the_summary_tallies_causes_leads_and_open_rows() {
+        let rows = [
+            comparison("5", Verdict::Disagrees),
+            comparison("19a", Verdict::Disagrees),
+            comparison("26", Verdict::Agrees),
+            comparison("34a", Verdict::Disagrees),
+            comparison("35a", Verdict::NotMeasured),
+            comparison("35b", Verdict::Disagrees),
+        ];
+        let t = tally(&rows, &[]);
+        assert_eq!((t.explained, t.led, t.open), (vec!["5".to_string(), "35b".into()], vec!["34a".to_string()], vec!["19a".to_string()]));
+        assert_eq!(
+            summary(&rows, &[]),
+            "Of the 4 that disagree, 2 with a measured cause (rows 5, 35b), 1 with a measured lead but no cause yet (row 34a) and 1 with neither (row 19a); see \"Why ours differs\"."
+        );
+        assert_eq!(summary(&[comparison("5", Verdict::Agrees)], &[]), "");
     }
 }

@@ -210,8 +210,15 @@ pub fn report_md(input: &Input, rows: &[Comparison]) -> String {
         "- Physics: `shared/spec/physics.md`; paper: Planes, Millán, Urbassek & Bringa 2017, A&A (cited [P §x]).\n"
     );
 
-    // Summary.
-    let _ = writeln!(o, "## Summary\n\n{}.\n", verdict_counts(rows));
+    // Summary. The engine arguments of every finished run (grid impacts, snapshots and monomer
+    // runs) decide which measured causes apply.
+    let run_args: Vec<Vec<String>> = [&data.done, &data.snapshots, &data.monomers]
+        .into_iter()
+        .flatten()
+        .filter_map(|d| d.params.as_ref().map(|p| p.extra_args.clone()))
+        .collect();
+    let known = super::causes::summary(rows, &run_args);
+    let _ = writeln!(o, "## Summary\n\n{}.{}\n", verdict_counts(rows), if known.is_empty() { String::new() } else { format!(" {known}") });
 
     // The rules.
     let _ = writeln!(o, "## How the verdicts are computed\n");
@@ -243,12 +250,6 @@ pub fn report_md(input: &Input, rows: &[Comparison]) -> String {
         );
     }
     o.push('\n');
-    // The engine arguments of every finished run: grid impacts, snapshots and monomer runs.
-    let run_args: Vec<Vec<String>> = [&data.done, &data.snapshots, &data.monomers]
-        .into_iter()
-        .flatten()
-        .filter_map(|d| d.params.as_ref().map(|p| p.extra_args.clone()))
-        .collect();
     o.push_str(&super::causes::section(rows, &run_args));
 
     exemplary(&mut o, &data, rows);
