@@ -296,8 +296,9 @@ fn growth_boundaries(d: &Data) -> Vec<String> {
             let mut cells: Vec<(f64, f64)> =
                 by_v.into_iter().filter_map(|(v, ys)| Some((f64::from_bits(v), Estimate::of(&ys)?.mean))).collect();
             cells.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let boundary = growth_boundary(np as f64, &cells)?;
             let unit = if std::mem::take(&mut first) { " m/s" } else { "" };
-            let at = match growth_boundary(np as f64, &cells)? {
+            let at = match boundary {
                 GrowthBoundary::Below(v) => format!("< {}{unit}", short(v, 3)),
                 GrowthBoundary::At(v) => format!("≈ {}{unit}", short(v, 2)),
                 GrowthBoundary::Above(v) => format!("> {}{unit}", short(v, 3)),
