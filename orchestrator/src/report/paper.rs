@@ -505,7 +505,18 @@ pub fn table1_verdict(runs: &[&Done], paper: &[(u64, f64)]) -> (Verdict, String)
         .map(|(s, n)| format!("n{}{}: {}", if *s == 8 { ">" } else { " = " }, if *s == 8 { 7 } else { *s }, sig(*n, 3)))
         .collect::<Vec<_>>()
         .join("; ");
-    (Verdict::of(ok), format!("{text} ({} grains in clusters of ≤ 7; {})", sig(grains, 3), impacts(runs.len())))
+    // Rule K counts the paper's Poisson noise alone; its counts are of one run too, so the
+    // difference of the two has the variance of both (ours: the mean of k runs, variance n/k).
+    let k = runs.len().max(1) as f64;
+    let worst = ours
+        .iter()
+        .map(|(&size, &n)| (size, (n - p(size)) / (n / k + p(size).max(1.0)).sqrt()))
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
+    let both = worst.map_or(String::new(), |(size, z)| {
+        let name = if size == 8 { "n > 7".to_string() } else { format!("n = {size}") };
+        format!("; with both counts' Poisson noise the largest deviation is {}σ ({name})", sig(z.abs(), 2))
+    });
+    (Verdict::of(ok), format!("{text} ({} grains in clusters of ≤ 7; {}){both}", sig(grains, 3), impacts(runs.len())))
 }
 
 /// Column or shell profile of a run: (lo, hi, filling_initial, filling_final).

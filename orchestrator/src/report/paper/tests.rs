@@ -159,6 +159,28 @@ fn the_yield_volume_ratio_leaves_box_limited_craters_out_and_shows_each_speed() 
     assert!(c.ours.starts_with("0.25") && c.ours.contains("(2 runs); by speed (mean, v, runs): 0.20 (25 m/s, 1), 0.30 (150, 1)"), "{}", c.ours);
 }
 
+/// Row 31 (Table 1, N_p = 500 at 25 m/s): rule K holds each count to 2√max(paper, 1) of the
+/// paper's; the text adds the largest deviation with both counts' Poisson noise, √(ours + paper).
+#[test]
+fn table_one_counts_are_judged_by_the_papers_noise_and_shown_with_both() {
+    let run = |clusters: serde_json::Value| {
+        let mut r = job(400_000, false, "done", json!({"ejecta": {"cluster_sizes": clusters}}));
+        (r.np, r.v_m_s, r.hash) = (500, 25.0, "t1".into());
+        r
+    };
+    let row31 = |clusters| {
+        let rows = [run(clusters)];
+        super::comparisons(&Data::new(&rows, &[], &[], 100)).into_iter().find(|c| c.id == "31").unwrap()
+    };
+    // The paper's 76, 11, 1, 2 against 59, 16, 4, 0: n = 3 lies 3 > 2√1 off; with both noises
+    // the largest is n = 1, 17/√135 = 1.46σ (n = 3: 3/√5 = 1.34σ, n = 4: 2/√2 = 1.41σ).
+    let c = row31(json!({"1": 59, "2": 16, "3": 4}));
+    assert_eq!(c.verdict, Verdict::Disagrees);
+    assert!(c.ours.ends_with("; with both counts' Poisson noise the largest deviation is 1.5σ (n = 1)"), "{}", c.ours);
+    let c = row31(json!({"1": 70, "2": 12, "3": 2, "4": 1}));
+    assert_eq!(c.verdict, Verdict::Agrees, "{}", c.ours);
+}
+
 /// Row 26: a cell grows when its mean Y is below N_p; the ones that do not are named with Y/N_p.
 #[test]
 fn net_growth_names_the_cells_that_erode() {
