@@ -444,6 +444,19 @@ pub fn headline_exponents(np_split: u32) -> [(&'static str, &'static str, &'stat
     ]
 }
 
+/// The size exponents β and ζ fitted on each side of `np_split` (joint forms): the paper gives
+/// one value for all sizes, which these test beside the headline fits over all sizes
+/// (REPORT.md's table of size exponents, `fig_exponents`).
+pub fn size_split_exponents(np_split: u32) -> [(&'static str, &'static str, &'static str, String); 4] {
+    let (small, large) = (format!("joint np<{np_split}"), format!("joint np>={np_split}"));
+    [
+        ("β (Eq. 8), N_p < split", "volume", "np", small.clone()),
+        ("β (Eq. 8), N_p ≥ split", "volume", "np", large.clone()),
+        ("ζ (Eq. 11), N_p < split", "yield", "np", small),
+        ("ζ (Eq. 11), N_p ≥ split", "yield", "np", large),
+    ]
+}
+
 /// The name of a regime restricted to v ≥ `floor_m_s`: "np<100" → "v>=25 np<100", "all" →
 /// "v>=25", "joint np<100" → "joint v>=25 np<100", "joint" → "joint v>=25".
 pub fn speed_floored(regime: &str, floor_m_s: f64) -> String {

@@ -1,10 +1,11 @@
 //! `fig_exponents`: the paper's exponents of Eqs. 7, 8, 10 and 11 beside ours with their 95 %
 //! intervals, fitted over every speed and over v ≥ the study's speed floor
 //! ([`crate::fit::headline_exponents`], [`crate::fit::speed_floored`]): the comparison of
-//! REPORT.md's power-law table at a glance.
+//! REPORT.md's power-law table at a glance, with β and ζ on each side of the size split
+//! ([`crate::fit::size_split_exponents`]) below the headline rows.
 
 use super::{COLORS, DrawPanel, PlotError, SideBySide, draw_legend, register_fonts, render_figure, tick};
-use crate::fit::{headline_exponents, paper_exponent, speed_floored};
+use crate::fit::{headline_exponents, paper_exponent, size_split_exponents, speed_floored};
 use crate::spec::FitSpec;
 use crate::store::FitRow;
 use plotters::coord::Shift;
@@ -105,8 +106,16 @@ pub fn plot_exponents(dir: &Path, fits: &[FitRow], spec: &FitSpec) -> Result<Vec
             .find(|f| f.quantity == q && f.against == against && f.regime == regime)
             .map(|f| (f.exponent, f.ci_lo.zip(f.ci_hi)))
     };
+    // The headline exponents, then β and ζ on each side of the size split (where they exist).
+    let split: Vec<_> = size_split_exponents(spec.np_split)
+        .into_iter()
+        .filter(|(_, q, against, regime)| {
+            find(q, against, regime).is_some() || find(q, against, &speed_floored(regime, spec.speed_floor_m_s)).is_some()
+        })
+        .collect();
     let rows: Vec<Row> = headline_exponents(spec.np_split)
         .into_iter()
+        .chain(split)
         .filter_map(|(symbol, q, against, regime)| {
             Some(Row {
                 label: symbol.replace("split", &spec.np_split.to_string()),
@@ -172,5 +181,12 @@ mod tests {
         for text in ["ν (Eq. 7), N_p &lt; 100", "α′ (Eq. 10), N_p ≥ 100", "ζ (Eq. 11)", "ours, v ≥ 25 m/s", "paper"] {
             assert!(svg.contains(text), "{text}");
         }
+        // The size-split rows only where their fits exist.
+        assert!(!svg.contains("ζ (Eq. 11), N_p ≥ 100"), "no split fit, no split row");
+        let mut with_split = fits.to_vec();
+        with_split.push(fit("yield", "np", "joint v>=25 np>=100", 0.35));
+        plot_exponents(dir.path(), &with_split, &spec).unwrap();
+        let svg = std::fs::read_to_string(dir.path().join("fig_exponents.svg")).unwrap();
+        assert!(svg.contains("ζ (Eq. 11), N_p ≥ 100") && !svg.contains("β (Eq. 8), N_p &lt; 100"), "the split row whose fit exists");
     }
 }
