@@ -69,7 +69,9 @@ pub const RULES: [(&str, &str); 8] = [
     ("T", "tolerance: agrees if |ours − paper| is within the band stated in the row"),
     (
         "K",
-        "counts (Table 1, reflected grains): agrees if every count, per impact, is within 2√max(paper, 1) of the paper's (Poisson 2σ)",
+        "counts (Table 1, reflected grains): a count the paper reports from one run (Table 1, row 28b) agrees if ours, the mean per impact over k impacts, \
+         lies within 2σ of both counts' Poisson noise, 2√(ours/k + max(paper, 1)), since the paper's count is one draw as ours is; a bound the paper \
+         states over several runs (row 27's \"≤ 1\") holds within its own noise, 2√max(bound, 1), per run",
     ),
     ("Q", "statement: agrees if the inequality or condition stated in the row holds for our runs"),
     ("S", "study setting: agrees if the study used the paper's setting (a smaller study disagrees by design)"),
@@ -497,7 +499,7 @@ pub fn mean_clusters(runs: &[&Done]) -> BTreeMap<u64, f64> {
 pub fn table1_verdict(runs: &[&Done], paper: &[(u64, f64)]) -> (Verdict, String) {
     let ours = mean_clusters(runs);
     let p = |size: u64| paper.iter().find(|(s, _)| *s == size).map_or(0.0, |x| x.1);
-    let ok = ours.iter().all(|(&size, &n)| within_counting_noise(n, p(size)));
+    let ok = ours.iter().all(|(&size, &n)| counts_agree(n, runs.len(), p(size)));
     let grains: f64 = ours.iter().filter(|(s, _)| **s <= 7).map(|(s, n)| *s as f64 * n).sum();
     let text = ours
         .iter()
@@ -505,16 +507,14 @@ pub fn table1_verdict(runs: &[&Done], paper: &[(u64, f64)]) -> (Verdict, String)
         .map(|(s, n)| format!("n{}{}: {}", if *s == 8 { ">" } else { " = " }, if *s == 8 { 7 } else { *s }, sig(*n, 3)))
         .collect::<Vec<_>>()
         .join("; ");
-    // Rule K counts the paper's Poisson noise alone; its counts are of one run too, so the
-    // difference of the two has the variance of both (ours: the mean of k runs, variance n/k).
-    let k = runs.len().max(1) as f64;
+    // The count furthest from the paper's, in σ of both counts' noise: what the verdict turns on.
     let worst = ours
         .iter()
-        .map(|(&size, &n)| (size, (n - p(size)) / (n / k + p(size).max(1.0)).sqrt()))
+        .map(|(&size, &n)| (size, count_deviation(n, runs.len(), p(size))))
         .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
     let both = worst.map_or(String::new(), |(size, z)| {
         let name = if size == 8 { "n > 7".to_string() } else { format!("n = {size}") };
-        format!("; with both counts' Poisson noise the largest deviation is {}σ ({name})", sig(z.abs(), 2))
+        format!("; largest deviation {}σ of both counts' Poisson noise ({name})", sig(z.abs(), 2))
     });
     (Verdict::of(ok), format!("{text} ({} grains in clusters of ≤ 7; {}){both}", sig(grains, 3), impacts(runs.len())))
 }
@@ -554,9 +554,22 @@ fn mean_filling(d: &Done) -> Option<f64> {
     d.num("/analysis/structure/reference_filling").filter(|m| *m > 0.0)
 }
 
-/// Rule K: a count of ours within the Poisson 2σ of the paper's, 2√max(paper, 1) [P Table 1, §4.1].
+/// Rule K for a bound the paper states over several of its runs (row 27's "at most one"): a
+/// count of ours within the bound's Poisson 2σ, 2√max(bound, 1) [P §4.1].
 fn within_counting_noise(ours: f64, paper: f64) -> bool {
     (ours - paper).abs() <= 2.0 * paper.max(1.0).sqrt()
+}
+
+/// How many σ apart our mean count over `runs` impacts and the paper's count of one run are,
+/// with both counts' Poisson noise: (ours − paper)/√(ours/runs + max(paper, 1)) [P Table 1, §4.1].
+fn count_deviation(ours: f64, runs: usize, paper: f64) -> f64 {
+    (ours - paper) / (ours / runs.max(1) as f64 + paper.max(1.0)).sqrt()
+}
+
+/// Rule K for a count the paper reports from one run (Table 1, row 28b): within 2σ of
+/// [`count_deviation`].
+fn counts_agree(ours: f64, runs: usize, paper: f64) -> bool {
+    count_deviation(ours, runs, paper).abs() <= 2.0
 }
 
 impl Data<'_> {

@@ -2,7 +2,7 @@
 //! (Eq. 11), growth against erosion, the small projectiles at 100 m/s and the ejecta clusters of
 //! Table 1 [P §4.1].
 
-use super::{Comparison, Data, Done, TABLE1, Unit, Verdict, cell_name, judge_cell, plural, row, same_v, show, table1_verdict, within_counting_noise};
+use super::{Comparison, Data, Done, TABLE1, Unit, Verdict, cell_name, judge_cell, plural, row, same_v, show, table1_verdict, counts_agree, within_counting_noise};
 use crate::report::stats::{Estimate, short, sig};
 use std::collections::BTreeMap;
 
@@ -158,9 +158,9 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         }
         out.push(c);
     }
-    // 27. v = 100, N_p ≥ 20. The paper's "at most one projectile grain reflected" is a count
-    // from its runs, judged as every count of reflected grains is (rule K, as row 28b): within
-    // 2√max(1, 1) = 2 of it, i.e. ≤ 3 per run; Y > 100 holds as stated.
+    // 27. v = 100, N_p ≥ 20. The paper's "at most one projectile grain reflected" is a bound over
+    // its runs, not one run's count (rule K's second case; row 28b is the first): a run holds it
+    // within the bound's own noise, 2√max(1, 1) = 2, i.e. ≤ 3 per run; Y > 100 holds as stated.
     {
         let mut c = row(
             "27",
@@ -188,8 +188,10 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
             x.row.from_projectile
         });
         if let Some(m) = c.value {
+            // The paper's 3 is one run's count: judged with both counts' noise (rule K).
+            let runs = d.done.iter().filter(|x| x.row.np == 5 && same_v(x.row.v_m_s, 100.0) && x.row.from_projectile.is_some()).count();
             c.rule = "K";
-            c.verdict = Verdict::of(within_counting_noise(m, 3.0));
+            c.verdict = Verdict::of(counts_agree(m, runs, 3.0));
         }
         out.push(c);
     }

@@ -120,6 +120,20 @@ fn row_27_counts_reflected_grains_within_poisson_noise() {
     assert_eq!(verdict(0.0, 100.0), Verdict::Disagrees);
 }
 
+/// Row 28b: the paper's 3 reflected grains are one run's count, so ours (one run) agrees within
+/// 2√(ours + 3): 10 (7 ≤ 7.2) does, 11 (8 > 7.5) does not.
+#[test]
+fn row_28b_compares_two_single_run_counts() {
+    let verdict = |reflected: f64| {
+        let mut r = job(400_000, false, "done", json!({}));
+        (r.np, r.v_m_s, r.from_projectile, r.hash) = (5, 100.0, Some(reflected), "r28".into());
+        let rows = [r];
+        let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
+        all.iter().find(|c| c.id == "28b").map(|c| c.verdict).unwrap()
+    };
+    assert_eq!((verdict(0.0), verdict(10.0), verdict(11.0)), (Verdict::Agrees, Verdict::Agrees, Verdict::Disagrees));
+}
+
 /// Row 9a's counting noise: the peak window (bins 12–16 around the spike, 5 µm of a 10 µm
 /// column) holds φ = 0.36·1.40 after: N = 0.504 · 500 µm³ / (4π/3 · 0.76³ µm³) = 137.1
 /// grains, σ = 1.40/√N = 0.1196.
@@ -159,10 +173,11 @@ fn the_yield_volume_ratio_leaves_box_limited_craters_out_and_shows_each_speed() 
     assert!(c.ours.starts_with("0.25") && c.ours.contains("(2 runs); by speed (mean, v, runs): 0.20 (25 m/s, 1), 0.30 (150, 1)"), "{}", c.ours);
 }
 
-/// Row 31 (Table 1, N_p = 500 at 25 m/s): rule K holds each count to 2√max(paper, 1) of the
-/// paper's; the text adds the largest deviation with both counts' Poisson noise, √(ours + paper).
+/// Row 31 (Table 1, N_p = 500 at 25 m/s): rule K holds each count within 2σ of both counts'
+/// Poisson noise, 2√(ours/k + max(paper, 1)) — the paper's counts are of one run, as ours — and
+/// names the count furthest off.
 #[test]
-fn table_one_counts_are_judged_by_the_papers_noise_and_shown_with_both() {
+fn table_one_counts_are_judged_with_both_counts_noise() {
     let run = |clusters: serde_json::Value| {
         let mut r = job(400_000, false, "done", json!({"ejecta": {"cluster_sizes": clusters}}));
         (r.np, r.v_m_s, r.hash) = (500, 25.0, "t1".into());
@@ -172,13 +187,16 @@ fn table_one_counts_are_judged_by_the_papers_noise_and_shown_with_both() {
         let rows = [run(clusters)];
         super::comparisons(&Data::new(&rows, &[], &[], 100)).into_iter().find(|c| c.id == "31").unwrap()
     };
-    // The paper's 76, 11, 1, 2 against 59, 16, 4, 0: n = 3 lies 3 > 2√1 off; with both noises
-    // the largest is n = 1, 17/√135 = 1.46σ (n = 3: 3/√5 = 1.34σ, n = 4: 2/√2 = 1.41σ).
+    // The paper's 76, 11, 1, 2 against 59, 16, 4, 0: n = 3 lies 3 > 2√1 off the paper's count
+    // alone, but with both noises the largest is n = 1, 17/√135 = 1.46σ (n = 3: 3/√5 = 1.34σ,
+    // n = 4: 2/√2 = 1.41σ): it agrees.
     let c = row31(json!({"1": 59, "2": 16, "3": 4}));
-    assert_eq!(c.verdict, Verdict::Disagrees);
-    assert!(c.ours.ends_with("; with both counts' Poisson noise the largest deviation is 1.5σ (n = 1)"), "{}", c.ours);
-    let c = row31(json!({"1": 70, "2": 12, "3": 2, "4": 1}));
     assert_eq!(c.verdict, Verdict::Agrees, "{}", c.ours);
+    assert!(c.ours.ends_with("; largest deviation 1.5σ of both counts' Poisson noise (n = 1)"), "{}", c.ours);
+    // n = 1: 50 against 76 is 26/√126 = 2.32σ off.
+    let c = row31(json!({"1": 50, "2": 11, "3": 1, "4": 2}));
+    assert_eq!(c.verdict, Verdict::Disagrees, "{}", c.ours);
+    assert!(c.ours.ends_with("; largest deviation 2.3σ of both counts' Poisson noise (n = 1)"), "{}", c.ours);
 }
 
 /// Row 26: a cell grows when its mean Y is below N_p; the ones that do not are named with Y/N_p.
