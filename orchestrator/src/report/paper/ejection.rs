@@ -2,7 +2,7 @@
 //! (Eq. 11), growth against erosion, the small projectiles at 100 m/s and the ejecta clusters of
 //! Table 1 [P §4.1].
 
-use super::{Comparison, Data, Done, TABLE1, Unit, Verdict, cell_name, judge_cell, plural, row, same_v, show, table1_verdict, counts_agree, within_counting_noise};
+use super::{Comparison, Data, Done, TABLE1, Unit, Verdict, cell_name, counts_agree, judge_cell, plural, row, same_v, show, table1_verdict, within_counting_noise};
 use crate::report::stats::{Estimate, short, sig};
 use std::collections::BTreeMap;
 
