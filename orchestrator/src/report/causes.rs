@@ -148,7 +148,7 @@ pub const LEADS: &[Cause] = &[
     Cause {
         rows: &["24"],
         text: "Eq. 12 is Eq. 11 over Eq. 8 with ε = α (\"assuming α = 1\" [P §4.1]) and ζ = β − 1/3, so Y N_p^{1/3}/(V/Ω) goes as \
-               v^(ε−α) N_p^(ζ−β+1/3). 14 of the row's 17 runs are of N_p ≥ 100, all of them at v ≥ 25 m/s; fitted there at 75 of 128 jobs, \
+               v^(ε−α) N_p^(ζ−β+1/3). At 75 of 128 jobs 14 of the row's then 17 runs were of N_p ≥ 100, all of them at v ≥ 25 m/s; fitted there, \
                ζ − β + 1/3 = 0.345 − 0.690 + 0.333 = −0.01 (the size dependence cancels, as the paper has it) but ε − α = 1.05 − 0.92 = 0.13 \
                (ε the paper's 1, inside [0.99, 1.13]; α 0.92 [0.90, 0.95] against its 4/3): the ratio rises with speed, ≈ 0.2 at 25 m/s, the \
                paper's constant, and ≈ 0.25 above 50 m/s (the row's text by speed), and its mean over runs depends on the speeds the craters \

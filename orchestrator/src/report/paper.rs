@@ -298,7 +298,8 @@ impl<'a> Data<'a> {
         format!("not yet run ({})", parts.join("; "))
     }
 
-    fn fit(&self, quantity: &str, against: &str, regime: &str) -> Option<&FitRow> {
+    /// The stored fit of `quantity` against `against` in `regime`.
+    pub(in crate::report) fn fit(&self, quantity: &str, against: &str, regime: &str) -> Option<&FitRow> {
         self.fits.iter().find(|f| f.quantity == quantity && f.against == against && f.regime == regime)
     }
 

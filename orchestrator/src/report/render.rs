@@ -12,6 +12,7 @@ use super::two_grain::{
 use super::{Input, TwoGrain, arg_value};
 use crate::fit::paper_exponent;
 use crate::identity::{GRAIN_RADIUS_M, parse_target_json};
+use crate::store::FitRow;
 use serde_json::Value;
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -429,21 +430,12 @@ fn exponents(o: &mut String, input: &Input, data: &Data, rows: &[Comparison]) {
         nps.sort_unstable();
         nps.dedup();
         for np in nps {
-            let show = |q: &str| {
-                input
-                    .fits
-                    .iter()
-                    .find(|f| f.quantity == q && f.against == "v" && f.regime == format!("np={np}"))
-                    .map_or("–".into(), |f| match (f.ci_lo, f.ci_hi) {
-                        (Some(lo), Some(hi)) => format!("{:.3} [{lo:.3}, {hi:.3}]", f.exponent),
-                        _ => format!("{:.3}", f.exponent),
-                    })
-            };
+            let show = |q: &str| data.fit(q, "v", &format!("np={np}")).map_or("–".into(), exponent_cell);
             let _ = writeln!(o, "| {np} | {} | {} |", show("volume"), show("depth"));
         }
         o.push('\n');
     }
-    size_exponents(o, input, data.np_split);
+    size_exponents(o, input, data);
     let _ = writeln!(
         o,
         "Every fit (single laws against E_tot, v and N_p in each regime and series, joint forms) is in [`fits.csv`](fits.csv).\n"
@@ -454,15 +446,10 @@ fn exponents(o: &mut String, input: &Input, data: &Data, rows: &[Comparison]) {
 /// and over each side of the size split, over every speed and over v ≥ the floor: the paper gives
 /// one value for all sizes (β "does not change with velocity" [P §3.2]), so a regime whose
 /// exponent differs from the other's shows where the joint fit over all sizes mixes two laws.
-fn size_exponents(o: &mut String, input: &Input, np_split: u32) {
-    let floor = input.fit_spec.speed_floor_m_s;
+fn size_exponents(o: &mut String, input: &Input, data: &Data) {
+    let (floor, np_split) = (input.fit_spec.speed_floor_m_s, data.np_split);
     let regimes = ["joint".to_string(), format!("joint np<{np_split}"), format!("joint np>={np_split}")];
-    let fit = |q: &str, regime: &str| {
-        input.fits.iter().find(|f| f.quantity == q && f.against == "np" && f.regime == regime).map(|f| match (f.ci_lo, f.ci_hi) {
-            (Some(lo), Some(hi)) => format!("{:.3} [{lo:.3}, {hi:.3}]", f.exponent),
-            _ => format!("{:.3}", f.exponent),
-        })
-    };
+    let fit = |q: &str, regime: &str| data.fit(q, "np", regime).map(exponent_cell);
     if !regimes.iter().any(|r| fit("volume", r).is_some() || fit("yield", r).is_some()) {
         return;
     }
@@ -489,6 +476,14 @@ fn size_exponents(o: &mut String, input: &Input, np_split: u32) {
         let _ = writeln!(o, "| {name} | {paper} | {} |", cells.join(" | "));
     }
     o.push('\n');
+}
+
+/// A fitted exponent with its 95 % interval where it has one: "0.690 [0.673, 0.708]".
+fn exponent_cell(f: &FitRow) -> String {
+    match (f.ci_lo, f.ci_hi) {
+        (Some(lo), Some(hi)) => format!("{:.3} [{lo:.3}, {hi:.3}]", f.exponent),
+        _ => format!("{:.3}", f.exponent),
+    }
 }
 
 /// The slopes of ln q against ln v between adjacent speeds ([`crate::fit::local_exponents`]),
