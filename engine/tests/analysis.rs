@@ -80,6 +80,34 @@ fn shallow_half_ellipsoid_crater_volume_depth_radius() {
 }
 
 #[test]
+fn radius_is_measured_at_the_chosen_depth_below_the_surface() {
+    // A hemisphere of radius a narrows with depth h below the surface as a√(1 − (h/a)²): at
+    // h = 6 µm an 8 µm hemisphere is 5.29 µm wide in radius, against 7.85 µm at the default 2R.
+    let (a, h): (f64, f64) = (8e-6, 6e-6);
+    let expected = a * (1.0 - (h / a) * (h / a)).sqrt();
+    for seed in [1, 2] {
+        let bed = cut_bed(seed);
+        let fin = carve_ellipsoid(&bed, [SIDE / 2.0, SIDE / 2.0, Z_CUT], a, a).0;
+        let default = analyze(&bed, &fin, &AnalysisOptions::default()).unwrap();
+        let at = |depth: f64| analyze(&bed, &fin, &AnalysisOptions { radius_depth_m: Some(depth), ..AnalysisOptions::default() }).unwrap();
+        // The default is exactly 2R.
+        let two_r = at(2.0 * R);
+        assert_eq!(two_r.crater.radius_m, default.crater.radius_m);
+        assert_eq!(two_r.crater.radius_height_m, default.crater.radius_height_m);
+        let deep = at(h);
+        assert_eq!(deep.crater.radius_height_m, default.surface.surface_z_m - h);
+        assert!((deep.crater.radius_m - expected).abs() < 2.0 * R, "seed {seed}: radius {:e} at {h:e} below z_s vs {expected:e}", deep.crater.radius_m);
+        assert!(default.crater.radius_m - deep.crater.radius_m > 1.5e-6, "seed {seed}: {:e} at 2R, {:e} at {h:e}", default.crater.radius_m, deep.crater.radius_m);
+        // Only the radius moves: V and the ejecta do not depend on it.
+        assert_eq!(deep.crater.volume_m3, default.crater.volume_m3);
+        assert_eq!(deep.ejecta.yield_count, default.ejecta.yield_count);
+    }
+    let bad = AnalysisOptions { radius_depth_m: Some(-1e-6), ..AnalysisOptions::default() };
+    let bed = cut_bed(1);
+    assert!(matches!(analyze(&bed, &bed, &bad), Err(engine::EngineError::Param(e)) if e.field == "radius_depth_m"));
+}
+
+#[test]
 fn no_crater_gives_about_zero() {
     // The final bed is the initial one with every grain jiggled by up to ±0.1 µm per axis.
     let bed = cut_bed(6);

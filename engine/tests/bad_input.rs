@@ -319,6 +319,7 @@ fn analyze_refuses_bad_input() {
         c("voxel out of proportion", &with(&["--voxel", "1e-12"]), &[], &["--voxel: 0.000000000001"]),
         c("zero ejecta cut", &with(&["--ejecta-cut", "0"]), &[], &["--ejecta-cut: 0"]),
         c("infinite ejecta cut", &with(&["--ejecta-cut", "inf"]), &[], &["--ejecta-cut: inf"]),
+        c("negative radius depth", &with(&["--radius-depth", "-1e-6"]), &[], &["--radius-depth: -0.000001"]),
         c("negative grain radius", &with(&["--grain-radius", "-1"]), &[], &["--grain-radius: -1"]),
         c("zero grain mass", &with(&["--grain-mass", "0"]), &[], &["--grain-mass: 0"]),
         c("negative impact energy", &with(&["--impact-energy", "-1e-9"]), &[], &["--impact-energy: -0.000000001"]),

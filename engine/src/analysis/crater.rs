@@ -17,7 +17,7 @@ pub struct Crater {
     /// axis, in the final snapshot (m) [P §3.3].
     pub depth_m: f64,
     /// r = (D_x + D_y)/4, the widths of the exterior region containing the axis at height
-    /// z_s − 2R in the planes y = y₀ and x = x₀ (m) [P §3.3].
+    /// z_s − 2R (or `AnalysisOptions::radius_depth_m` below z_s) in the planes y = y₀ and x = x₀ (m) [P §3.3].
     pub radius_m: f64,
     /// d / r; `null` when r = 0.
     pub aspect_ratio: Option<f64>,
@@ -27,7 +27,7 @@ pub struct Crater {
     pub diameter_x_m: f64,
     /// D_y: exterior width along y in the plane x = x₀ (m).
     pub diameter_y_m: f64,
-    /// Height at which D_x and D_y are measured, z_s − 2R (m).
+    /// Height at which D_x and D_y are measured, z_s − 2R by default (m).
     pub radius_height_m: f64,
     /// Lateral search radius used for the depth, max(r, 2R) (m).
     pub depth_search_radius_m: f64,

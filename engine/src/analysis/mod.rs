@@ -62,6 +62,11 @@ pub struct AnalysisOptions {
     pub voxel_m: f64,
     /// Ejection height above z_s (m). Default 3.5 µm [P §4.1].
     pub ejecta_cut_m: f64,
+    /// Depth below z_s at which the opening diameters D_x, D_y of the radius are measured (m).
+    /// `None` (default): 2R, below the surface roughness (physics.md §9 "Radius r" [R]). The
+    /// paper measures "the diameter of the crater top opening" [P §3.3] and names no height;
+    /// a bowl narrows with depth, so a shallow crater's r depends on this choice.
+    pub radius_depth_m: Option<f64>,
     /// Top of the volume slab above z_s (m). Default 5 µm (physics.md §9).
     pub slab_top_m: f64,
     /// Bottom of the volume slab above the bed's lowest grain (m). Default 10 µm (physics.md
@@ -102,6 +107,7 @@ impl Default for AnalysisOptions {
             probe_radius_m: 3e-6,
             voxel_m: 0.25e-6,
             ejecta_cut_m: 3.5e-6,
+            radius_depth_m: None,
             slab_top_m: 5e-6,
             slab_bottom_margin_m: 10e-6,
             surface_column_m: 0.5e-6,
@@ -141,6 +147,11 @@ impl AnalysisOptions {
         // The dilation keeps distances in voxels in a byte; a probe under two voxels is no probe.
         if !(self.probe_radius_m >= 2.0 * self.voxel_m && self.probe_radius_m <= 250.0 * self.voxel_m) {
             return Err(ParamError::new("voxel_m", format!("{} must lie between probe_radius/250 and probe_radius/2 ({} m)", self.voxel_m, self.probe_radius_m)));
+        }
+        if let Some(h) = self.radius_depth_m {
+            if !(h.is_finite() && h >= 0.0) {
+                return Err(ParamError::new("radius_depth_m", format!("{h} is not a non-negative length")));
+            }
         }
         if let Some(e) = self.impact_energy_j {
             positive("impact_energy_j", e)?;
@@ -393,7 +404,7 @@ fn measure(reference: &Reference, final_: &Snapshot, opts: &AnalysisOptions, tim
     lap("exterior final");
     let solid_f = ext_f.solid_per_layer();
     let solid_vol_f = crater::slab_solid_volume(&ext_f, &solid_f, slab_lo, slab_hi);
-    let z_r = z_s - two_r;
+    let z_r = z_s - opts.radius_depth_m.unwrap_or(two_r);
     let dx = crater::opening_width(&ext_f, axis, z_r, 0, two_r);
     let dy = crater::opening_width(&ext_f, axis, z_r, 1, two_r);
     let radius = 0.25 * (dx + dy);

@@ -176,6 +176,20 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["19a", "20a"],
+        text: "where r is measured. The paper takes r from \"the diameter of the crater top opening\" [P §3.3] and names no height; the study \
+               measures the opening 2R below z_s, under the surface roughness (physics.md §9 [R]). A bowl narrows with depth, so a shallow crater's \
+               d/r depends on that height and a deep one's hardly. Re-measured on the kept final dumps (`impact analyze --radius-depth`), with r \
+               taken 1R below z_s or extrapolated to z_s along the walls (a line through r at 1.5R–4R): N_p = 100–500 at 10 m/s (5 runs, d = \
+               13–18 R) gives d/r 0.816 and 0.816 against the study's 0.885 (the paper's ≈ 0.8), N_p = 10 at 25 m/s 1.12 and 1.06 against 1.21 \
+               (hemispheric: ≤ 1.15), but N_p = 100–500 at 25 m/s (4 runs, d = 24–39 R) 1.43 against 1.49, further from the paper's ≈ 1.6 (row \
+               19b agrees as measured), and the exemplary crater (its 50 µs run) 1.57 against 1.60. At z_s itself the opening runs into the rough \
+               top's dips (r 1.0–1.8 times that at 2R). Read at the top opening rows 19a and 20a would agree and 19b move away: the height accounts \
+               for the shallow craters' excess; the study keeps one height, physics.md's 2R, for every crater",
+        evidence: &["results/bench/radius_depth.py", "results/bench/radius-depth-2026-12-24.log"],
+        applies: always,
+    },
+    Cause {
         rows: &["8", "9a", "10a", "18", "20a", "23a", "25a", "34c"],
         text: "the target's construction. The study's target grows by sticky insertion (physics.md §8, algorithm S); the paper fills \
                \"grains homogeneously into a box\" [P §2.1], which algorithm T reads literally (`impact target --construction aggregation`: uniform \
@@ -432,17 +446,17 @@ mod tests {
     fn the_summary_tallies_causes_leads_and_open_rows() {
         let rows = [
             comparison("5", Verdict::Disagrees),
-            comparison("19a", Verdict::Disagrees),
             comparison("26", Verdict::Agrees),
             comparison("34a", Verdict::Disagrees),
             comparison("35a", Verdict::NotMeasured),
             comparison("35b", Verdict::Disagrees),
+            comparison("35c", Verdict::Disagrees),
         ];
         let t = tally(&rows, &[]);
-        assert_eq!((t.explained, t.led, t.open), (vec!["5".to_string(), "35b".into()], vec!["34a".to_string()], vec!["19a".to_string()]));
+        assert_eq!((t.explained, t.led, t.open), (vec!["5".to_string(), "35b".into()], vec!["34a".to_string()], vec!["35c".to_string()]));
         assert_eq!(
             summary(&rows, &[]),
-            "Of the 4 that disagree, 2 with a measured cause (rows 5, 35b), 1 with a measured lead but no cause yet (row 34a) and 1 with neither (row 19a); see \"Why ours differs\"."
+            "Of the 4 that disagree, 2 with a measured cause (rows 5, 35b), 1 with a measured lead but no cause yet (row 34a) and 1 with neither (row 35c); see \"Why ours differs\"."
         );
         assert_eq!(summary(&[comparison("5", Verdict::Agrees)], &[]), "");
     }

@@ -46,6 +46,10 @@ pub struct AnalyzeArgs {
     /// Ejection height above the original surface (m).
     #[arg(long, default_value_t = 3.5e-6, allow_hyphen_values = true)]
     ejecta_cut: f64,
+    /// Depth below the original surface z_s at which the crater's opening diameters are
+    /// measured (m); default 2R, below the surface roughness.
+    #[arg(long, allow_hyphen_values = true)]
+    radius_depth: Option<f64>,
     /// Grain radius R (m).
     #[arg(long, default_value_t = 0.76e-6, allow_hyphen_values = true)]
     grain_radius: f64,
@@ -89,6 +93,10 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
         Some(m) => positive("--grain-mass", m)?,
         None => 4.0 / 3.0 * std::f64::consts::PI * opts.grain_radius_m.powi(3) * density,
     };
+    opts.radius_depth_m = args
+        .radius_depth
+        .map(|h| if h.is_finite() && h >= 0.0 { Ok(h) } else { Err(UsageError(format!("--radius-depth: {h} is not a non-negative length"))) })
+        .transpose()?;
     opts.impact_energy_j = args.impact_energy.map(|e| positive("--impact-energy", e)).transpose()?;
     opts.projectile_type = args.np_type;
     if args.np_type == 0 {
@@ -157,11 +165,12 @@ fn print_summary(a: &analysis::Analysis) {
     );
     println!("crater   volume {:.2} µm³ (ellipsoid (2π/3)r²d: {:.2} µm³)", c.volume_m3 * 1e18, c.ellipsoid_volume_m3 * 1e18);
     println!(
-        "         depth {:.3} µm, radius {:.3} µm (D_x {:.3}, D_y {:.3} µm at z_s − 2R), aspect d/r {}",
+        "         depth {:.3} µm, radius {:.3} µm (D_x {:.3}, D_y {:.3} µm at {:.3} µm below z_s), aspect d/r {}",
         c.depth_m * 1e6,
         c.radius_m * 1e6,
         c.diameter_x_m * 1e6,
         c.diameter_y_m * 1e6,
+        (s.surface_z_m - c.radius_height_m) * 1e6,
         opt(c.aspect_ratio, 1.0, "", false)
     );
     let sizes: Vec<String> = e.cluster_sizes.iter().map(|(n, k)| format!("{n}:{k}")).collect();

@@ -173,6 +173,32 @@ fn the_yield_volume_ratio_leaves_box_limited_craters_out_and_shows_each_speed() 
     assert!(c.ours.starts_with("0.25") && c.ours.contains("(2 runs); by speed (mean, v, runs): 0.20 (25 m/s, 1), 0.30 (150, 1)"), "{}", c.ours);
 }
 
+/// Row 21: the resolved crater of smallest E_tot, read against 5 R with row 20a's 15 % scatter:
+/// 5.01 R and 5.7 R agree, 5.8 R does not; a smaller impact without a resolved crater is named
+/// and does not count.
+#[test]
+fn the_smallest_resolved_crater_is_a_few_grain_radii_within_the_scatter() {
+    let r_grain = 0.76e-6;
+    let verdict = |radius_in_r: f64| {
+        let run = |energy_j: f64, radius_m: f64, depth_m: f64| {
+            let mut r = job(400_000, false, "done", json!({"v": 1e-16}));
+            r.impact_energy_j = Some(energy_j);
+            r.v_m_s = energy_j * 1e13;
+            (r.radius_m, r.depth_m) = (Some(radius_m), Some(depth_m));
+            r.hash = format!("{energy_j}");
+            r
+        };
+        let rows = [run(9e-13, radius_in_r * r_grain, 3.4 * r_grain), run(2e-12, 8.0 * r_grain, 4.0 * r_grain), run(4e-13, 0.0, 0.0)];
+        let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
+        let c = all.iter().find(|c| c.id == "21").unwrap().clone();
+        assert!(c.conditions.contains("E_tot = 9.00e-13 J") && c.ours.contains("1 run of smaller E_tot left no resolved crater"), "{c:?}");
+        c.verdict
+    };
+    assert_eq!(verdict(5.01), Verdict::Agrees);
+    assert_eq!(verdict(5.7), Verdict::Agrees);
+    assert_eq!(verdict(5.8), Verdict::Disagrees);
+}
+
 /// Row 31 (Table 1, N_p = 500 at 25 m/s): rule K holds each count within 2σ of both counts'
 /// Poisson noise, 2√(ours/k + max(paper, 1)) — the paper's counts are of one run, as ours — and
 /// names the count furthest off.
