@@ -176,6 +176,17 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["35c"],
+        text: "one offset of the reference height, common to both speeds. Below the highest grain centre our ejecta start 0.29 ± 0.11 µm \
+               (N_p = 50 at 25 m/s: 50 target ejecta of one impact; the error combines both standard errors) and 0.19 ± 0.07 µm (150 m/s: 324 \
+               ejecta) shallower than the paper's, each 2.6σ off but within 0.8σ of each other; one common offset, −0.22 ± 0.06 µm (χ² 0.56 \
+               for one degree of freedom), brings both to the paper (1.03 and 1.56 µm), and their increase agrees (row 35e). The paper counts \
+               the depth from \"the original surface\" and does not say how it places it; its reference would lie ≈ 0.2 µm (0.3 R) above our \
+               highest grain centre, 1.1 µm above our z_s (rows 35a, 35b). Numbers of the grid at 81 of 128 jobs, one impact per spectrum cell",
+        evidence: &["results/bench/origin_offset.py", "results/bench/origin-offset-2026-12-24.log"],
+        applies: always,
+    },
+    Cause {
         rows: &["19a", "20a"],
         text: "where r is measured. The paper takes r from \"the diameter of the crater top opening\" [P §3.3] and names no height; the study \
                measures the opening 2R below z_s, under the surface roughness (physics.md §9 [R]). A bowl narrows with depth, so a shallow crater's \
@@ -450,13 +461,13 @@ mod tests {
             comparison("34a", Verdict::Disagrees),
             comparison("35a", Verdict::NotMeasured),
             comparison("35b", Verdict::Disagrees),
-            comparison("35c", Verdict::Disagrees),
+            comparison("36", Verdict::Disagrees),
         ];
         let t = tally(&rows, &[]);
-        assert_eq!((t.explained, t.led, t.open), (vec!["5".to_string(), "35b".into()], vec!["34a".to_string()], vec!["35c".to_string()]));
+        assert_eq!((t.explained, t.led, t.open), (vec!["5".to_string(), "35b".into()], vec!["34a".to_string()], vec!["36".to_string()]));
         assert_eq!(
             summary(&rows, &[]),
-            "Of the 4 that disagree, 2 with a measured cause (rows 5, 35b), 1 with a measured lead but no cause yet (row 34a) and 1 with neither (row 35c); see \"Why ours differs\"."
+            "Of the 4 that disagree, 2 with a measured cause (rows 5, 35b), 1 with a measured lead but no cause yet (row 34a) and 1 with neither (row 36); see \"Why ours differs\"."
         );
         assert_eq!(summary(&[comparison("5", Verdict::Agrees)], &[]), "");
     }
