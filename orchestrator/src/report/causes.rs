@@ -177,13 +177,15 @@ pub const LEADS: &[Cause] = &[
     },
     Cause {
         rows: &["35c"],
-        text: "one offset of the reference height, common to both speeds. Below the highest grain centre our ejecta start 0.29 ± 0.11 µm \
-               (N_p = 50 at 25 m/s: 50 target ejecta of one impact; the error combines both standard errors) and 0.19 ± 0.07 µm (150 m/s: 324 \
-               ejecta) shallower than the paper's, each 2.6σ off but within 0.8σ of each other; one common offset, −0.22 ± 0.06 µm (χ² 0.56 \
-               for one degree of freedom), brings both to the paper (1.03 and 1.56 µm), and their increase agrees (row 35e). The paper counts \
-               the depth from \"the original surface\" and does not say how it places it; its reference would lie ≈ 0.2 µm (0.3 R) above our \
-               highest grain centre, 1.1 µm above our z_s (rows 35a, 35b). Numbers of the grid at 81 of 128 jobs, one impact per spectrum cell",
-        evidence: &["results/bench/origin_offset.py", "results/bench/origin-offset-2026-12-24.log"],
+        text: "one depth shift, common to both speeds. Below the highest grain centre our ejecta start 0.29 ± 0.11 µm (N_p = 50 at 25 m/s: \
+               50 target ejecta of one impact; the error combines both standard errors) and 0.19 ± 0.07 µm (150 m/s: 324 ejecta) shallower than \
+               the paper's, each 2.6σ off but within 0.8σ of each other; one common shift, −0.22 ± 0.06 µm (χ² 0.56 for one degree of freedom), \
+               brings both to the paper (1.03 and 1.56 µm), and their increase agrees (row 35e). Where the shift comes from is not settled: the \
+               paper counts the depth from \"the original surface\" without saying how it places it (its reference would lie ≈ 0.2 µm, 0.3 R, \
+               above our highest grain centre), and the model's sliding limit moves the depth as much — with Eq. 3 as printed the exemplary \
+               impact's ejecta started 1.69 µm below the highest grain (Y 541), 0.35 µm deeper than with the study's reading. Numbers of the \
+               grid at 81 of 128 jobs, one impact per spectrum cell",
+        evidence: &["results/bench/origin_offset.py", "results/bench/origin-offset-2026-12-24.log", "results/bench/surface-reading-2026-12-14.log"],
         applies: always,
     },
     Cause {
