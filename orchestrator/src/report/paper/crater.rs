@@ -92,9 +92,14 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
                 cells.entry((x.row.np, x.row.v_m_s.to_bits())).or_default().push(a);
             }
         }
-        let best =
-            cells.iter().filter_map(|(k, v)| Some((*k, Estimate::of(v)?.mean))).max_by(|a, b| a.1.total_cmp(&b.1));
-        match best {
+        let largest = |keep: &dyn Fn(i64, f64) -> bool| {
+            cells
+                .iter()
+                .filter(|((np, v), _)| keep(*np, f64::from_bits(*v)))
+                .filter_map(|(k, v)| Some((*k, Estimate::of(v)?.mean)))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+        };
+        match largest(&|_, _| true) {
             None => c.ours = "not yet run (no finished job)".into(),
             Some(((np, v), m)) => {
                 c.value = Some(m);
@@ -104,6 +109,17 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
                     cell_name(np as u32, f64::from_bits(v)),
                     plural(cells.len(), "cell")
                 );
+                // The paper studied the aspect ratio of N_p = 100–500 only "for small impact
+                // velocities" [P §3.3] (its rows 19a, 19b: 10 and 25 m/s); its largest 1.6 is
+                // over the cells it studied. The verdict keeps every cell; the text adds those.
+                let studied = |np: i64, v: f64| np < 100 || v <= 25.0;
+                if let Some(((np, v), m)) = largest(&studied).filter(|_| cells.keys().any(|(np, v)| !studied(*np, f64::from_bits(*v)))) {
+                    c.ours += &format!(
+                        "; {} at {} over the cells whose aspect ratio the paper studied (N_p < 100; N_p = 100–500 at v ≤ 25 m/s)",
+                        sig(m, 3),
+                        cell_name(np as u32, f64::from_bits(v))
+                    );
+                }
                 c.verdict = Verdict::of((m - 1.6).abs() <= 0.24);
             }
         }

@@ -199,6 +199,26 @@ fn the_smallest_resolved_crater_is_a_few_grain_radii_within_the_scatter() {
     assert_eq!(verdict(5.8), Verdict::Disagrees);
 }
 
+/// Row 18: the largest cell mean over every cell decides; the text adds the largest over the cells
+/// whose aspect ratio the paper studied (N_p < 100, and N_p ≥ 100 only up to 25 m/s [P §3.3]).
+#[test]
+fn the_largest_aspect_ratio_also_reads_the_cells_the_paper_studied() {
+    let run = |np: i64, v: f64, ratio: f64| {
+        let mut r = job(400_000, false, "done", json!({"v": 1e-14}));
+        (r.np, r.v_m_s) = (np, v);
+        (r.depth_m, r.radius_m, r.aspect_ratio) = (Some(ratio * 1e-5), Some(1e-5), Some(ratio));
+        r.hash = format!("{np}-{v}");
+        r
+    };
+    let row_18 = |rows: &[JobRow]| super::comparisons(&Data::new(rows, &[], &[], 100)).into_iter().find(|c| c.id == "18").unwrap();
+    let c = row_18(&[run(300, 75.0, 2.01), run(50, 150.0, 1.62), run(500, 25.0, 1.65), run(500, 10.0, 0.8)]);
+    assert_eq!(c.verdict, Verdict::Disagrees);
+    assert!(c.ours.starts_with("2.01 at N_p = 300, v = 75 m/s (over 4 cells); 1.65 at N_p = 500, v = 25 m/s over the cells whose aspect ratio the paper studied"), "{}", c.ours);
+    // Where every cell is one the paper studied, there is nothing to add.
+    let c = row_18(&[run(50, 150.0, 1.62), run(500, 25.0, 1.65)]);
+    assert_eq!((c.verdict, c.ours.as_str()), (Verdict::Agrees, "1.65 at N_p = 500, v = 25 m/s (over 2 cells)"));
+}
+
 /// Row 31 (Table 1, N_p = 500 at 25 m/s): rule K holds each count within 2σ of both counts'
 /// Poisson noise, 2√(ours/k + max(paper, 1)) — the paper's counts are of one run, as ours — and
 /// names the count furthest off.
