@@ -7,8 +7,13 @@ model and fast mode with the grid's criteria (as sweeps/paper.toml), at three im
 per run the reflected projectile grains, the ejected target grains and the crater's depth and
 radius, in grain radii.
 
+With --choices: N_p = 1 at 100 m/s at the same three points under the open model choices of
+physics.md §6/§11 that could hold a target grain back (spectrum_sensitivity.py's names): Eq. 3's
+sliding limit as printed, the Brilliantov damping factor 3/2, the repulsion clamped at zero. Does
+any of them give the paper's reflected grain with no target grain?
+
 Usage (from the repository root, after `cargo build --release`):
-    python3 results/bench/single_grain.py [--workers 1] [--out results/cache/single-grain]
+    python3 results/bench/single_grain.py [--workers 1] [--out results/cache/single-grain] [--choices]
 """
 import argparse
 import concurrent.futures as cf
@@ -27,11 +32,20 @@ POINTS = [(0.0, 0.0), (7.5e-6, 7.5e-6), (-7.5e-6, 3e-6)]
 R = 0.76e-6
 
 
-def run(impact, target, out, v, shift):
+# (name, contact options over the study's) for --choices.
+CHOICES = [
+    ("f_slide as printed, ½Gπa² (§11 #4)", {"sliding_yield_factor": 1.0}),
+    ("damping factor 3/2 (Brilliantov, §11 #5)", {"damping_factor": 1.5}),
+    ("repulsion clamped f_rep >= 0 (§11 #5)", {"clamp_repulsion": True}),
+]
+
+
+def run(impact, target, out, v, shift, options=None):
+    args = GRID_ARGS if options is None else GRID_ARGS[:-1] + [json.dumps({**json.loads(GRID_ARGS[-1]), **options})]
     if not os.path.exists(os.path.join(out, "result.json")):
         subprocess.run([impact, "run", "--target", target, "--np", "1", "--v", repr(v), "--threads", "1",
                         "--checkpoint-every", "0", "--shift-x", repr(shift[0]), "--shift-y", repr(shift[1]),
-                        "--out", out, *GRID_ARGS], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                        "--out", out, *args], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     with open(os.path.join(out, "result.json")) as f:
         r = json.load(f)
     crater = r.get("crater") or {}
@@ -43,8 +57,20 @@ def main():
     ap.add_argument("--impact", default="target/release/impact")
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", default="results/cache/single-grain")
+    ap.add_argument("--choices", action="store_true")
     args = ap.parse_args()
     target = stand_in_target(args.impact, args.out)
+    if args.choices:
+        with cf.ThreadPoolExecutor(args.workers) as pool:
+            jobs = {(c, p): pool.submit(run, args.impact, target, os.path.join(args.out, "choice%d-v100-point%d" % (c, p)), 100.0, pt, o)
+                    for c, (_, o) in enumerate(CHOICES) for p, pt in enumerate(POINTS)}
+            results = {k: f.result() for k, f in jobs.items()}
+        print("# N_p = 1 at 100 m/s into the 30 µm stand-in target, grid's fast mode, one open model choice changed from the study's; three impact points")
+        print("# choice | reflected projectile grains per point | ejected target grains per point | d (R) per point")
+        for c, (name, _) in enumerate(CHOICES):
+            rows = [results[(c, p)] for p in range(len(POINTS))]
+            print("%s | %s | %s | %s" % (name, " ".join(str(r[0]) for r in rows), " ".join(str(r[1]) for r in rows), " ".join("%.1f" % (r[2] / R) for r in rows)))
+        return
     with cf.ThreadPoolExecutor(args.workers) as pool:
         jobs = {(v, p): pool.submit(run, args.impact, target, os.path.join(args.out, "v%g-point%d" % (v, p)), v, pt)
                 for v in SPEEDS for p, pt in enumerate(POINTS)}

@@ -266,8 +266,15 @@ pub const LEADS: &[Cause] = &[
                alpha shape, 270 µm³ by the voxel route and by (2π/3) r² d) gives row 23a's largest fraction. The paper's own numbers do not make the single \
                grain an exception: its Eq. 11 (Y ∝ N_p^{1/3}) from its N_p = 5 at 100 m/s (Y = 69, 3 of them projectile grains [P §4.1]) predicts \
                69/5^{1/3} ≈ 40 ejecta for N_p = 1, and its statement rests on one run. A target built by the paper's homogeneous filling (algorithm T, \
-               the target-construction lead) does not stop the ejection either: 17–47 target grains at 100 m/s on the stand-in",
-        evidence: &["results/bench/single-grain-2026-12-24.log", "results/bench/target-construction-2026-12-24.log"],
+               the target-construction lead) does not stop the ejection either: 17–47 target grains at 100 m/s on the stand-in. Nor does one open \
+               model choice of physics.md §6/§11 (same three points at 100 m/s): Eq. 3's sliding limit as printed ejects 47–62 target grains and \
+               reflects the grain every time, the clamped repulsion 23–25, and the Brilliantov damping factor 3/2, the most dissipative, still \
+               6–15 (the grain reflected once)",
+        evidence: &[
+            "results/bench/single-grain-2026-12-24.log",
+            "results/bench/target-construction-2026-12-24.log",
+            "results/bench/single-grain-choices-2026-12-24.log",
+        ],
         applies: always,
     },
     Cause {
