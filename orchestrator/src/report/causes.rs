@@ -481,13 +481,13 @@ mod tests {
             comparison("34a", Verdict::Disagrees),
             comparison("35a", Verdict::NotMeasured),
             comparison("35b", Verdict::Disagrees),
-            comparison("36", Verdict::Disagrees),
+            comparison("21", Verdict::Disagrees),
         ];
         let t = tally(&rows, &[]);
-        assert_eq!((t.explained, t.led, t.open), (vec!["5".to_string(), "35b".into()], vec!["34a".to_string()], vec!["36".to_string()]));
+        assert_eq!((t.explained, t.led, t.open), (vec!["5".to_string(), "35b".into()], vec!["34a".to_string()], vec!["21".to_string()]));
         assert_eq!(
             summary(&rows, &[]),
-            "Of the 4 that disagree, 2 with a measured cause (rows 5, 35b), 1 with a measured lead but no cause yet (row 34a) and 1 with neither (row 36); see \"Why ours differs\"."
+            "Of the 4 that disagree, 2 with a measured cause (rows 5, 35b), 1 with a measured lead but no cause yet (row 34a) and 1 with neither (row 21); see \"Why ours differs\"."
         );
         assert_eq!(summary(&[comparison("5", Verdict::Agrees)], &[]), "");
     }

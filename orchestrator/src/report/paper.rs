@@ -442,11 +442,15 @@ impl<'a> Data<'a> {
     }
 }
 
+/// The paper's run-to-run scatter of one impact's observables, at its upper end: "3–15 %"
+/// [P §2.2]. Rule C's margin for a single run, and the margin of bounds read on one run.
+pub const SINGLE_RUN_SCATTER: f64 = 0.15;
+
 /// Rule C on an estimate.
 fn judge_cell(e: &Estimate, paper: f64, band: f64) -> Verdict {
     match e.ci95() {
         Some(ci) => Verdict::of(overlap(ci, (paper - band, paper + band))),
-        None => Verdict::of((e.mean - paper).abs() <= band.max(0.15 * paper.abs())),
+        None => Verdict::of((e.mean - paper).abs() <= band.max(SINGLE_RUN_SCATTER * paper.abs())),
     }
 }
 

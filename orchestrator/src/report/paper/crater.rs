@@ -1,7 +1,7 @@
 //! Rows 14–22 of physics.md §10: the crater — the power laws of its volume and depth (Eqs. 7, 8,
 //! 10) and its shape (aspect ratio, radius, the ellipsoid volume) [P §3.2, §3.3].
 
-use super::{Comparison, Data, Done, EXEMPLARY, Unit, Verdict, cell_name, impacts, plural, row, show};
+use super::{Comparison, Data, Done, EXEMPLARY, SINGLE_RUN_SCATTER, Unit, Verdict, cell_name, impacts, plural, row, show};
 use crate::identity::GRAIN_RADIUS_M;
 use crate::report::stats::{Estimate, sig};
 use crate::store::FitRow;
@@ -177,7 +177,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
                 (false, Some(e)) => {
                     c.value = Some(e.mean);
                     c.ours = format!("d/r = {} ({})", show(&e, Unit::Plain), impacts(e.n));
-                    c.verdict = Verdict::of(if shallow { e.mean <= 1.15 } else { e.mean > 1.0 });
+                    c.verdict = Verdict::of(if shallow { e.mean <= 1.0 + SINGLE_RUN_SCATTER } else { e.mean > 1.0 });
                 }
             }
             out.push(c);
@@ -216,7 +216,7 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
                     if below > 0 {
                         c.ours += &format!("; {} of smaller E_tot left no resolved crater", plural(below, "run"));
                     }
-                    c.verdict = Verdict::of(e.mean <= 5.0 * 1.15 * GRAIN_RADIUS_M);
+                    c.verdict = Verdict::of(e.mean <= 5.0 * (1.0 + SINGLE_RUN_SCATTER) * GRAIN_RADIUS_M);
                 }
             }
         }
