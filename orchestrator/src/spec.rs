@@ -26,7 +26,7 @@
 //! [grid]
 //! v_m_s = [10, 25, 50, 100]
 //! np = [5, 10, 20, 50]
-//! order = "grid"        # or "coarse-first" ([`Order`])
+//! order = "grid"        # or "coarse-first", "cells-first" ([`Order`])
 //! [[cells]]
 //! np = [20]
 //! v_m_s = [50]
@@ -146,6 +146,12 @@ pub enum Order {
     /// of the grid from coarse to fine (the cells on every 4th, then every 2nd index of both axes,
     /// then all), so that a study stopped early has results spread over the whole grid.
     CoarseFirst,
+    /// Every impact of the cells named by `[[cells]]` tables first, pass by pass (each table
+    /// cell's first impact in table order, then each one's second, …), then the rest of the grid
+    /// as in `CoarseFirst`. For a study whose error estimate (the scatter over shifted impact
+    /// points [P §2.2]) and pooled spectra [P §4.2] matter more, stopped early, than the grid's
+    /// finest cells.
+    CellsFirst,
 }
 
 /// One (N_p, v) cell of the grid.
@@ -319,12 +325,15 @@ impl Spec {
     /// The grid's impacts and their snapshot runs, in queue order.
     fn grid_impacts(&self) -> Vec<Impact> {
         let mut grid = self.impacts_in_grid_order();
-        if self.order == Order::CoarseFirst {
-            // A stable sort: ties stay in grid order.
-            grid.sort_by_key(|imp| {
-                let c = &self.cells[imp.cell];
-                (imp.index, c.table.unwrap_or(usize::MAX), std::cmp::Reverse(coarseness(c.grid_index)))
-            });
+        // Stable sorts: ties stay in grid order.
+        let pass_key = |imp: &Impact| {
+            let c = &self.cells[imp.cell];
+            (imp.index, c.table.unwrap_or(usize::MAX), std::cmp::Reverse(coarseness(c.grid_index)))
+        };
+        match self.order {
+            Order::Grid => {}
+            Order::CoarseFirst => grid.sort_by_key(pass_key),
+            Order::CellsFirst => grid.sort_by_key(|imp| (self.cells[imp.cell].table.is_none(), pass_key(imp))),
         }
         let mut out = Vec::with_capacity(grid.len());
         for imp in grid {

@@ -95,8 +95,8 @@ const SLIDING_READING: [&str; 2] = ["--contact-options", "{\"sliding_yield_facto
 
 #[test]
 fn coarse_first_queues_every_cells_first_impact_first_spread_over_the_grid() {
-    let spec = Spec::load(&sweeps_dir().join("paper.toml")).expect("paper.toml parses");
-    assert_eq!(spec.order, Order::CoarseFirst);
+    let paper = Spec::load(&sweeps_dir().join("paper.toml")).expect("paper.toml parses");
+    let spec = Spec { order: Order::CoarseFirst, ..paper };
     let grid_only = |i: &Impact| !i.snapshot && i.monomer_radius().is_none();
     let queued: Vec<Impact> = spec.impacts().into_iter().filter(grid_only).collect();
     let grid: Vec<Impact> = Spec { order: Order::Grid, ..spec.clone() }.impacts().into_iter().filter(grid_only).collect();
@@ -124,6 +124,32 @@ fn coarse_first_queues_every_cells_first_impact_first_spread_over_the_grid() {
     assert_eq!((queued[88].np, queued[88].v_m_s, queued[88].index), (50, 25.0, 1));
     assert_eq!((queued[89].np, queued[89].v_m_s, queued[89].index), (50, 150.0, 1));
     assert_eq!(grid.len(), 114);
+}
+
+#[test]
+fn cells_first_queues_every_impact_of_the_tables_before_the_rest_of_the_grid() {
+    let spec = Spec::load(&sweeps_dir().join("paper.toml")).expect("paper.toml parses");
+    assert_eq!(spec.order, Order::CellsFirst);
+    let grid_only = |i: &Impact| !i.snapshot && i.monomer_radius().is_none();
+    let queued: Vec<Impact> = spec.impacts().into_iter().filter(grid_only).collect();
+    let coarse: Vec<Impact> =
+        Spec { order: Order::CoarseFirst, ..spec.clone() }.impacts().into_iter().filter(grid_only).collect();
+    let key = |i: &Impact| (i.np, i.v_m_s.to_bits(), i.index);
+    let cell = |i: &Impact| (i.np, i.v_m_s);
+    // The 10 table cells (3 spectrum cells of 5 impacts, 7 more error cells of 3): 36 impacts.
+    let in_table = |i: &Impact| spec.cells[i.cell].table.is_some();
+    assert_eq!(queued.iter().filter(|i| in_table(i)).count(), 3 * 5 + 7 * 3);
+    assert!(queued[..36].iter().all(in_table), "every table impact comes first");
+    // Within the tables, pass by pass: every table cell's first impact, then each one's second, …
+    assert!(queued[..36].windows(2).all(|w| w[0].index <= w[1].index));
+    assert_eq!(queued[..10].iter().map(key).collect::<Vec<_>>(), coarse[..10].iter().map(key).collect::<Vec<_>>());
+    assert_eq!((queued[10].np, queued[10].v_m_s, queued[10].index), (50, 25.0, 1));
+    assert_eq!(queued[30..36].iter().map(|i| (cell(i), i.index)).collect::<Vec<_>>(),
+        [((50, 25.0), 3), ((50, 150.0), 3), ((150, 25.0), 3), ((50, 25.0), 4), ((50, 150.0), 4), ((150, 25.0), 4)]);
+    // The rest of the grid (78 single-impact cells) in coarse-first order, as it was queued there.
+    let rest: Vec<_> = coarse.iter().filter(|i| !in_table(i)).map(key).collect();
+    assert_eq!(queued[36..].iter().map(key).collect::<Vec<_>>(), rest);
+    assert_eq!(queued.len(), 114);
 }
 
 #[test]

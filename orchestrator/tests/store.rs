@@ -88,6 +88,37 @@ fn concurrent_claimers_never_get_the_same_job() {
     });
 }
 
+/// A job an interruption stopped is claimed again before the queue's next new job, even when the
+/// queue was reordered behind it; a job that failed (retryable) waits for its turn.
+#[test]
+fn interrupted_jobs_are_claimed_before_new_ones() {
+    let dir = tempfile::tempdir().unwrap();
+    rt().block_on(async {
+        let store = Store::create(&dir.path().join("o.sqlite")).await.unwrap();
+        let owner = Owner::this_process();
+        let jobs = [job(5, 25.0), job(10, 25.0), job(20, 25.0), job(30, 25.0)];
+        let sweep = new_sweep(&store, "o", &jobs).await;
+        let first = store.claim_next(sweep, &owner).await.unwrap().unwrap();
+        let second = store.claim_next(sweep, &owner).await.unwrap().unwrap();
+        assert_eq!((first.hash.as_str(), second.hash.as_str()), (jobs[0].hash.as_str(), jobs[1].hash.as_str()));
+        // The first fails (charged to its budget), the second is interrupted.
+        store.requeue_job(&first.hash, true, Some("exit 1")).await.unwrap();
+        store.requeue_job(&second.hash, false, None).await.unwrap();
+        // The queue reordered: the interrupted job now last.
+        let reordered: Vec<NewJob> = jobs.iter().enumerate().map(|(i, j)| NewJob { position: if i == 1 { 99 } else { i as i64 }, ..j.clone() }).collect();
+        new_sweep(&store, "o", &reordered).await;
+        let order: Vec<(String, i64)> = {
+            let mut v = Vec::new();
+            while let Some(c) = store.claim_next(sweep, &owner).await.unwrap() {
+                v.push((c.hash, c.attempt));
+            }
+            v
+        };
+        let want = [(&jobs[1], 2), (&jobs[0], 2), (&jobs[2], 1), (&jobs[3], 1)];
+        assert_eq!(order, want.iter().map(|(j, a)| (j.hash.clone(), *a)).collect::<Vec<_>>());
+    });
+}
+
 #[test]
 fn ingestion_is_idempotent() {
     let dir = tempfile::tempdir().unwrap();

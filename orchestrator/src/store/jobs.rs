@@ -266,7 +266,9 @@ impl Store {
         Ok(sqlx::query_as(include_str!("../../queries/list_sweeps.sql")).fetch_all(&self.pool).await?)
     }
 
-    /// Claims the next pending job of the sweep (atomic), incrementing its attempt number.
+    /// Claims the next pending job of the sweep (atomic), incrementing its attempt number: the
+    /// first in queue order among those an interruption or a lost orchestrator stopped, else the
+    /// first in queue order.
     pub async fn claim_next(&self, sweep_id: i64, owner: &Owner) -> Result<Option<ClaimedJob>, StoreError> {
         Ok(sqlx::query_as(include_str!("../../queries/claim_next.sql"))
             .bind(sweep_id)
