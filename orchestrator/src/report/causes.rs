@@ -171,8 +171,8 @@ pub const LEADS: &[Cause] = &[
         rows: &["12"],
         text: "the compaction-wave speed depends on the times it is taken between, which the paper does not give (\"travels outward with a speed of roughly \
                1–1.25 m/s, while it loses intensity\"). The exemplary impact's shell maximum (row 12's track: 24.8 µm at 2 µs, 33 µm at 5 µs, 33.6 µm at \
-               10 µs, 33.7 µm at 20 µs) moves at 2.8 m/s from 2 to 5 µs, at 1.1 m/s between 2 and 10 µs (the times of the paper's Fig. 2) and at 0.5 m/s \
-               between 2 and 20 µs; the fit over every state, which the verdict uses, gives 0.3 m/s because the maximum stops with the crater",
+               10 µs, 33.6 µm at 20 µs in its reference-mode run) moves at 2.8 m/s from 2 to 5 µs, at 1.1 m/s between 2 and 10 µs (the times of the paper's Fig. 2) and at 0.5 m/s \
+               between 2 and 20 µs; the fit over every state, which the verdict uses, gives less than half a metre per second (the row's text) because the maximum stops with the crater",
         evidence: &[],
         applies: always,
     },

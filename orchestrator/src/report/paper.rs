@@ -166,6 +166,11 @@ impl Done<'_> {
 /// regime) of the fit, the paper's value, the paper's text).
 type ExponentRow<'a> = (&'a str, &'a str, &'a str, (&'a str, &'a str, &'a str), f64, &'a str);
 
+/// The impact a run is of: its seed and impact point (a snapshot run replays its grid run's).
+pub(super) fn impact_key(d: &Done) -> (i64, u64, u64) {
+    (d.row.seed, d.row.shift_x_m.to_bits(), d.row.shift_y_m.to_bits())
+}
+
 /// Everything the comparisons read.
 pub struct Data<'a> {
     /// Every job of the sweep (done or not).
@@ -251,13 +256,29 @@ impl<'a> Data<'a> {
         Data { rows, done, snapshots, monomers, fits, spectra, np_split }
     }
 
-    /// The exemplary impacts and their snapshots, by the time their state stands for.
+    /// The exemplary impacts and their snapshots, by the time their state stands for: one state
+    /// per impact and time. A fast-mode grid run and the reference-mode snapshot run of the same
+    /// impact (seed and impact point) both stand for 20 µs; they are one impact, not two, and the
+    /// snapshot, simulated to that time rather than carried there from its stop, is kept (of two
+    /// simulated states, the snapshot's).
     fn exemplary_states(&self) -> Vec<&Done<'a>> {
         let (np, v) = EXEMPLARY;
         let mut all: Vec<&Done> = self.cell(np, v);
         all.extend(self.snapshots.iter().filter(|d| d.row.np == i64::from(np) && same_v(d.row.v_m_s, v)));
-        all.sort_by(|a, b| a.end_state_s().total_cmp(&b.end_state_s()));
-        all
+        // Simulated states before projected ones of the same time, and snapshots (reference
+        // mode) before grid runs, so that the dedup keeps them.
+        let projected = |d: &Done| d.num("/run/early_stop/projected_to_s").is_some();
+        all.sort_by(|a, b| {
+            a.end_state_s().total_cmp(&b.end_state_s()).then(projected(a).cmp(&projected(b))).then(b.row.snapshot.cmp(&a.row.snapshot))
+        });
+        let mut kept: Vec<&Done> = Vec::with_capacity(all.len());
+        for d in all {
+            let same_state = |k: &&Done| impact_key(k) == impact_key(d) && (k.end_state_s() - d.end_state_s()).abs() <= 0.02 * d.end_state_s();
+            if !kept.iter().any(same_state) {
+                kept.push(d);
+            }
+        }
+        kept
     }
 
     /// Snapshot runs of the exemplary cell not finished yet.

@@ -176,10 +176,8 @@ pub struct ProfileState {
 /// (the reference-mode run where the fast run ends at the same time); empty without them.
 pub fn exemplary_profiles(rows: &[crate::store::JobRow]) -> Vec<ProfileState> {
     let d = Data::new(rows, &[], &[], 100);
-    let mut states = timeline::series(&d);
-    // Per time, a snapshot (reference-mode) state before the grid's fast run.
-    states.sort_by(|a, b| a.0.total_cmp(&b.0).then(b.1.row.snapshot.cmp(&a.1.row.snapshot)));
-    states.dedup_by(|b, a| (a.0 - b.0).abs() <= 0.02 * a.0);
+    // One state per time, the snapshot (reference mode) where the fast run ends at the same time.
+    let states = timeline::series(&d);
     let relative = |x: &Done, which: &str| -> Vec<(f64, f64)> {
         let Some(mean) = mean_filling(x) else { return Vec::new() };
         profile(x, which).iter().map(|b| (0.5 * (b.0 + b.1), b.3 / mean)).collect()

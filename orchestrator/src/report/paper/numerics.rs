@@ -54,10 +54,11 @@ pub(super) fn cut_sensitivity(d: &Data) -> Comparison {
         }
     }
     // The same measure on the exemplary impact at 20 µs and on its longest run (a snapshot run
-    // beyond 20 µs): whether the sensitivity is the slow ejecta still rising at 20 µs.
-    let states = d.exemplary_states();
+    // beyond 20 µs): whether the sensitivity is the slow ejecta still rising at 20 µs. Both
+    // states of one impact, the one the snapshots replay.
+    let states = super::timeline::series(d);
     let at = |pick: &dyn Fn(f64) -> bool| {
-        states.iter().rev().filter(|x| pick(x.end_state_s())).find_map(|x| Some((x.end_state_s(), cut_changes(x)?.0, in_bed(x))))
+        states.iter().rev().filter(|(t, _)| pick(*t)).find_map(|(t, x)| Some((*t, cut_changes(x)?.0, in_bed(x))))
     };
     let frame = |bed: bool| if bed { " (counted in the bed's frame: the run predates the fixed frame's counts)" } else { "" };
     let later = match (at(&|t| (t - 20e-6).abs() <= 0.4e-6), at(&|t| t > 30e-6)) {

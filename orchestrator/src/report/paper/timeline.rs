@@ -12,9 +12,8 @@ use crate::report::stats::{overlap, short, sig, t975};
 pub(super) fn series<'d>(d: &'d Data) -> Vec<(f64, &'d Done<'d>)> {
     let states = d.exemplary_states();
     let Some(first) = states.iter().find(|x| x.row.snapshot) else { return Vec::new() };
-    let key = |x: &Done| (x.row.seed, x.row.shift_x_m.to_bits(), x.row.shift_y_m.to_bits());
-    let k = key(first);
-    states.into_iter().filter(|x| key(x) == k).map(|x| (x.end_state_s(), x)).collect()
+    let k = super::impact_key(first);
+    states.into_iter().filter(|x| super::impact_key(x) == k).map(|x| (x.end_state_s(), x)).collect()
 }
 
 /// A row about the exemplary impact (N_p = 50, v = 150 m/s).
@@ -58,16 +57,18 @@ pub const PAPER_END_S: f64 = 20.4e-6;
 
 /// The states up to the paper's 20 µs of the impact with snapshots, or row `c` saying why they
 /// cannot be used yet: no snapshots ("not measured yet"), snapshots before 20 µs still pending or
-/// the replayed grid impact not finished ("not yet run").
+/// no 20 µs state of the replayed impact yet ("not yet run"). That state is its reference-mode
+/// snapshot at 20 µs where the study has one ([`Data::exemplary_states`] keeps one state per
+/// impact and time), else its grid run.
 fn states_until_20us<'d>(d: &'d Data, c: &Comparison) -> Result<Vec<(f64, &'d Done<'d>)>, Box<Comparison>> {
     let s: Vec<_> = series(d).into_iter().filter(|(t, _)| *t <= PAPER_END_S).collect();
     let pending = d.exemplary_snapshots_pending_before(0.98 * 20e-6);
-    let has_final = s.iter().any(|(t, x)| !x.row.snapshot && (*t - 20e-6).abs() <= 0.4e-6);
+    let has_final = s.iter().any(|(t, _)| (*t - 20e-6).abs() <= 0.4e-6);
     let not_yet = |why: String| Err(Box::new(Comparison { ours: why, ..c.clone() }));
     match (s.iter().filter(|(_, x)| x.row.snapshot).count(), pending, has_final) {
         (0, 0, _) => Err(Box::new(not_measured(c.clone(), "needs snapshot runs of the exemplary impact (`[[snapshots]]` in the study file)"))),
         (_, p, _) if p > 0 => not_yet(format!("not yet run ({} of the exemplary impact pending)", plural(p, "snapshot run"))),
-        (_, _, false) => not_yet("not yet run (the replayed grid impact has not finished)".into()),
+        (_, _, false) => not_yet("not yet run (no 20 µs state of the replayed impact: its grid run has not finished)".into()),
         _ => Ok(s),
     }
 }
@@ -76,10 +77,10 @@ fn volume(x: &Done) -> Option<f64> {
     x.row.volume_m3.filter(|v| v.is_finite())
 }
 
-/// The crater volume of the replayed grid impact's 20 µs state (the reference of the
+/// The crater volume of the replayed impact's 20 µs state (the reference of the
 /// time-resolved rows), if positive.
 fn final_volume(s: &[(f64, &Done)]) -> Option<f64> {
-    s.iter().rev().find(|(_, x)| !x.row.snapshot).and_then(|(_, x)| volume(x)).filter(|v| *v > 0.0)
+    s.iter().rev().find(|(t, _)| (*t - 20e-6).abs() <= 0.4e-6).and_then(|(_, x)| volume(x)).filter(|v| *v > 0.0)
 }
 
 /// Row 7: the projectile is destroyed by ~0.5 µs (at most half of its original contacts hold,
@@ -490,7 +491,9 @@ pub(super) mod tests {
             r
         };
         // 4 % and 8 % largest changes; a run with Y = 10 at 3.5 µm does not count.
-        let rows = vec![run([104.0, 100.0, 99.0, 98.0, 97.0]), run([205.0, 200.0, 196.0, 190.0, 184.0]), run([15.0, 10.0, 5.0, 2.0, 1.0])];
+        let mut rows = vec![run([104.0, 100.0, 99.0, 98.0, 97.0]), run([205.0, 200.0, 196.0, 190.0, 184.0]), run([15.0, 10.0, 5.0, 2.0, 1.0])];
+        // Three impacts of the cell; the second is seed 1 at the centre, the one snapshots replay.
+        (rows[0].seed, rows[2].seed) = (2, 3);
         let c = super::super::numerics::cut_sensitivity(&Data::new(&rows, &[], &[], 100));
         assert!((c.value.unwrap() - 0.06).abs() < 1e-12, "{}", c.ours);
         assert_eq!(c.verdict, Verdict::Agrees);
@@ -618,6 +621,25 @@ pub(super) mod tests {
         assert_eq!(t.verdict, Verdict::NotMeasured);
         assert!(t.ours.starts_with("not yet run (1 snapshot run of"), "{}", t.ours);
         assert_eq!(w.verdict, Verdict::NotMeasured);
+    }
+
+    /// A fast-mode grid run and the reference snapshot of the same impact both stand for 20 µs:
+    /// one impact, the snapshot's state kept; a second impact (another seed and point) is another.
+    #[test]
+    fn a_fast_run_and_its_reference_snapshot_are_one_impact() {
+        let fast = json!({"run": {"simulated_s": 12e-6, "early_stop": {"projected_to_s": 20e-6}}});
+        let reference = json!({"run": {"simulated_s": 20e-6}});
+        let mut second = job(400_000, false, "done", fast.clone());
+        (second.hash, second.seed, second.shift_x_m) = ("impact-1".into(), 2, 3e-6);
+        // The fast run listed first: the order of the rows does not decide which state is kept.
+        let rows = [job(400_000, false, "done", fast), job(400_000, true, "done", reference), second];
+        let d = Data::new(&rows, &[], &[], 100);
+        let at = d.exemplary_at(20e-6).unwrap();
+        let kept: Vec<(&str, bool)> = at.iter().map(|x| (x.row.hash.as_str(), x.row.snapshot)).collect();
+        assert_eq!(kept, [("400000-true", true), ("impact-1", false)]);
+        // The time series of the impact the snapshots replay: one 20 µs state, the simulated one.
+        let s = series(&d);
+        assert_eq!(s.iter().map(|(t, x)| (*t, x.row.hash.as_str())).collect::<Vec<_>>(), [(20e-6, "400000-true")]);
     }
 
     /// The slope and its standard error on points with known scatter: a perfect line has zero
