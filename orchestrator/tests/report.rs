@@ -172,7 +172,7 @@ fn report_from_the_database_matches_it_and_is_deterministic() {
     assert!((below_top - below_zs - 0.9).abs() < 0.02, "#35d {below_top} µm vs #35b {below_zs} µm + 0.9 µm");
 
     // Cells that have not run say so, and every row of physics.md §10 is there.
-    for id in ["31", "20b", "29"] {
+    for id in ["31", "29"] {
         let row = table_row(md, id);
         assert!(row[4].starts_with("not yet run ("), "#{id}: {row:?}");
         assert_eq!(row[5], "not measured yet", "#{id}");

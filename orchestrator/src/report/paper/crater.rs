@@ -149,39 +149,28 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         }
         out.push(c);
     }
-    // 20. Crater shape.
+    // 20. Crater shape: 20a the paper's hemispheric example, 20b its deep craters.
     {
-        let cells = [(10u32, 25.0), (500u32, 200.0)];
-        for (id, (np, v), what, paper, shallow) in [
-            (
-                "20a",
-                cells[0],
-                "hemispheric or shallow: d/r ≤ 1.15 (1 + the 15 % scatter)",
-                "hemispheric (N_p = 10, v = 25) [P §3.3, Fig. 7]",
-                true,
-            ),
-            (
-                "20b",
-                cells[1],
-                "deep for large, fast projectiles: d/r > 1",
-                "deep (d > r) for large or fast projectiles [P §3.3]",
-                false,
-            ),
-        ] {
-            let mut c = row(id, &format!("crater shape: {what}"), &cell_name(np, v), paper, "Q");
-            let runs = d.cell(np, v);
-            let e = Estimate::of(&runs.iter().filter_map(|x| aspect_ratio(x)).collect::<Vec<_>>());
-            match (runs.is_empty(), e) {
-                (true, _) => c.ours = d.not_run(&[(np, v)]),
-                (false, None) => c.ours = "not measured yet (no aspect ratio)".into(),
-                (false, Some(e)) => {
-                    c.value = Some(e.mean);
-                    c.ours = format!("d/r = {} ({})", show(&e, Unit::Plain), impacts(e.n));
-                    c.verdict = Verdict::of(if shallow { e.mean <= 1.0 + SINGLE_RUN_SCATTER } else { e.mean > 1.0 });
-                }
+        let (np, v) = (10u32, 25.0);
+        let mut c = row(
+            "20a",
+            "crater shape: hemispheric or shallow: d/r ≤ 1.15 (1 + the 15 % scatter)",
+            &cell_name(np, v),
+            "hemispheric (N_p = 10, v = 25) [P §3.3, Fig. 7]",
+            "Q",
+        );
+        let runs = d.cell(np, v);
+        match (runs.is_empty(), Estimate::of(&runs.iter().filter_map(|x| aspect_ratio(x)).collect::<Vec<_>>())) {
+            (true, _) => c.ours = d.not_run(&[(np, v)]),
+            (false, None) => c.ours = "not measured yet (no aspect ratio)".into(),
+            (false, Some(e)) => {
+                c.value = Some(e.mean);
+                c.ours = format!("d/r = {} ({})", show(&e, Unit::Plain), impacts(e.n));
+                c.verdict = Verdict::of(e.mean <= 1.0 + SINGLE_RUN_SCATTER);
             }
-            out.push(c);
         }
+        out.push(c);
+        out.push(deep_craters(d));
     }
     // 21. Radius at small E: the cell of smallest E_tot among the resolved craters (a smaller
     // impact that left no resolved crater has no radius to converge). "A few grain radii" is read
@@ -258,4 +247,53 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         }
         out.push(c);
     }
+}
+
+/// The cells of row 20b: the largest, fastest projectiles whose aspect ratio the paper studied.
+/// Its d/r covers N_p < 100 at every speed and N_p = 100–500 only at v ≤ 25 m/s [P §3.3] (the
+/// reading of row 18), so "large and fast" there means N_p = 30–50 at v ≥ 100 m/s. (Before
+/// 2026-12-25 the row read N_p = 500 at 200 m/s, a cell the paper's d/r leaves out and whose
+/// crater reaches the bottom of the 70.7 µm bed, as N_p = 500 at 150 m/s does: box-limited, so
+/// never measured.)
+pub(super) const DEEP_CELLS: [(u32, f64); 6] = [(30, 100.0), (30, 150.0), (30, 200.0), (50, 100.0), (50, 150.0), (50, 200.0)];
+
+/// Row 20b: deep craters (d > r) "for both large and fast projectiles" [P §3.3]: the cell mean
+/// of d/r above 1 in every cell of [`DEEP_CELLS`] the study runs.
+fn deep_craters(d: &Data) -> Comparison {
+    let mut c = row(
+        "20b",
+        "crater shape: deep for large, fast projectiles: d/r > 1 in every cell",
+        "N_p = 30–50, v = 100–200 m/s (the largest, fastest whose d/r the paper studied)",
+        "deep (d > r) for large or fast projectiles [P §3.3]",
+        "Q",
+    );
+    let planned = |(np, v): (u32, f64)| d.rows.iter().any(|r| r.is_grid_impact() && r.np == i64::from(np) && super::same_v(r.v_m_s, v));
+    let in_grid: Vec<(u32, f64)> = DEEP_CELLS.iter().copied().filter(|&k| planned(k)).collect();
+    let means: Vec<((u32, f64), f64)> = in_grid
+        .iter()
+        .filter_map(|&(np, v)| Some(((np, v), Estimate::of(&d.cell(np, v).iter().filter_map(|x| aspect_ratio(x)).collect::<Vec<_>>())?.mean)))
+        .collect();
+    if in_grid.is_empty() {
+        c.ours = d.not_run(&DEEP_CELLS);
+        return c;
+    }
+    let Some(&(lowest_cell, lowest)) = means.iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
+        c.ours = d.not_run(&in_grid);
+        return c;
+    };
+    let without = |k: &(u32, f64)| !means.iter().any(|(m, _)| m == k);
+    let pending: Vec<(u32, f64)> = in_grid.iter().copied().filter(|k| without(k) && d.cell(k.0, k.1).is_empty()).collect();
+    let unresolved: Vec<String> = in_grid.iter().filter(|k| without(k) && !d.cell(k.0, k.1).is_empty()).map(|k| cell_name(k.0, k.1)).collect();
+    let list = means.iter().map(|((np, v), m)| format!("{} ({np}, {v})", sig(*m, 3))).collect::<Vec<_>>().join(", ");
+    c.value = Some(lowest);
+    c.ours = format!(
+        "smallest d/r {} at {} over {} (d/r (N_p, v): {list}){}{}",
+        sig(lowest, 3),
+        cell_name(lowest_cell.0, lowest_cell.1),
+        plural(means.len(), "cell"),
+        if unresolved.is_empty() { String::new() } else { format!("; no resolved crater at {}", unresolved.join(", ")) },
+        if pending.is_empty() { String::new() } else { format!("; {}", d.not_run(&pending)) }
+    );
+    c.verdict = Verdict::of(lowest > 1.0);
+    c
 }

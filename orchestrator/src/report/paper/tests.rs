@@ -219,6 +219,38 @@ fn the_largest_aspect_ratio_also_reads_the_cells_the_paper_studied() {
     assert_eq!((c.verdict, c.ours.as_str()), (Verdict::Agrees, "1.65 at N_p = 500, v = 25 m/s (over 2 cells)"));
 }
 
+/// Row 20b: every cell of N_p = 30–50 at v = 100–200 m/s the study runs must be deep (cell mean
+/// d/r > 1); a box-limited crater has no d/r, a pending cell is named, a cell outside the grid is
+/// not asked for.
+#[test]
+fn deep_craters_read_the_largest_fastest_cells_the_paper_studied() {
+    let run = |np: i64, v: f64, ratio: f64, state: &str| {
+        let mut r = job(400_000, false, state, json!({"v": 1e-14}));
+        (r.np, r.v_m_s) = (np, v);
+        (r.depth_m, r.radius_m, r.aspect_ratio) = (Some(ratio * 1e-5), Some(1e-5), Some(ratio));
+        r.hash = format!("{np}-{v}-{ratio}");
+        r
+    };
+    let row_20b = |rows: &[JobRow]| super::comparisons(&Data::new(rows, &[], &[], 100)).into_iter().find(|c| c.id == "20b").unwrap();
+    let mut bottomed = run(30, 150.0, 2.1, "done");
+    bottomed.box_limited = true;
+    // Two impacts at N_p = 50, 100 m/s: their mean, 1.2, is the smallest.
+    let rows = vec![run(30, 100.0, 1.54, "done"), run(50, 150.0, 1.62, "done"), run(50, 100.0, 1.1, "done"), run(50, 100.0, 1.3, "done"), bottomed, run(50, 200.0, 1.0, "pending"), run(500, 200.0, 0.5, "done")];
+    let c = row_20b(&rows);
+    assert_eq!(c.verdict, Verdict::Agrees, "{}", c.ours);
+    assert!((c.value.unwrap() - 1.2).abs() < 1e-12);
+    assert_eq!(
+        c.ours,
+        "smallest d/r 1.20 at N_p = 50, v = 100 m/s over 3 cells (d/r (N_p, v): 1.54 (30, 100), 1.20 (50, 100), 1.62 (50, 150)); \
+         no resolved crater at N_p = 30, v = 150 m/s; not yet run (N_p = 50, v = 200 m/s: 1 pending)"
+    );
+    // One shallow cell among them is enough to disagree.
+    let mut shallow = rows.clone();
+    shallow[0].aspect_ratio = Some(0.95);
+    let c = row_20b(&shallow);
+    assert_eq!((c.verdict, c.value), (Verdict::Disagrees, Some(0.95)), "{}", c.ours);
+}
+
 /// Row 31 (Table 1, N_p = 500 at 25 m/s): rule K holds each count within 2σ of both counts'
 /// Poisson noise, 2√(ours/k + max(paper, 1)) — the paper's counts are of one run, as ours — and
 /// names the count furthest off.
