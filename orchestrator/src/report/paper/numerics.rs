@@ -187,21 +187,31 @@ pub(super) fn longer_runs(d: &Data) -> Vec<Comparison> {
         .collect()
 }
 
-/// Row 38: the scatter over shifted impact points (mean relative standard deviation over the
-/// cells with several impacts).
+/// Row 38: the scatter over shifted impact points, pooled over the cells with several impacts:
+/// s² = Σ_cells Σ_runs (x/x̄_cell − 1)² / Σ_cells (n_cell − 1), the relative variance of one run
+/// about its cell's mean with every cell's own mean removed. Pooling the variances rather than
+/// averaging each cell's s keeps the estimate unbiased where cells hold two or three impacts
+/// (the mean of s from two values is 0.80 σ).
 fn shift_scatter(d: &Data) -> Vec<Comparison> {
     let mut cells: BTreeMap<(i64, u64), Vec<&Done>> = BTreeMap::new();
     for x in &d.done {
         cells.entry((x.row.np, x.row.v_m_s.to_bits())).or_default().push(x);
     }
     let multi: Vec<&Vec<&Done>> = cells.values().filter(|c| c.len() >= 2).collect();
-    let cv = |get: &dyn Fn(&Done) -> Option<f64>| -> Option<(f64, usize)> {
-        let per: Vec<f64> = multi
-            .iter()
-            .filter_map(|c| Estimate::of(&c.iter().filter_map(|x| get(x)).collect::<Vec<_>>())?.rel_sd())
-            .filter(|x| x.is_finite())
-            .collect();
-        Estimate::of(&per).map(|e| (e.mean, e.n))
+    // (pooled relative SD, cells, degrees of freedom).
+    let cv = |get: &dyn Fn(&Done) -> Option<f64>| -> Option<(f64, usize, usize)> {
+        let (mut ss, mut dof, mut n_cells) = (0.0, 0usize, 0usize);
+        for c in &multi {
+            let xs: Vec<f64> = c.iter().filter_map(|x| get(x)).filter(|x| x.is_finite()).collect();
+            let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+            if xs.len() < 2 || mean == 0.0 {
+                continue;
+            }
+            ss += xs.iter().map(|x| (x / mean - 1.0).powi(2)).sum::<f64>();
+            dof += xs.len() - 1;
+            n_cells += 1;
+        }
+        (dof > 0).then(|| ((ss / dof as f64).sqrt(), n_cells, dof))
     };
     type Get = Box<dyn Fn(&Done) -> Option<f64>>;
     let items: [(&str, &str, f64, &str, Get); 4] = [
@@ -215,16 +225,16 @@ fn shift_scatter(d: &Data) -> Vec<Comparison> {
         .map(|(id, what, p, text, get)| {
             let mut c = row(
                 id,
-                &format!("scatter over shifted impact points: {what} (relative SD, mean over cells)"),
+                &format!("scatter over shifted impact points: {what} (relative SD, pooled over cells)"),
                 "cells with ≥ 2 impacts",
                 &format!("{text} [P §2.2]"),
                 "F",
             );
             match cv(&*get) {
                 None => c.ours = "not yet run (no cell with two or more finished impacts)".into(),
-                Some((m, n)) => {
+                Some((m, n, dof)) => {
                     c.value = Some(m);
-                    c.ours = format!("{} % ({})", sig(100.0 * m, 2), plural(n, "cell"));
+                    c.ours = format!("{} % ({}, {dof} degrees of freedom)", sig(100.0 * m, 2), plural(n, "cell"));
                     c.verdict = Verdict::of(m <= 2.0 * p);
                 }
             }

@@ -251,6 +251,31 @@ fn deep_craters_read_the_largest_fastest_cells_the_paper_studied() {
     assert_eq!((c.verdict, c.value), (Verdict::Disagrees, Some(0.95)), "{}", c.ours);
 }
 
+/// Rows 38a–d pool the relative variance over the cells with several impacts, each about its own
+/// cell's mean: depths 1.0, 1.2 µm (mean 1.1) and 2.0, 2.0, 2.6 µm (mean 2.2) leave squared
+/// relative deviations 2 (1/11)² and 2 (1/11)² + (2/11)², s² = (8/121) / 3 dof, s = 14.85 %; a
+/// single-impact cell adds nothing.
+#[test]
+fn shift_scatter_pools_the_cells_variances() {
+    let run = |np: i64, depth_um: f64, y: f64, k: usize| {
+        let mut r = job(400_000, false, "done", json!({"v": 1e-14}));
+        (r.np, r.v_m_s, r.hash) = (np, 50.0, format!("{np}-{k}"));
+        (r.depth_m, r.radius_m, r.ejecta_yield) = (Some(depth_um * 1e-6), Some(1e-5), Some(y));
+        r
+    };
+    let rows = [run(10, 1.0, 100.0, 0), run(10, 1.2, 100.0, 1), run(20, 2.0, 90.0, 0), run(20, 2.0, 100.0, 1), run(20, 2.6, 110.0, 2), run(30, 9.0, 5.0, 0)];
+    let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
+    let get = |id: &str| all.iter().find(|c| c.id == id).unwrap().clone();
+    let depth = get("38a");
+    let want = (8.0f64 / 121.0 / 3.0).sqrt();
+    assert!((depth.value.unwrap() - want).abs() < 1e-12 && (want - 0.14845).abs() < 1e-4, "{}", depth.ours);
+    assert_eq!((depth.verdict, depth.ours.as_str()), (Verdict::Disagrees, "15 % (2 cells, 3 degrees of freedom)"));
+    // Yields: 0 in the first cell, ±10 % in the second: s² = 0.02 / 3, 8.2 % against the paper's 15 %.
+    let y = get("38d");
+    assert!((y.value.unwrap() - (0.02f64 / 3.0).sqrt()).abs() < 1e-12, "{}", y.ours);
+    assert_eq!(y.verdict, Verdict::Agrees);
+}
+
 /// Row 31 (Table 1, N_p = 500 at 25 m/s): rule K holds each count within 2σ of both counts'
 /// Poisson noise, 2√(ours/k + max(paper, 1)) — the paper's counts are of one run, as ours — and
 /// names the count furthest off.
