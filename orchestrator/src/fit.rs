@@ -1,7 +1,11 @@
 //! Power-law fits of the crater and ejecta observables (physics.md §10, Eqs. 7, 8, 10, 11) and the
 //! ejecta energy spectrum (Eq. 13).
 //!
-//! - Single power law y = c·x^k: ordinary least squares of ln y on ln x, x ∈ {E_tot, v, N_p}.
+//! - Single power law y = c·x^k: ordinary least squares of ln y on ln x, x ∈ {E_tot, v, N_p}, one
+//!   point per (N_p, v) cell: the mean of ln y over its impacts. The laws bend (the residuals
+//!   about a line are systematic, not run-to-run noise), so a fit over runs would tilt towards
+//!   the few cells that have extra impacts for the error estimate and the spectra (3–5 against 1
+//!   in the paper study); one point per cell describes the grid, whichever cells got more runs.
 //! - Joint form y = c·v^a·N_p^b: least squares of ln y on (ln v, ln N_p); stored as two rows
 //!   (against v and against np) that share c.
 //! - Regimes: all runs, N_p < split and N_p ≥ split (the paper's 100), and per series (fixed N_p
@@ -11,8 +15,9 @@
 //!   laws bend at low v, so an exponent depends on the range it is fitted over ([`local`]: the
 //!   slopes between adjacent speeds).
 //! - 95 % intervals: percentile bootstrap that resamples (N_p, v) cells with replacement and,
-//!   within each drawn cell, its impacts (shifted impact points) with replacement; so both the
-//!   cell-to-cell scatter about the law and the run-to-run scatter enter. Seeded per fit (hash of
+//!   within each drawn cell, its impacts (shifted impact points) with replacement, then fits the
+//!   replicate's cell means; so both the cell-to-cell scatter about the law and the run-to-run
+//!   scatter enter. Seeded per fit (hash of
 //!   the study seed and the fit's name), so output is deterministic and independent of order.
 //! - Runs whose quantity is not positive cannot enter a log-log fit; they are counted as excluded.
 //! - Craters below the resolution of the measurement (see [`crater_resolved`]) have no V, d, r or
@@ -257,14 +262,25 @@ fn fit_seed(base: u64, name: &str) -> u64 {
     u64::from_le_bytes(d[..8].try_into().expect("8 bytes"))
 }
 
-/// One bootstrap replicate: cells with replacement, then impacts within each drawn cell.
+/// Each cell's point: the mean of its impacts' (ln x1, ln x2, ln y) (x1, x2 are the cell's own).
+fn cell_means(cells: &Cells) -> Vec<(f64, f64, f64)> {
+    cells.iter().map(|c| mean_point(c.iter().copied(), c.len())).collect()
+}
+
+fn mean_point(points: impl Iterator<Item = (f64, f64, f64)>, n: usize) -> (f64, f64, f64) {
+    let (a, b, c) = points.fold((0.0, 0.0, 0.0), |s, p| (s.0 + p.0, s.1 + p.1, s.2 + p.2));
+    let n = n as f64;
+    (a / n, b / n, c / n)
+}
+
+/// One bootstrap replicate, one point per drawn cell: cells with replacement, then impacts within
+/// each drawn cell, averaged ([`cell_means`]).
 fn resample(cells: &Cells, rng: &mut ChaCha8Rng, out: &mut Vec<(f64, f64, f64)>) {
     out.clear();
     for _ in 0..cells.len() {
         let c = &cells[rng.random_range(0..cells.len())];
-        for _ in 0..c.len() {
-            out.push(c[rng.random_range(0..c.len())]);
-        }
+        let drawn: Vec<(f64, f64, f64)> = (0..c.len()).map(|_| c[rng.random_range(0..c.len())]).collect();
+        out.push(mean_point(drawn.into_iter(), c.len()));
     }
 }
 
@@ -321,12 +337,13 @@ pub fn fit_single(cells: &[Vec<(f64, f64)>], bootstrap: u32, seed: u64) -> Optio
         .map(|c| c.iter().map(|&(x, y)| (x.ln(), 0.0, y.ln())).collect::<Vec<_>>())
         .filter(|c: &Vec<_>| !c.is_empty())
         .collect();
-    let all: Vec<_> = logged.iter().flatten().copied().collect();
-    if distinct(all.iter().map(|p| p.0)) < 3 {
+    let points = logged.iter().map(Vec::len).sum();
+    let means = cell_means(&logged);
+    if distinct(means.iter().map(|p| p.0)) < 3 {
         return None;
     }
-    let xs: Vec<f64> = all.iter().map(|p| p.0).collect();
-    let ys: Vec<f64> = all.iter().map(|p| p.2).collect();
+    let xs: Vec<f64> = means.iter().map(|p| p.0).collect();
+    let ys: Vec<f64> = means.iter().map(|p| p.2).collect();
     let (a, b, r2) = ols1(&xs, &ys)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut reps = Vec::with_capacity(bootstrap as usize);
@@ -345,10 +362,10 @@ pub fn fit_single(cells: &[Vec<(f64, f64)>], bootstrap: u32, seed: u64) -> Optio
     let se = ols1_se(&xs, &ys, a, b);
     Some(SingleFit {
         exponent: b,
-        ci95: reported_ci(percentile_ci(reps, bootstrap), b, se, all.len().saturating_sub(2)),
+        ci95: reported_ci(percentile_ci(reps, bootstrap), b, se, means.len().saturating_sub(2)),
         prefactor: a.exp(),
         r2,
-        points: all.len(),
+        points,
         cells: logged.len(),
     })
 }
@@ -364,14 +381,15 @@ pub fn fit_joint(cells: &[Vec<(f64, f64, f64)>], bootstrap: u32, seed: u64) -> O
     if logged.len() < 4 {
         return None;
     }
-    let all: Vec<_> = logged.iter().flatten().copied().collect();
-    if distinct(all.iter().map(|p| p.0)) < 2 || distinct(all.iter().map(|p| p.1)) < 2 {
+    let points = logged.iter().map(Vec::len).sum();
+    let means = cell_means(&logged);
+    if distinct(means.iter().map(|p| p.0)) < 2 || distinct(means.iter().map(|p| p.1)) < 2 {
         return None;
     }
     let split = |s: &[(f64, f64, f64)]| -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         (s.iter().map(|p| p.0).collect(), s.iter().map(|p| p.1).collect(), s.iter().map(|p| p.2).collect())
     };
-    let (x1, x2, y) = split(&all);
+    let (x1, x2, y) = split(&means);
     let (a, b1, b2, r2) = ols2(&x1, &x2, &y)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (mut r1, mut r2s) = (Vec::new(), Vec::new());
@@ -385,7 +403,7 @@ pub fn fit_joint(cells: &[Vec<(f64, f64, f64)>], bootstrap: u32, seed: u64) -> O
         }
     }
     let (se1, se2) = ols2_se(&x1, &x2, &y, (a, b1, b2));
-    let dof = all.len().saturating_sub(3);
+    let dof = means.len().saturating_sub(3);
     Some(JointFit {
         exponent1: b1,
         exponent2: b2,
@@ -393,7 +411,7 @@ pub fn fit_joint(cells: &[Vec<(f64, f64, f64)>], bootstrap: u32, seed: u64) -> O
         ci95_2: reported_ci(percentile_ci(r2s, bootstrap), b2, se2, dof),
         prefactor: a.exp(),
         r2,
-        points: all.len(),
+        points,
         cells: logged.len(),
     })
 }

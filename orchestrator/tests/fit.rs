@@ -176,6 +176,26 @@ fn a_single_power_law_with_noise() {
     assert_eq!((f.points, f.cells), (90, 30));
 }
 
+/// One point per cell: on a bent law (y = 1, 2, 8 at x = 1, 2, 4) the slope is that of the three
+/// cell means, 1.5, however many impacts a cell holds; a fit over runs would tilt towards the
+/// cell with five (1.58 here). Scatter within a cell moves its point by the mean of ln y only.
+#[test]
+fn extra_impacts_of_a_cell_do_not_tilt_the_fit() {
+    let bent = |impacts_at_4: usize| -> Vec<Vec<(f64, f64)>> { vec![vec![(1.0, 1.0)], vec![(2.0, 2.0)], vec![(4.0, 8.0); impacts_at_4]] };
+    let one = fit_single(&bent(1), 200, 1).unwrap();
+    let five = fit_single(&bent(5), 200, 1).unwrap();
+    assert!((one.exponent - 1.5).abs() < 1e-12 && (five.exponent - 1.5).abs() < 1e-12, "{} {}", one.exponent, five.exponent);
+    assert_eq!((five.points, five.cells), (7, 3));
+    // Over runs: x̄ = (0 + ln 2 + 5 ln 4)/7, the slope of the 7 points.
+    let (xs, ys): (Vec<f64>, Vec<f64>) = bent(5).concat().iter().map(|&(x, y)| (x.ln(), y.ln())).unzip();
+    let (_, over_runs, _) = ols1(&xs, &ys).unwrap();
+    assert!((over_runs - 1.5).abs() > 0.05, "{over_runs}");
+    // Impacts at 8 e^{±0.2} leave the cell's mean of ln y at ln 8.
+    let mut spread = bent(1);
+    spread[2] = vec![(4.0, 8.0 * 0.2f64.exp()), (4.0, 8.0 * (-0.2f64).exp())];
+    assert!((fit_single(&spread, 200, 1).unwrap().exponent - 1.5).abs() < 1e-12);
+}
+
 #[test]
 fn fits_are_deterministic_and_skip_non_positive_values() {
     let mut runs = synthetic(5, 2, 0.05, 0.0);
@@ -186,11 +206,12 @@ fn fits_are_deterministic_and_skip_non_positive_values() {
     assert_eq!(a, b);
     let y = row(&a, "yield", "v", "all");
     assert_eq!((y.points, y.excluded), (runs.len() as i64 - 2, 2));
-    // Another seed moves the interval, not the estimate.
+    // Another seed moves intervals (those the bootstrap decides, not the t interval), never an
+    // estimate.
     let (c, _) = compute_fits(&runs, &spec(300, 10));
-    let yc = row(&c, "yield", "v", "all");
-    assert_eq!(yc.exponent, y.exponent);
-    assert_ne!(yc.ci_lo, y.ci_lo);
+    assert_eq!(c.len(), a.len());
+    assert!(a.iter().zip(&c).all(|(x, z)| x.exponent == z.exponent));
+    assert!(a.iter().zip(&c).any(|(x, z)| (x.ci_lo, x.ci_hi) != (z.ci_lo, z.ci_hi)));
 }
 
 /// A crater below the resolution of physics.md §9 (no opening at z_s − 2R, or a floor above it)

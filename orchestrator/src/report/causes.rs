@@ -250,7 +250,7 @@ pub const LEADS: &[Cause] = &[
     },
     Cause {
         rows: &["25a", "25b"],
-        text: "the fit's weights. The joint fit of Eq. 11 weighs every run alike in ln Y, and the five runs at 5 m/s count 1–8 ejecta, whose \
+        text: "the fit's weights. The joint fit of Eq. 11 weighs every cell alike in ln Y (one point per cell; one run each then), and the five runs at 5 m/s count 1–8 ejecta, whose \
                ln Y scatters by 35–100 % from counting alone. Over the grid's first 43 finished jobs (before N_p = 500 at 150 m/s, see the frame lead), ordinary least squares gives ε = 1.42, ζ = 0.49; \
                without 5 m/s ε = 1.21, ζ = 0.56; weighted by σ² = 1/Y + 0.15² (counting noise and the paper's 15 % scatter) ε = 1.29, \
                ζ = 0.55; Poisson maximum likelihood of the counts ε = 1.28, ζ = 0.60. No estimator gives the paper's ε = 1 or ζ = 1/3: the \
