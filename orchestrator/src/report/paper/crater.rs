@@ -278,7 +278,8 @@ fn deep_craters(d: &Data) -> Comparison {
         return c;
     }
     let Some(&(lowest_cell, lowest)) = means.iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
-        c.ours = d.not_run(&in_grid);
+        let waiting: Vec<(u32, f64)> = in_grid.iter().copied().filter(|k| d.cell(k.0, k.1).is_empty()).collect();
+        c.ours = if waiting.is_empty() { "not measured yet (no resolved crater in these cells)".into() } else { d.not_run(&waiting) };
         return c;
     };
     let without = |k: &(u32, f64)| !means.iter().any(|(m, _)| m == k);
