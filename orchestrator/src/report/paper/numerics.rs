@@ -234,7 +234,7 @@ fn shift_scatter(d: &Data) -> Vec<Comparison> {
                 None => c.ours = "not yet run (no cell with two or more finished impacts)".into(),
                 Some((m, n, dof)) => {
                     c.value = Some(m);
-                    c.ours = format!("{} % ({}, {dof} degrees of freedom)", sig(100.0 * m, 2), plural(n, "cell"));
+                    c.ours = format!("{} % ({}, {} of freedom)", sig(100.0 * m, 2), plural(n, "cell"), plural(dof, "degree"));
                     c.verdict = Verdict::of(m <= 2.0 * p);
                 }
             }
