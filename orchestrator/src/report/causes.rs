@@ -278,6 +278,16 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
+        rows: &["33b"],
+        text: "the spectra's tail is lighter than Eq. 13's, not only steeper than its E⁻² limit. Eq. 13 puts 1 − (10/11)² = 17.4 % of the ejecta \
+               above 10 U, and the row's estimator reads α = 1.93 on its tail (E⁻² is reached only asymptotically). At 88 of 128 jobs the exemplary \
+               cell's two pooled impacts have 11.5 ± 1.5 % above 10 U (4.0σ below the law) with α = 2.37 ± 0.16 (2.8σ above 1.93), and the two slow \
+               spectrum cells, with too few ejecta above 10 U for a slope, 10.4 % and 5.3 % (1.8σ and 2.8σ below): fewer fast ejecta than Eq. 13 \
+               with our own U, in every cell. With one impact the exemplary cell's tail (37 ejecta) still met 2",
+        evidence: &["results/bench/spectrum_tail.py", "results/bench/spectrum-tail-2026-12-25.log"],
+        applies: always,
+    },
+    Cause {
         rows: &["33a", "34a", "34b", "34c", "39", "40b"],
         text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is a nearly constant \
                multiple of our maximum-likelihood U (physics.md §9's fit): 2.18 (N_p = 50, 25 m/s), 2.34 (50, 150 m/s), 2.16 (150, 25 m/s), 2.20 (monomer, 30 m/s). \

@@ -138,14 +138,14 @@ pub fn two_grain_csv(input: &Input) -> String {
 
 fn verdict_counts(rows: &[Comparison]) -> String {
     let n = |v: Verdict| rows.iter().filter(|c| c.verdict == v).count();
-    format!(
-        "{} rows: {} agree, {} disagree, {} not measured yet ({} of them because their cells are not yet run)",
-        rows.len(),
-        n(Verdict::Agrees),
-        n(Verdict::Disagrees),
-        n(Verdict::NotMeasured),
-        rows.iter().filter(|c| c.ours.starts_with("not yet run")).count()
-    )
+    let head = format!("{} rows: {} agree, {} disagree", rows.len(), n(Verdict::Agrees), n(Verdict::Disagrees));
+    match n(Verdict::NotMeasured) {
+        0 => format!("{head}, every row measured"),
+        open => format!(
+            "{head}, {open} not measured yet ({} of them because their cells are not yet run)",
+            rows.iter().filter(|c| c.ours.starts_with("not yet run")).count()
+        ),
+    }
 }
 
 /// REPORT.md.
@@ -986,4 +986,35 @@ fn figures(o: &mut String, input: &Input) {
         o,
         "## Files\n\n- [`results.csv`](results.csv): one row per finished job with every observable (as `sweep results --format csv`)\n- [`fits.csv`](fits.csv): every fitted exponent with its 95 % interval; [`spectrum_fits.csv`](spectrum_fits.csv): the fitted U\n- [`comparison.csv`](comparison.csv): the table above\n- [`two_grain.csv`](two_grain.csv): the two-grain collisions\n- [`archive/`](archive/index.jsonl): the study, its jobs and every finished job's whole result.json (`index.jsonl`, and a gzipped part per finished job in `jobs/`); `sweep import` rebuilds the database from it, after which `sweep report` regenerates this report and `sweep run` goes on with the jobs that are left"
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn judged(id: &str, verdict: Verdict, ours: &str) -> Comparison {
+        Comparison {
+            id: id.into(),
+            quantity: String::new(),
+            conditions: String::new(),
+            paper: String::new(),
+            ours: ours.into(),
+            verdict,
+            rule: "Q",
+            value: None,
+            lo: None,
+            hi: None,
+            fit: None,
+        }
+    }
+
+    /// The summary's first sentence counts each verdict, and names the rows waiting for their cells
+    /// only while some row is not measured.
+    #[test]
+    fn verdict_counts_say_what_is_left() {
+        let measured = [judged("1", Verdict::Agrees, "1"), judged("2", Verdict::Disagrees, "2")];
+        assert_eq!(verdict_counts(&measured), "2 rows: 1 agree, 1 disagree, every row measured");
+        let open = [judged("1", Verdict::Agrees, "1"), judged("2", Verdict::NotMeasured, "not yet run (x)"), judged("3", Verdict::NotMeasured, "not measured yet: y")];
+        assert_eq!(verdict_counts(&open), "3 rows: 1 agree, 0 disagree, 2 not measured yet (1 of them because their cells are not yet run)");
+    }
 }
