@@ -423,19 +423,7 @@ mod tests {
     use super::*;
 
     fn comparison(id: &str, verdict: Verdict) -> Comparison {
-        Comparison {
-            id: id.into(),
-            quantity: String::new(),
-            conditions: String::new(),
-            paper: String::new(),
-            ours: String::new(),
-            verdict,
-            rule: "Q",
-            value: None,
-            lo: None,
-            hi: None,
-            fit: None,
-        }
+        Comparison::stub(id, verdict, "")
     }
 
     #[test]

@@ -106,6 +106,14 @@ pub struct Comparison {
     pub fit: Option<ExponentFit>,
 }
 
+#[cfg(test)]
+impl Comparison {
+    /// A row with only its id, verdict and our text: for the tests of what is built from rows.
+    pub(crate) fn stub(id: &str, verdict: Verdict, ours: &str) -> Comparison {
+        Comparison { verdict, ours: ours.into(), ..row(id, "", "", "", "Q") }
+    }
+}
+
 /// The fit behind a row of rule E.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExponentFit {

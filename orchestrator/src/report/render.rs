@@ -992,29 +992,13 @@ fn figures(o: &mut String, input: &Input) {
 mod tests {
     use super::*;
 
-    fn judged(id: &str, verdict: Verdict, ours: &str) -> Comparison {
-        Comparison {
-            id: id.into(),
-            quantity: String::new(),
-            conditions: String::new(),
-            paper: String::new(),
-            ours: ours.into(),
-            verdict,
-            rule: "Q",
-            value: None,
-            lo: None,
-            hi: None,
-            fit: None,
-        }
-    }
-
     /// The summary's first sentence counts each verdict, and names the rows waiting for their cells
     /// only while some row is not measured.
     #[test]
     fn verdict_counts_say_what_is_left() {
-        let measured = [judged("1", Verdict::Agrees, "1"), judged("2", Verdict::Disagrees, "2")];
+        let measured = [Comparison::stub("1", Verdict::Agrees, "1"), Comparison::stub("2", Verdict::Disagrees, "2")];
         assert_eq!(verdict_counts(&measured), "2 rows: 1 agree, 1 disagree, every row measured");
-        let open = [judged("1", Verdict::Agrees, "1"), judged("2", Verdict::NotMeasured, "not yet run (x)"), judged("3", Verdict::NotMeasured, "not measured yet: y")];
+        let open = [Comparison::stub("1", Verdict::Agrees, "1"), Comparison::stub("2", Verdict::NotMeasured, "not yet run (x)"), Comparison::stub("3", Verdict::NotMeasured, "not measured yet: y")];
         assert_eq!(verdict_counts(&open), "3 rows: 1 agree, 0 disagree, 2 not measured yet (1 of them because their cells are not yet run)");
     }
 }
