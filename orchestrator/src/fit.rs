@@ -279,8 +279,7 @@ fn resample(cells: &Cells, rng: &mut ChaCha8Rng, out: &mut Vec<(f64, f64, f64)>)
     out.clear();
     for _ in 0..cells.len() {
         let c = &cells[rng.random_range(0..cells.len())];
-        let drawn: Vec<(f64, f64, f64)> = (0..c.len()).map(|_| c[rng.random_range(0..c.len())]).collect();
-        out.push(mean_point(drawn.into_iter(), c.len()));
+        out.push(mean_point((0..c.len()).map(|_| c[rng.random_range(0..c.len())]), c.len()));
     }
 }
 

@@ -309,12 +309,17 @@ impl<'a> Data<'a> {
         self.done.iter().filter(|d| d.row.np == i64::from(np) && same_v(d.row.v_m_s, v)).collect()
     }
 
+    /// The jobs of the study's grid in one cell, whatever their state (no snapshot or monomer runs).
+    pub fn planned(&self, np: u32, v: f64) -> impl Iterator<Item = &'a JobRow> {
+        self.rows.iter().filter(move |r| r.is_grid_impact() && r.np == i64::from(np) && same_v(r.v_m_s, v))
+    }
+
     /// Why a cell has no finished run: "not yet run (…: 2 pending)" or "(not in the study's grid)".
     pub fn not_run(&self, cells: &[(u32, f64)]) -> String {
         let mut parts = Vec::new();
         for &(np, v) in cells {
             let mut states: BTreeMap<&str, usize> = BTreeMap::new();
-            for r in self.rows.iter().filter(|r| r.is_grid_impact() && r.np == i64::from(np) && same_v(r.v_m_s, v)) {
+            for r in self.planned(np, v) {
                 *states.entry(r.state.as_str()).or_default() += 1;
             }
             let what = if states.is_empty() {

@@ -267,8 +267,7 @@ fn deep_craters(d: &Data) -> Comparison {
         "deep (d > r) for large or fast projectiles [P §3.3]",
         "Q",
     );
-    let planned = |(np, v): (u32, f64)| d.rows.iter().any(|r| r.is_grid_impact() && r.np == i64::from(np) && super::same_v(r.v_m_s, v));
-    let in_grid: Vec<(u32, f64)> = DEEP_CELLS.iter().copied().filter(|&k| planned(k)).collect();
+    let in_grid: Vec<(u32, f64)> = DEEP_CELLS.iter().copied().filter(|&(np, v)| d.planned(np, v).next().is_some()).collect();
     let means: Vec<((u32, f64), f64)> = in_grid
         .iter()
         .filter_map(|&(np, v)| Some(((np, v), Estimate::of(&d.cell(np, v).iter().filter_map(|x| aspect_ratio(x)).collect::<Vec<_>>())?.mean)))

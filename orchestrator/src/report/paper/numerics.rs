@@ -203,8 +203,11 @@ fn shift_scatter(d: &Data) -> Vec<Comparison> {
         let (mut ss, mut dof, mut n_cells) = (0.0, 0usize, 0usize);
         for c in &multi {
             let xs: Vec<f64> = c.iter().filter_map(|x| get(x)).filter(|x| x.is_finite()).collect();
+            if xs.len() < 2 {
+                continue;
+            }
             let mean = xs.iter().sum::<f64>() / xs.len() as f64;
-            if xs.len() < 2 || mean == 0.0 {
+            if mean == 0.0 {
                 continue;
             }
             ss += xs.iter().map(|x| (x / mean - 1.0).powi(2)).sum::<f64>();
