@@ -63,7 +63,7 @@ pub const RULES: [(&str, &str); 8] = [
     ),
     (
         "C",
-        "per-cell value: with n ≥ 2 impacts our value is mean ± standard error and agrees if its Student-t 95 % interval (mean ± t·SE) overlaps the paper's band (its stated ± error, or the physics.md §10 tolerance: ±15 % for #6, ±10 % for #17; otherwise the value itself); with one impact it agrees if it is within max(band, 15 %) of the paper's value — the paper's single-run scatter is 3–15 % [P §2.2]. For fitted U the 95 % bootstrap interval of the pooled fit takes the place of mean ± t·SE",
+        "per-cell value: with n ≥ 2 impacts our value is mean ± standard error and agrees if its Student-t 95 % interval (mean ± t·SE) overlaps the paper's band; for one cell the SE is |mean|·s/√n with s the relative scatter pooled over every cell with two or more impacts (as rows 38a–d; the paper too quotes one scatter for all cells [P §2.2]) and t of its degrees of freedom, where that pools more degrees of freedom than the cell's own n − 1 and the quantity is positive in those cells — two impacts alone give t = 12.7 (its stated ± error, or the physics.md §10 tolerance: ±15 % for #6, ±10 % for #17; otherwise the value itself); with one impact it agrees if it is within max(band, 15 %) of the paper's value — the paper's single-run scatter is 3–15 % [P §2.2]. For fitted U the 95 % bootstrap interval of the pooled fit takes the place of mean ± t·SE",
     ),
     ("P", "constant: agrees if ours, rounded to the paper's printed precision, equals the paper's value"),
     ("T", "tolerance: agrees if |ours − paper| is within the band stated in the row"),
@@ -309,6 +309,31 @@ impl<'a> Data<'a> {
         self.done.iter().filter(|d| d.row.np == i64::from(np) && same_v(d.row.v_m_s, v)).collect()
     }
 
+    /// The relative scatter of `get` over impacts of one cell, pooled over every cell with two or
+    /// more finished impacts that report it: s² = Σ (x/x̄_cell − 1)² / Σ (n_cell − 1) — the
+    /// paper's "3–15 %" for shifted impact points [P §2.2] is one such figure for all cells.
+    /// `None` without a cell of two values, or if a value in such a cell is not positive (a
+    /// relative scatter means something only for a positive quantity).
+    pub fn pooled_scatter(&self, get: &dyn Fn(&Done) -> Option<f64>) -> Option<Pooled> {
+        let mut cells: BTreeMap<(i64, u64), Vec<f64>> = BTreeMap::new();
+        for x in &self.done {
+            if let Some(q) = get(x).filter(|q| q.is_finite()) {
+                cells.entry((x.row.np, x.row.v_m_s.to_bits())).or_default().push(q);
+            }
+        }
+        let (mut ss, mut dof, mut n_cells) = (0.0, 0usize, 0usize);
+        for xs in cells.values().filter(|xs| xs.len() >= 2) {
+            if xs.iter().any(|&x| x <= 0.0) {
+                return None;
+            }
+            let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+            ss += xs.iter().map(|x| (x / mean - 1.0).powi(2)).sum::<f64>();
+            dof += xs.len() - 1;
+            n_cells += 1;
+        }
+        (dof > 0).then(|| Pooled { rel_sd: (ss / dof as f64).sqrt(), cells: n_cells, dof })
+    }
+
     /// The jobs of the study's grid in one cell, whatever their state (no snapshot or monomer runs).
     pub fn planned(&self, np: u32, v: f64) -> impl Iterator<Item = &'a JobRow> {
         self.rows.iter().filter(move |r| r.is_grid_impact() && r.np == i64::from(np) && same_v(r.v_m_s, v))
@@ -461,12 +486,27 @@ impl<'a> Data<'a> {
             return c;
         }
         let values: Vec<f64> = runs.iter().filter_map(|d| get(d)).collect();
-        let Some(e) = Estimate::of(&values) else {
+        let Some(mut e) = Estimate::of(&values) else {
             c.ours = format!("not measured yet (the {} finished runs do not report it)", runs.len());
             return c;
         };
+        // One cell's few impacts estimate its scatter poorly (t = 12.7 at two): the relative
+        // scatter pooled over the cells with several impacts gives the SE where it has more
+        // degrees of freedom. Not for samples of several cells, whose spread is not one cell's.
+        let mut pooled_note = String::new();
+        if cells.len() == 1 && e.n >= 2 {
+            if let Some(p) = self.pooled_scatter(&get).filter(|p| p.dof > e.dof) {
+                e = e.with_pooled_scatter(p.rel_sd, p.dof);
+                pooled_note = format!(
+                    "; SE from the relative scatter {} % pooled over {}, {} of freedom",
+                    sig(100.0 * p.rel_sd, 2),
+                    plural(p.cells, "cell"),
+                    plural(p.dof, "degree")
+                );
+            }
+        }
         c.value = Some(e.mean);
-        c.ours = format!("{} ({})", show(&e, unit), impacts(e.n));
+        c.ours = format!("{} ({}{pooled_note})", show(&e, unit), impacts(e.n));
         c.verdict = judge_cell(&e, paper, band);
         if let Some((lo, hi)) = e.ci95() {
             c.lo = Some(lo);
@@ -474,6 +514,17 @@ impl<'a> Data<'a> {
         }
         c
     }
+}
+
+/// A relative scatter pooled over cells ([`Data::pooled_scatter`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pooled {
+    /// Pooled relative standard deviation s/x̄.
+    pub rel_sd: f64,
+    /// Cells that contributed (two or more values each).
+    pub cells: usize,
+    /// Degrees of freedom, Σ (n_cell − 1).
+    pub dof: usize,
 }
 
 /// The paper's run-to-run scatter of one impact's observables, at its upper end: "3–15 %"

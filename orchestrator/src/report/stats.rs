@@ -23,6 +23,9 @@ pub struct Estimate {
     pub se: Option<f64>,
     /// Number of values.
     pub n: usize,
+    /// Degrees of freedom of `se`: n − 1 for the sample's own, more for a pooled scatter
+    /// ([`Estimate::with_pooled_scatter`]).
+    pub dof: usize,
 }
 
 impl Estimate {
@@ -38,13 +41,23 @@ impl Estimate {
             let var = v.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1) as f64;
             (var / n as f64).sqrt()
         });
-        Some(Estimate { mean, se, n })
+        Some(Estimate { mean, se, n, dof: n - 1 })
     }
 
-    /// Student-t 95 % interval of the mean (n ≥ 2).
+    /// The same mean with the standard error of a relative scatter `rel_sd` estimated with `dof`
+    /// degrees of freedom (pooled over several samples): |mean|·rel_sd/√n, if that estimate has
+    /// more degrees of freedom than the sample's own; otherwise `self`.
+    pub fn with_pooled_scatter(self, rel_sd: f64, dof: usize) -> Estimate {
+        if self.n < 2 || dof <= self.dof {
+            return self;
+        }
+        Estimate { se: Some(self.mean.abs() * rel_sd / (self.n as f64).sqrt()), dof, ..self }
+    }
+
+    /// Student-t 95 % interval of the mean (n ≥ 2), with the standard error's degrees of freedom.
     pub fn ci95(&self) -> Option<(f64, f64)> {
         self.se.map(|se| {
-            let h = t975(self.n - 1) * se;
+            let h = t975(self.dof) * se;
             (self.mean - h, self.mean + h)
         })
     }
@@ -143,6 +156,14 @@ mod tests {
         let (lo, hi) = e.ci95().unwrap();
         assert!((hi - 2.0 - 4.303 / 3f64.sqrt()).abs() < 1e-9 && lo < 2.0);
         assert_eq!(Estimate::of(&[5.0]).unwrap().se, None);
+        // A pooled 10 % scatter with 12 degrees of freedom: SE = 2 · 0.1/√3, t with 12 dof;
+        // one with no more degrees of freedom than the sample's own, or a single value, changes nothing.
+        let p = e.with_pooled_scatter(0.1, 12);
+        assert!((p.se.unwrap() - 0.2 / 3f64.sqrt()).abs() < 1e-12 && p.dof == 12 && p.mean == 2.0);
+        assert!((p.ci95().unwrap().1 - 2.0 - 2.179 * 0.2 / 3f64.sqrt()).abs() < 1e-9);
+        assert_eq!(e.with_pooled_scatter(0.1, 2), e);
+        let one = Estimate::of(&[5.0]).unwrap();
+        assert_eq!(one.with_pooled_scatter(0.1, 12), one);
         assert_eq!(sig(291.0, 3), "291");
         assert_eq!(sig(1.6234, 3), "1.62");
         assert_eq!(sig(2.07e-9, 3), "2.07e-9");

@@ -193,29 +193,6 @@ pub(super) fn longer_runs(d: &Data) -> Vec<Comparison> {
 /// averaging each cell's s keeps the estimate unbiased where cells hold two or three impacts
 /// (the mean of s from two values is 0.80 σ).
 fn shift_scatter(d: &Data) -> Vec<Comparison> {
-    let mut cells: BTreeMap<(i64, u64), Vec<&Done>> = BTreeMap::new();
-    for x in &d.done {
-        cells.entry((x.row.np, x.row.v_m_s.to_bits())).or_default().push(x);
-    }
-    let multi: Vec<&Vec<&Done>> = cells.values().filter(|c| c.len() >= 2).collect();
-    // (pooled relative SD, cells, degrees of freedom).
-    let cv = |get: &dyn Fn(&Done) -> Option<f64>| -> Option<(f64, usize, usize)> {
-        let (mut ss, mut dof, mut n_cells) = (0.0, 0usize, 0usize);
-        for c in &multi {
-            let xs: Vec<f64> = c.iter().filter_map(|x| get(x)).filter(|x| x.is_finite()).collect();
-            if xs.len() < 2 {
-                continue;
-            }
-            let mean = xs.iter().sum::<f64>() / xs.len() as f64;
-            if mean == 0.0 {
-                continue;
-            }
-            ss += xs.iter().map(|x| (x / mean - 1.0).powi(2)).sum::<f64>();
-            dof += xs.len() - 1;
-            n_cells += 1;
-        }
-        (dof > 0).then(|| ((ss / dof as f64).sqrt(), n_cells, dof))
-    };
     type Get = Box<dyn Fn(&Done) -> Option<f64>>;
     let items: [(&str, &str, f64, &str, Get); 4] = [
         ("38a", "crater depth", 0.03, "extensions ≈ 3 %", Box::new(|x: &Done| x.row.depth_m)),
@@ -233,12 +210,12 @@ fn shift_scatter(d: &Data) -> Vec<Comparison> {
                 &format!("{text} [P §2.2]"),
                 "F",
             );
-            match cv(&*get) {
+            match d.pooled_scatter(&*get) {
                 None => c.ours = "not yet run (no cell with two or more finished impacts)".into(),
-                Some((m, n, dof)) => {
-                    c.value = Some(m);
-                    c.ours = format!("{} % ({}, {} of freedom)", sig(100.0 * m, 2), plural(n, "cell"), plural(dof, "degree"));
-                    c.verdict = Verdict::of(m <= 2.0 * p);
+                Some(s) => {
+                    c.value = Some(s.rel_sd);
+                    c.ours = format!("{} % ({}, {} of freedom)", sig(100.0 * s.rel_sd, 2), plural(s.cells, "cell"), plural(s.dof, "degree"));
+                    c.verdict = Verdict::of(s.rel_sd <= 2.0 * p);
                 }
             }
             c

@@ -276,6 +276,33 @@ fn shift_scatter_pools_the_cells_variances() {
     assert_eq!(y.verdict, Verdict::Agrees);
 }
 
+/// Rule C takes one cell's SE from the relative scatter pooled over the cells with several
+/// impacts: yields 290, 310 in the exemplary cell and 90, 100, 110 in another pool
+/// s² = (2/900 + 0.02)/3, SE = 300 s/√2 = 18.26, t(3 dof) = 3.182: the interval [241.9, 358.1]
+/// instead of its own t(1 dof) = 12.706 × 10. A zero yield in the other cell leaves no relative
+/// scatter to pool: the cell's own SE again.
+#[test]
+fn rule_c_pools_the_relative_scatter_over_cells() {
+    let run = |np: i64, v: f64, y: f64, k: usize| {
+        let mut r = job(400_000, false, "done", json!({"v": 1e-14}));
+        (r.np, r.v_m_s, r.hash, r.ejecta_yield) = (np, v, format!("{np}-{v}-{k}"), Some(y));
+        r
+    };
+    let row6 = |other: [f64; 3]| {
+        let mut rows = vec![run(50, 150.0, 290.0, 0), run(50, 150.0, 310.0, 1)];
+        rows.extend(other.iter().enumerate().map(|(k, &y)| run(10, 50.0, y, k)));
+        let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
+        all.into_iter().find(|c| c.id == "6").unwrap()
+    };
+    let c = row6([90.0, 100.0, 110.0]);
+    let se = 300.0 * ((2.0 / 900.0 + 0.02f64) / 3.0).sqrt() / 2f64.sqrt();
+    assert!((c.lo.unwrap() - (300.0 - 3.182 * se)).abs() < 1e-9 && (c.hi.unwrap() - (300.0 + 3.182 * se)).abs() < 1e-9, "{c:?}");
+    assert!(c.ours.contains("8.6 % pooled over 2 cells, 3 degrees of freedom"), "{}", c.ours);
+    assert_eq!(c.verdict, Verdict::Agrees);
+    let own = row6([0.0, 100.0, 110.0]);
+    assert!((own.lo.unwrap() - (300.0 - 12.706 * 10.0)).abs() < 1e-9 && !own.ours.contains("pooled"), "{own:?}");
+}
+
 /// Row 31 (Table 1, N_p = 500 at 25 m/s): rule K holds each count within 2σ of both counts'
 /// Poisson noise, 2√(ours/k + max(paper, 1)) — the paper's counts are of one run, as ours — and
 /// names the count furthest off.
