@@ -76,10 +76,10 @@ pub const CAUSES: &[Cause] = &[
         rows: &["18"],
         text: "the cells the maximum is taken over. The paper studied the aspect ratio of N_p = 100–500 \"for small impact velocities\" only \
                [P §3.3] (10 and 25 m/s, rows 19a, 19b), so its \"largest aspect ratio was around 1.6\" is a maximum over N_p < 100 at every speed \
-               and the large projectiles at v ≤ 25 m/s. Over those cells ours is 1.65 (N_p = 500 at 25 m/s), then 1.62 (the exemplary case, the \
-               paper's own 1.62), inside the row's band (the row's text gives it live). At 82 of 128 jobs every cell above the band's 1.84 is one the \
-               paper's aspect ratios leave out: N_p ≥ 200 at v ≥ 50 m/s (1.86–2.01; N_p = 300, 500 at 50–75 m/s, 200 at 100–150 m/s), craters \
-               36–47 µm deep in the 70.7 µm bed",
+               and the large projectiles at v ≤ 25 m/s. Over those cells ours lies inside the row's band (the row's text gives it live; at 89 of 128 \
+               jobs 1.66, the exemplary case over its two impacts against the paper's own 1.62, then 1.65 at N_p = 500, 25 m/s). At 89 of 128 jobs \
+               every cell above the band's 1.84 is one the paper's aspect ratios leave out: N_p ≥ 200 at v ≥ 50 m/s (1.86–2.12; N_p = 300 at \
+               50–100 m/s, 500 at 50–75 m/s, 200 at 100–150 m/s), craters 36–47 µm deep in the 70.7 µm bed",
         evidence: &[],
         applies: always,
     },
