@@ -111,6 +111,23 @@ struct Runner {
 
 /// A job in progress lines: cell, impact point, seed and simulated time (which tells a snapshot
 /// run from its grid impact).
+/// The first field in which a rebuilt target's description (`impact target --json`) differs
+/// from the recorded one, as `name old → new`; `None` if they agree on every field both have (an
+/// engine may add fields; a recorded description that does not parse has nothing to compare).
+fn target_difference(recorded: &str, built: &serde_json::Value) -> Option<String> {
+    let old: serde_json::Value = serde_json::from_str(recorded).ok()?;
+    let (old, new) = (old.as_object()?, built.as_object()?);
+    old.iter().find_map(|(k, a)| {
+        let b = new.get(k)?;
+        (a != b).then(|| format!("{k} {} → {}", clip(&a.to_string()), clip(&b.to_string())))
+    })
+}
+
+/// A JSON value's text cut to 60 characters for a one-line message.
+fn clip(s: &str) -> String {
+    if s.chars().count() <= 60 { s.to_string() } else { format!("{}…", s.chars().take(60).collect::<String>()) }
+}
+
 pub(crate) fn label(p: &JobParams) -> String {
     format!(
         "np={} v={} m/s at ({}, {}) µm seed {} to {} µs",
@@ -549,13 +566,33 @@ impl Runner {
         let partial = self.cfg.targets_dir().join(format!("{hash}.partial.dump"));
         let why = match ev.record.class() {
             ExitClass::Success if partial.is_file() => {
-                std::fs::rename(&partial, self.target_path(&hash))?;
                 let stdout = std::fs::read_to_string(dir.dir.join(rundir::STDOUT_FILE)).unwrap_or_default();
                 let info = stdout
                     .lines()
                     .rev()
                     .find_map(|l| serde_json::from_str::<serde_json::Value>(l.trim()).ok().filter(|v| v.is_object()))
                     .unwrap_or(serde_json::Value::Null);
+                // A target built before (on another machine, by an archive's jobs, or before its
+                // cache file was deleted) must come out the same, or the jobs still to run would
+                // hit another bed than the finished ones: the build is deterministic, so a
+                // difference is another engine build or a bug, never noise.
+                let recorded = self.store.target_info(&hash).await?;
+                if let Some(diff) = recorded.as_deref().and_then(|old| target_difference(old, &info)) {
+                    let aside = self.cfg.targets_dir().join(format!("{hash}.mismatch.dump"));
+                    std::fs::rename(&partial, &aside)?;
+                    let msg = format!(
+                        "{} rebuilt differently from the target its earlier jobs used ({diff}; the new build is kept as {})",
+                        flight.label,
+                        aside.display()
+                    );
+                    let n = self.store.fail_target_jobs(self.sweep_id, &hash, &msg).await?;
+                    self.progress.add_failed(n);
+                    self.progress.set_steps_left(self.store.steps_left(self.sweep_id).await?);
+                    self.refresh_forecast().await?;
+                    self.progress.note(&format!("FAILED {msg}; {n} jobs cannot run"));
+                    return Ok(None);
+                }
+                std::fs::rename(&partial, self.target_path(&hash))?;
                 self.store.target_built(&hash, &info.to_string()).await?;
                 let grains = info.get("grains").map(|g| g.to_string()).unwrap_or_else(|| "?".into());
                 self.progress.note(&format!(
@@ -811,5 +848,25 @@ impl Runner {
         }
         self.store.close().await;
         Ok(if status.failed > 0 { 1 } else { 0 })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::target_difference;
+    use serde_json::json;
+
+    /// Fields both descriptions have decide; a field only one has (an engine that reports more)
+    /// does not; an unreadable record has nothing to compare.
+    #[test]
+    fn a_target_differs_in_the_fields_both_descriptions_have() {
+        let old = r#"{"grains": 68746, "mean_coordination": 2.757}"#;
+        assert_eq!(target_difference(old, &json!({"grains": 68746, "mean_coordination": 2.757, "isolated_fraction": 0.003})), None);
+        assert_eq!(target_difference(old, &json!({"grains": 68746})), None);
+        assert_eq!(target_difference(old, &json!({"grains": 68745, "mean_coordination": 2.757})).as_deref(), Some("grains 68746 → 68745"));
+        assert_eq!(target_difference("null", &json!({"grains": 1})), None);
+        let long = format!(r#"{{"profile": [{}]}}"#, vec!["0.3"; 40].join(","));
+        let d = target_difference(&long, &json!({"profile": [0.31]})).unwrap();
+        assert!(d.starts_with("profile [0.3,0.3") && d.contains("… → [0.31]"), "{d}");
     }
 }

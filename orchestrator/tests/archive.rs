@@ -153,6 +153,36 @@ fn a_sweep_rebuilt_from_its_archive_is_the_same_sweep() {
     assert_eq!(rerun.status()["done"], 8);
 }
 
+/// A target rebuilt on the new machine must be the one the archive's finished jobs used: with
+/// another description (here the fake engine's mean coordination 2.9 instead of 2.75) its jobs
+/// fail with one message naming the field, nothing runs on it, the new build is set aside and the
+/// recorded description kept; the same build as before runs them.
+#[test]
+fn a_target_rebuilt_differently_fails_its_jobs() {
+    let (study, folder) = reported();
+    let other = tempfile::tempdir().unwrap();
+    copy_dir(&folder, &other.path().join("archive"));
+    sweep_ok(&study, other.path(), &["import", "archive", "--db", "res/study.sqlite"]);
+    let mut rerun = Study::new(&std::fs::read_to_string(&study.spec).unwrap());
+    rerun.db = other.path().join("res").join("study.sqlite");
+    rerun.unset("FAKE_IMPACT_FAIL_ALWAYS_NP").set("FAKE_IMPACT_TARGET_COORDINATION", "2.9");
+    let recorded = rerun.query_i64("SELECT info_json, 0 FROM targets");
+    let out = rerun.run(&["--retry-failed"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("rebuilt differently from the target its earlier jobs used (mean_coordination 2.75 → 2.9"), "{err}");
+    assert!(rerun.ledger().done_counts().is_empty(), "nothing ran on the other bed");
+    assert_eq!(rerun.status()["failed"], 3);
+    assert_eq!(rerun.query_i64("SELECT info_json, 0 FROM targets"), recorded, "the recorded description is kept");
+    let cache = other.path().join("res").join("cache").join("targets");
+    let names: Vec<String> = std::fs::read_dir(&cache).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(names.iter().any(|n| n.ends_with(".mismatch.dump")) && !names.iter().any(|n| n.ends_with(".dump") && !n.contains(".mismatch") && !n.contains("partial")), "{names:?}");
+    rerun.unset("FAKE_IMPACT_TARGET_COORDINATION");
+    let out = rerun.run(&["--retry-failed"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(rerun.status()["done"], 8);
+}
+
 #[test]
 fn bad_archives_are_refused_with_one_line_and_no_database() {
     let study = study();

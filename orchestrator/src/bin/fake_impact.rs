@@ -33,7 +33,8 @@
 //! (comma-separated lists): `FAKE_IMPACT_FAIL_ONCE_NP` (first attempt exits 1),
 //! `FAKE_IMPACT_FAIL_ALWAYS_NP` (always exits 1), `FAKE_IMPACT_BAD_NP` (exits 2),
 //! `FAKE_IMPACT_CRASH_ONCE_NP` (first attempt aborts half-way, after a checkpoint),
-//! `FAKE_IMPACT_TARGET_FAIL=1` (target exits 2).
+//! `FAKE_IMPACT_TARGET_FAIL=1` (target exits 2), `FAKE_IMPACT_TARGET_COORDINATION=x` (the target's
+//! description reports mean coordination x instead of 2.75: a differently built bed).
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -134,10 +135,12 @@ fn target(args: &[String]) -> Result<(), Fail> {
     );
     write_atomic(&out, dump.as_bytes())?;
     ledger(&format!("target {}", out.display()));
+    // Another engine build's bed: the same parameters, another structure.
+    let coordination: f64 = std::env::var("FAKE_IMPACT_TARGET_COORDINATION").ok().and_then(|s| s.parse().ok()).unwrap_or(2.75);
     if bare.iter().any(|b| b == "--json") {
         println!(
             "{}",
-            serde_json::json!({"grains": grains, "filling_factor": filling, "mean_coordination": 2.75,
+            serde_json::json!({"grains": grains, "filling_factor": filling, "mean_coordination": coordination,
                 "isolated_fraction": 0.0, "surface_z_m": height, "side_m": side, "height_m": height})
         );
     }

@@ -418,6 +418,13 @@ impl Store {
         Ok(sqlx::query_as(include_str!("../../queries/needed_targets.sql")).bind(sweep_id).fetch_all(&self.pool).await?)
     }
 
+    /// What the engine printed when the target was last built, if it was recorded.
+    pub async fn target_info(&self, hash: &str) -> Result<Option<String>, StoreError> {
+        let row: Option<(Option<String>,)> =
+            sqlx::query_as(include_str!("../../queries/target_info.sql")).bind(hash).fetch_optional(&self.pool).await?;
+        Ok(row.and_then(|r| r.0))
+    }
+
     /// Stores what the engine printed about a built target.
     pub async fn target_built(&self, hash: &str, info_json: &str) -> Result<(), StoreError> {
         sqlx::query(include_str!("../../queries/target_built.sql"))
