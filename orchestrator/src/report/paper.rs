@@ -63,7 +63,7 @@ pub const RULES: [(&str, &str); 8] = [
     ),
     (
         "C",
-        "per-cell value: with n ≥ 2 impacts our value is mean ± standard error and agrees if its Student-t 95 % interval (mean ± t·SE) overlaps the paper's band; for one cell the SE is |mean|·s/√n with s the relative scatter pooled over every cell with two or more impacts (as rows 38a–d; the paper too quotes one scatter for all cells [P §2.2]) and t of its degrees of freedom, where that pools more degrees of freedom than the cell's own n − 1 and the quantity is positive in those cells — two impacts alone give t = 12.7 (its stated ± error, or the physics.md §10 tolerance: ±15 % for #6, ±10 % for #17; otherwise the value itself); with one impact it agrees if it is within max(band, 15 %) of the paper's value — the paper's single-run scatter is 3–15 % [P §2.2]. For fitted U the 95 % bootstrap interval of the pooled fit takes the place of mean ± t·SE",
+        "per-cell value: with n ≥ 2 impacts our value is mean ± standard error and agrees if its Student-t 95 % interval (mean ± t·SE) overlaps the paper's band; for crater geometry (d/r) of one cell the SE is |mean|·s/√n with s the relative scatter pooled over every cell with two or more impacts (as rows 38a–c; the paper too quotes one scatter for all cells [P §2.2]) and t of its degrees of freedom, where that pools more degrees of freedom than the cell's own n − 1 — two impacts alone give t = 12.7; counts and what derives from them (yield, ejecta energies, depth of origin) keep their own SE, since their scatter goes with the number of ejecta and differs from cell to cell (its stated ± error, or the physics.md §10 tolerance: ±15 % for #6, ±10 % for #17; otherwise the value itself); with one impact it agrees if it is within max(band, 15 %) of the paper's value — the paper's single-run scatter is 3–15 % [P §2.2]. For fitted U the 95 % bootstrap interval of the pooled fit takes the place of mean ± t·SE",
     ),
     ("P", "constant: agrees if ours, rounded to the paper's printed precision, equals the paper's value"),
     ("T", "tolerance: agrees if |ours − paper| is within the band stated in the row"),
@@ -466,6 +466,21 @@ impl<'a> Data<'a> {
         unit: Unit,
         get: impl Fn(&Done) -> Option<f64>,
     ) -> Comparison {
+        self.per_cell_with(id, quantity, cells, (paper, band, paper_text), unit, Scatter::Own, get)
+    }
+
+    /// Rule C with the SE of `scatter`.
+    #[allow(clippy::too_many_arguments)]
+    fn per_cell_with(
+        &self,
+        id: &str,
+        quantity: &str,
+        cells: &[(u32, f64)],
+        (paper, band, paper_text): (f64, f64, &str),
+        unit: Unit,
+        scatter: Scatter,
+        get: impl Fn(&Done) -> Option<f64>,
+    ) -> Comparison {
         let runs: Vec<&Done> = cells.iter().flat_map(|&(np, v)| self.cell(np, v)).collect();
         let conditions = cells.iter().map(|&(np, v)| cell_name(np, v)).collect::<Vec<_>>().join("; ");
         let mut c = Comparison {
@@ -490,11 +505,12 @@ impl<'a> Data<'a> {
             c.ours = format!("not measured yet (the {} finished runs do not report it)", runs.len());
             return c;
         };
-        // One cell's few impacts estimate its scatter poorly (t = 12.7 at two): the relative
-        // scatter pooled over the cells with several impacts gives the SE where it has more
-        // degrees of freedom. Not for samples of several cells, whose spread is not one cell's.
+        // One cell's few impacts estimate its scatter poorly (t = 12.7 at two): for crater
+        // geometry the relative scatter pooled over the cells with several impacts gives the SE
+        // where it has more degrees of freedom. Not for samples of several cells, whose spread is
+        // not one cell's.
         let mut pooled_note = String::new();
-        if cells.len() == 1 && e.n >= 2 {
+        if scatter == Scatter::PooledGeometry && cells.len() == 1 && e.n >= 2 {
             if let Some(p) = self.pooled_scatter(&get).filter(|p| p.dof > e.dof) {
                 e = e.with_pooled_scatter(p.rel_sd, p.dof);
                 pooled_note = format!(
@@ -514,6 +530,19 @@ impl<'a> Data<'a> {
         }
         c
     }
+}
+
+/// Where rule C's standard error comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Scatter {
+    /// The cell's own impacts: for counts and what derives from them (yield, ejecta energy,
+    /// depth of origin), whose scatter goes with the number of ejecta and so differs from cell to
+    /// cell (the energy fraction: ±19 % at N_p = 50, 25 m/s, ±0.9 % at 150 m/s, 89 jobs).
+    Own,
+    /// The relative scatter of crater geometry pooled over the cells with several impacts
+    /// ([`Data::pooled_scatter`]): alike from cell to cell (depth ±0.7 % in both cells at 89 jobs;
+    /// the paper quotes one 3–4 % for all [P §2.2]).
+    PooledGeometry,
 }
 
 /// A relative scatter pooled over cells ([`Data::pooled_scatter`]).

@@ -1,7 +1,7 @@
 //! Rows 14–22 of physics.md §10: the crater — the power laws of its volume and depth (Eqs. 7, 8,
 //! 10) and its shape (aspect ratio, radius, the ellipsoid volume) [P §3.2, §3.3].
 
-use super::{Comparison, Data, Done, EXEMPLARY, SINGLE_RUN_SCATTER, Unit, Verdict, cell_name, impacts, plural, row, show};
+use super::{Comparison, Data, Done, EXEMPLARY, SINGLE_RUN_SCATTER, Scatter, Unit, Verdict, cell_name, impacts, plural, row, show};
 use crate::identity::GRAIN_RADIUS_M;
 use crate::report::stats::{Estimate, sig};
 use crate::store::FitRow;
@@ -67,14 +67,13 @@ pub(super) fn rows(d: &Data, out: &mut Vec<Comparison>) {
         out,
     );
     // 17. Aspect ratio, exemplary.
-    out.push(d.per_cell(
+    out.push(d.per_cell_with(
         "17",
         "aspect ratio d/r",
         &ex,
-        1.62,
-        0.162,
-        "1.62 (±10 %, physics.md §10) [P §3.3]",
+        (1.62, 0.162, "1.62 (±10 %, physics.md §10) [P §3.3]"),
         Unit::Plain,
+        Scatter::PooledGeometry,
         aspect_ratio,
     ));
     // 18. Maximum aspect ratio over the cells.

@@ -276,31 +276,31 @@ fn shift_scatter_pools_the_cells_variances() {
     assert_eq!(y.verdict, Verdict::Agrees);
 }
 
-/// Rule C takes one cell's SE from the relative scatter pooled over the cells with several
-/// impacts: yields 290, 310 in the exemplary cell and 90, 100, 110 in another pool
-/// s² = (2/900 + 0.02)/3, SE = 300 s/√2 = 18.26, t(3 dof) = 3.182: the interval [241.9, 358.1]
-/// instead of its own t(1 dof) = 12.706 × 10. A zero yield in the other cell leaves no relative
-/// scatter to pool: the cell's own SE again.
+/// Rule C takes one cell's SE of crater geometry from the relative scatter pooled over the cells
+/// with several impacts: d/r 1.58, 1.66 in the exemplary cell and 1.0, 1.1, 1.2 in another pool
+/// s² = (2 (0.04/1.62)² + 2 (0.1/1.1)²)/3 (s = 7.7 %), SE = 1.62 s/√2, t(3 dof) = 3.182, instead of
+/// its own t(1 dof) = 12.706 × 0.04. Counts keep their own SE: the yields 290, 310 of the same
+/// runs give row 6 its own t(1) interval, 300 ± 12.706 × 10.
 #[test]
-fn rule_c_pools_the_relative_scatter_over_cells() {
-    let run = |np: i64, v: f64, y: f64, k: usize| {
+fn rule_c_pools_the_relative_scatter_of_crater_geometry() {
+    let run = |np: i64, v: f64, dr: f64, y: f64, k: usize| {
         let mut r = job(400_000, false, "done", json!({"v": 1e-14}));
         (r.np, r.v_m_s, r.hash, r.ejecta_yield) = (np, v, format!("{np}-{v}-{k}"), Some(y));
+        (r.depth_m, r.radius_m, r.aspect_ratio) = (Some(10e-6 * dr), Some(10e-6), Some(dr));
         r
     };
-    let row6 = |other: [f64; 3]| {
-        let mut rows = vec![run(50, 150.0, 290.0, 0), run(50, 150.0, 310.0, 1)];
-        rows.extend(other.iter().enumerate().map(|(k, &y)| run(10, 50.0, y, k)));
-        let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
-        all.into_iter().find(|c| c.id == "6").unwrap()
-    };
-    let c = row6([90.0, 100.0, 110.0]);
-    let se = 300.0 * ((2.0 / 900.0 + 0.02f64) / 3.0).sqrt() / 2f64.sqrt();
-    assert!((c.lo.unwrap() - (300.0 - 3.182 * se)).abs() < 1e-9 && (c.hi.unwrap() - (300.0 + 3.182 * se)).abs() < 1e-9, "{c:?}");
-    assert!(c.ours.contains("8.6 % pooled over 2 cells, 3 degrees of freedom"), "{}", c.ours);
+    let mut rows = vec![run(50, 150.0, 1.58, 290.0, 0), run(50, 150.0, 1.66, 310.0, 1)];
+    rows.extend([1.0, 1.1, 1.2].iter().enumerate().map(|(k, &dr)| run(10, 50.0, dr, 100.0, k)));
+    let all = super::comparisons(&Data::new(&rows, &[], &[], 100));
+    let get = |id: &str| all.iter().find(|c| c.id == id).unwrap().clone();
+    let c = get("17");
+    let s = ((2.0 * (0.04f64 / 1.62).powi(2) + 2.0 * (0.1f64 / 1.1).powi(2)) / 3.0).sqrt();
+    let h = 3.182 * 1.62 * s / 2f64.sqrt();
+    assert!((c.lo.unwrap() - (1.62 - h)).abs() < 1e-9 && (c.hi.unwrap() - (1.62 + h)).abs() < 1e-9, "{c:?}");
+    assert!(c.ours.contains("7.7 % pooled over 2 cells, 3 degrees of freedom"), "{}", c.ours);
     assert_eq!(c.verdict, Verdict::Agrees);
-    let own = row6([0.0, 100.0, 110.0]);
-    assert!((own.lo.unwrap() - (300.0 - 12.706 * 10.0)).abs() < 1e-9 && !own.ours.contains("pooled"), "{own:?}");
+    let y = get("6");
+    assert!((y.lo.unwrap() - (300.0 - 12.706 * 10.0)).abs() < 1e-9 && !y.ours.contains("pooled"), "{y:?}");
 }
 
 /// Row 31 (Table 1, N_p = 500 at 25 m/s): rule K holds each count within 2σ of both counts'
