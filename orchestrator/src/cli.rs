@@ -103,6 +103,12 @@ pub struct RunArgs {
     /// Fit but do not plot at the end.
     #[arg(long)]
     pub no_plot: bool,
+    /// After each finished job (and at the end), write the sweep's archive into this folder, as `sweep report`
+    /// writes DIR/archive/ (e.g. results/paper/archive): the finished work outlives the machine
+    /// as soon as the folder is committed or copied. Refused if the folder holds finished jobs the
+    /// database lacks (`sweep import` it first) or another sweep's archive.
+    #[arg(long, value_name = "DIR")]
+    pub archive: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub slurm: SlurmArgs,

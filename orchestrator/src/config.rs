@@ -37,6 +37,8 @@ pub struct RunConfig {
     pub fit: bool,
     /// Plot at the end, into this directory.
     pub plots_dir: Option<PathBuf>,
+    /// Write the sweep's archive into this folder after each finished job (absolute).
+    pub archive_dir: Option<PathBuf>,
 }
 
 impl RunConfig {
@@ -142,6 +144,7 @@ impl RunConfig {
             new_compat: args.new_compat,
             fit: !args.no_fit,
             plots_dir,
+            archive_dir: args.archive.as_deref().map(absolute).transpose()?,
         })
     }
 }

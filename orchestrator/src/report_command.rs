@@ -104,7 +104,8 @@ async fn keeps_the_archive(out: &Path, store: &Store, sweep: &SweepInfo, ours: &
     Ok(())
 }
 
-async fn keeps(path: &Path, store: &Store, sweep: &SweepInfo, ours: &Archive) -> anyhow::Result<()> {
+/// [`keeps_the_archive`] for one archive `path` (also `sweep run --archive`'s folder).
+pub(crate) async fn keeps(path: &Path, store: &Store, sweep: &SweepInfo, ours: &Archive) -> anyhow::Result<()> {
     let old = files::read(path).map_err(|e| InputError::Option(format!("{}: {e}; move it away to write a new one", path.display())))?;
     if old.sweep.name != sweep.name {
         return Ok(());

@@ -19,6 +19,7 @@ use crate::engine::{self, Engine};
 use crate::progress::{Progress, human};
 use anyhow::Context;
 use orchestrator::InputError;
+use orchestrator::archive::files;
 use orchestrator::forecast::Forecast;
 use orchestrator::identity::{JobParams, TargetParams, parse_target_json, sha256_hex};
 use orchestrator::ingest::parse_result;
@@ -190,6 +191,34 @@ async fn check_compat(store: &Store, name: &str, cfg: &RunConfig, engine: &Engin
     .into())
 }
 
+/// `--archive`: its folder may be written only if it holds no archive yet, or this sweep's with no
+/// finished job that the database lacks — a sweep started afresh on a new machine would otherwise
+/// overwrite the committed record of the work done elsewhere (as `sweep report` refuses).
+async fn check_archive(store: &Store, name: &str, dir: &Path) -> anyhow::Result<()> {
+    if !dir.join(files::INDEX).exists() {
+        return Ok(());
+    }
+    let old = files::read(dir).map_err(|e| InputError::Option(format!("--archive {}: {e}", dir.display())))?;
+    if old.sweep.name != name {
+        return Err(InputError::Option(format!("--archive {}: holds the archive of sweep {}, not of {name}", dir.display(), old.sweep.name)).into());
+    }
+    match store.sweep_by_name(name).await? {
+        Some(sweep) => {
+            let ours = store.export(sweep.id).await?;
+            crate::report_command::keeps(dir, store, &sweep, &ours).await
+        }
+        None if old.finished().next().is_none() => Ok(()),
+        None => Err(InputError::Option(format!(
+            "{} holds {} finished jobs of sweep {name} that {} lacks: `sweep import {}` first (or move it away)",
+            dir.display(),
+            old.finished().count(),
+            store.path().display(),
+            dir.display()
+        ))
+        .into()),
+    }
+}
+
 /// Runs a study to completion (or until interrupted); returns the exit status.
 pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
     let engine = engine::probe(&cfg.impact_bin).await?;
@@ -237,6 +266,15 @@ pub async fn run(cfg: RunConfig) -> anyhow::Result<u8> {
     if let Err(e) = check_compat(&store, &spec.name, &cfg, &engine).await {
         store.close().await;
         return Err(e);
+    }
+    if let Some(dir) = &cfg.archive_dir {
+        if let Err(e) = check_archive(&store, &spec.name, dir).await {
+            store.close().await;
+            if let Some(d) = created {
+                let _ = std::fs::remove_dir_all(d);
+            }
+            return Err(e);
+        }
     }
     for d in [cfg.runs_dir(), cfg.targets_dir()] {
         std::fs::create_dir_all(&d).with_context(|| format!("cannot create {}", d.display()))?;
@@ -462,6 +500,20 @@ impl Runner {
         Ok(true)
     }
 
+    /// `--archive`: the sweep's archive written into its folder, after each finished job and at the end (only
+    /// the new job's part and the index are written; the other parts stay byte for byte). A
+    /// failed write is said and the run goes on: the database holds the result.
+    async fn write_archive(&mut self) {
+        let Some(dir) = self.cfg.archive_dir.clone() else { return };
+        let written = match self.store.export(self.sweep_id).await {
+            Ok(archive) => files::write_folder(&dir, &archive).map_err(|e| e.to_string()),
+            Err(e) => Err(e.to_string()),
+        };
+        if let Err(e) = written {
+            self.progress.note(&format!("archive {} not written ({e}); the database holds the results", dir.display()));
+        }
+    }
+
     /// Ingests a complete `result.json` already in the run directory, without running.
     async fn try_adopt(&mut self, hash: &str, params: &JobParams, attempt: i64) -> anyhow::Result<bool> {
         let dir = self.run_dir(hash);
@@ -469,6 +521,7 @@ impl Runner {
         let Ok((obs, _)) = parse_result(&text, params) else { return Ok(false) };
         self.store.begin_attempt(hash, attempt, &self.owner, self.backend.name(), false).await?;
         self.store.complete_job(hash, attempt, Outcome::Adopted, None, &obs, &text).await?;
+        self.write_archive().await;
         self.refresh_forecast().await?;
         self.progress.job_done(&label(params), params.steps, Duration::ZERO, true);
         Ok(true)
@@ -761,6 +814,7 @@ impl Runner {
             match ingested {
                 Ok((obs, text)) => {
                     self.store.complete_job(hash, attempt, Outcome::Done, rec.exit_code, &obs, &text).await?;
+                    self.write_archive().await;
                     self.refresh_forecast().await?;
                     self.progress.job_done(&name, params.steps, wall, false);
                     return Ok(());
@@ -821,7 +875,9 @@ impl Runner {
     }
 
     /// Summary, fits and plots; the exit status.
-    async fn finish(self) -> anyhow::Result<u8> {
+    async fn finish(mut self) -> anyhow::Result<u8> {
+        // The jobs that failed or were interrupted since the last finished one.
+        self.write_archive().await;
         let status = self.store.status(self.sweep_id).await?;
         let name = &self.cfg.spec.name;
         if self.stopping {

@@ -153,6 +153,45 @@ fn a_sweep_rebuilt_from_its_archive_is_the_same_sweep() {
     assert_eq!(rerun.status()["done"], 8);
 }
 
+/// `sweep run --archive DIR` keeps DIR the sweep's archive as jobs finish — the records `sweep
+/// export` writes, the same folder `sweep report` would write — and refuses (exit 2, one line, no
+/// database created) to start a sweep afresh over an archive that holds finished jobs.
+#[test]
+fn a_run_keeps_its_archive_folder_as_jobs_finish() {
+    let text = spec_text("arch", &[25.0, 100.0, 150.0], &[5, 20], 100, 50, "");
+    let mut study = Study::new(&text);
+    study.set("FAKE_IMPACT_FAIL_ALWAYS_NP", "20");
+    let here = study.dir.path();
+    assert_eq!(study.run(&["--archive", "kept/archive"]).status.code(), Some(1), "the N_p = 20 jobs fail");
+    let folder = here.join("kept").join("archive");
+    let exported = sweep_ok(&study, here, &["export", "--db", "res/study.sqlite", "--out", "-"]);
+    assert_eq!(files::read(&folder).expect("the folder reads back").to_jsonl(), exported, "the folder holds the sweep's records");
+    assert_eq!(part_files(&folder).len(), 3, "a part per finished job");
+    sweep_ok(&study, here, &REPORT);
+    for p in part_files(&folder) {
+        assert_eq!(read(&folder.join(&p)), read(&here.join("rep").join("archive").join(&p)), "{p}: as the report writes it");
+    }
+
+    // The same study started afresh elsewhere over that folder: refused before any database.
+    let mut fresh = Study::new(&text);
+    let arch = folder.display().to_string();
+    let out = fresh.run(&["--archive", &arch]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("holds 3 finished jobs of sweep arch") && err.contains("`sweep import"), "{err}");
+    assert!(!fresh.db.exists() && !fresh.db.parent().unwrap().exists(), "no database written");
+    // Imported first, it goes on and keeps the folder.
+    let db = fresh.db.display().to_string();
+    std::fs::create_dir_all(fresh.db.parent().unwrap()).unwrap();
+    sweep_ok(&fresh, fresh.dir.path(), &["import", &arch, "--db", &db]);
+    fresh.set("FAKE_IMPACT_FAIL_ALWAYS_NP", "20");
+    assert_eq!(fresh.run(&["--archive", &arch]).status.code(), Some(1));
+    assert!(fresh.ledger().done_counts().is_empty(), "nothing ran again");
+    let records = |t: &str| t.lines().skip(1).map(String::from).collect::<Vec<_>>();
+    assert_eq!(records(&files::read(&folder).unwrap().to_jsonl()), records(&exported), "the same targets and jobs (the study file's path is the new one's)");
+}
+
 /// A target rebuilt on the new machine must be the one the archive's finished jobs used: with
 /// another description (here the fake engine's mean coordination 2.9 instead of 2.75) its jobs
 /// fail with one message naming the field, nothing runs on it, the new build is set aside and the

@@ -313,7 +313,7 @@ pub const LEADS: &[Cause] = &[
 
 /// Each cause or lead of `list` that applies to a study whose finished runs had the engine
 /// arguments `runs`, with those of its rows that disagree (a cause or lead without one is left out).
-fn shown<'a>(list: &'static [Cause], rows: &[Comparison], runs: &[Vec<String>]) -> Vec<(&'static Cause, Vec<&'static str>)> {
+fn shown(list: &'static [Cause], rows: &[Comparison], runs: &[Vec<String>]) -> Vec<(&'static Cause, Vec<&'static str>)> {
     let disagrees = |id: &str| rows.iter().any(|c| c.id == id && c.verdict == Verdict::Disagrees);
     list.iter()
         .filter(|c| (c.applies)(runs))
