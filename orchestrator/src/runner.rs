@@ -110,8 +110,6 @@ struct Runner {
     target_attempts: HashMap<String, i64>,
 }
 
-/// A job in progress lines: cell, impact point, seed and simulated time (which tells a snapshot
-/// run from its grid impact).
 /// The first field in which a rebuilt target's description (`impact target --json`) differs
 /// from the recorded one, as `name old → new`; `None` if they agree on every field both have (an
 /// engine may add fields; a recorded description that does not parse has nothing to compare).
@@ -129,6 +127,8 @@ fn clip(s: &str) -> String {
     if s.chars().count() <= 60 { s.to_string() } else { format!("{}…", s.chars().take(60).collect::<String>()) }
 }
 
+/// A job in progress lines: cell, impact point, seed and simulated time (which tells a snapshot
+/// run from its grid impact).
 pub(crate) fn label(p: &JobParams) -> String {
     format!(
         "np={} v={} m/s at ({}, {}) µm seed {} to {} µs",
@@ -638,11 +638,7 @@ impl Runner {
                         flight.label,
                         aside.display()
                     );
-                    let n = self.store.fail_target_jobs(self.sweep_id, &hash, &msg).await?;
-                    self.progress.add_failed(n);
-                    self.progress.set_steps_left(self.store.steps_left(self.sweep_id).await?);
-                    self.refresh_forecast().await?;
-                    self.progress.note(&format!("FAILED {msg}; {n} jobs cannot run"));
+                    self.fail_target(&hash, &msg).await?;
                     return Ok(None);
                 }
                 std::fs::rename(&partial, self.target_path(&hash))?;
@@ -668,18 +664,23 @@ impl Runner {
         let fatal = ev.record.class() == ExitClass::BadInput || flight.attempt >= flight.max_attempts;
         if fatal || self.stopping {
             if fatal {
-                let msg = format!("{} failed ({why})", flight.label);
-                let n = self.store.fail_target_jobs(self.sweep_id, &hash, &msg).await?;
-                self.progress.add_failed(n);
-                self.progress.set_steps_left(self.store.steps_left(self.sweep_id).await?);
-                self.refresh_forecast().await?;
-                self.progress.note(&format!("FAILED {msg}; {n} jobs cannot run"));
+                self.fail_target(&hash, &format!("{} failed ({why})", flight.label)).await?;
             }
             Ok(None)
         } else {
             self.progress.note(&format!("{} failed ({why}); retrying", flight.label));
             Ok(flight.target_json.map(|json| (hash, json)))
         }
+    }
+
+    /// Fails the pending jobs on a target that cannot be used, with `msg`.
+    async fn fail_target(&mut self, hash: &str, msg: &str) -> anyhow::Result<()> {
+        let n = self.store.fail_target_jobs(self.sweep_id, hash, msg).await?;
+        self.progress.add_failed(n);
+        self.progress.set_steps_left(self.store.steps_left(self.sweep_id).await?);
+        self.refresh_forecast().await?;
+        self.progress.note(&format!("FAILED {msg}; {n} jobs cannot run"));
+        Ok(())
     }
 
     /// Claims and runs jobs until none is pending and none is in flight.
