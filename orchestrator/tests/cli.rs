@@ -256,6 +256,21 @@ fn failures_are_retried_within_the_budget() {
     assert_eq!(study.status()["done"], 9);
 }
 
+/// A target the engine refuses to build (exit 2: bad input, never retried) fails every job on
+/// it with the engine's reason, runs none of them and gives exit 1.
+#[test]
+fn a_target_that_cannot_be_built_fails_its_jobs() {
+    let mut study = Study::new(&small_grid("notarget", 100, 20));
+    study.set("FAKE_IMPACT_TARGET_FAIL", "1");
+    let out = study.run(&[]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let s = study.status();
+    assert_eq!((s["done"].as_i64(), s["failed"].as_i64()), (Some(0), Some(9)), "{s}");
+    assert!(s["failed_jobs"].as_array().unwrap().iter().all(|f| f["error"].as_str().unwrap().contains("target construction refused")), "{s}");
+    assert!(stderr(&out).contains("9 jobs cannot run"), "{}", stderr(&out));
+    assert!(study.ledger().done_counts().is_empty(), "no job ran");
+}
+
 #[test]
 fn a_crashed_engine_is_retried_from_its_checkpoint() {
     let mut study = Study::new(&small_grid("crash", 1000, 100));

@@ -87,6 +87,8 @@ impl Study {
             "FAKE_IMPACT_COMPAT",
             "FAKE_IMPACT_NOISE",
             "FAKE_IMPACT_REANALYSIS_SCALE",
+            "FAKE_IMPACT_TARGET_FAIL",
+            "FAKE_IMPACT_TARGET_COORDINATION",
         ] {
             c.env_remove(k);
         }
