@@ -207,10 +207,21 @@ pub const LEADS: &[Cause] = &[
                taken 1R below z_s or extrapolated to z_s along the walls (a line through r at 1.5R–4R): N_p = 100–500 at 10 m/s (5 runs, d = \
                13–18 R) gives d/r 0.816 and 0.816 against the study's 0.885 (the paper's ≈ 0.8), N_p = 10 at 25 m/s 1.12 and 1.06 against 1.21 \
                (hemispheric: ≤ 1.15), but N_p = 100–500 at 25 m/s (4 runs, d = 24–39 R) 1.43 against 1.49, further from the paper's ≈ 1.6 (row \
-               19b agrees as measured), and the exemplary crater (its 50 µs run) 1.57 against 1.60. At z_s itself the opening runs into the rough \
+               19b, at 81 of 128 jobs, agreed then), and the exemplary crater (its 50 µs run) 1.57 against 1.60. At z_s itself the opening runs into the rough \
                top's dips (r 1.0–1.8 times that at 2R). Read at the top opening rows 19a and 20a would agree and 19b move away: the height accounts \
                for the shallow craters' excess; the study keeps one height, physics.md's 2R, for every crater",
         evidence: &["results/bench/radius_depth.py", "results/bench/radius-depth-2026-12-24.log"],
+        applies: always,
+    },
+    Cause {
+        rows: &["19b"],
+        text: "d/r of the large projectiles at 25 m/s still grows with their size. The paper found it \"not to change further\" over N_p = \
+               100–500, \"fixed at values of around [...] 1.6\" [P §3.3]; the row pools those cells. At 91 of 128 jobs ours rises from 1.36 \
+               (N_p = 100) through 1.38 (150, 2 impacts), 1.43 (200) and 1.51 (300) to 1.65 (500): d ln(d/r) / d ln N_p = 0.124 ± 0.017 over the \
+               5 cells, so the pool's 1.45 lies below the paper's value, which ours reaches only at N_p = 500. At 10 m/s ours is fixed, as the \
+               paper has it (0.84–0.94, slope −0.03 ± 0.05; row 19a's excess is the height where r is measured, the lead above). Why our \
+               d/r keeps growing at 25 m/s is not measured yet",
+        evidence: &["results/bench/aspect_by_size.py", "results/bench/aspect-by-size-2026-12-25.log"],
         applies: always,
     },
     Cause {
