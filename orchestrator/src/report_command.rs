@@ -104,9 +104,14 @@ async fn keeps_the_archive(out: &Path, store: &Store, sweep: &SweepInfo, ours: &
     Ok(())
 }
 
-/// [`keeps_the_archive`] for one archive `path` (also `sweep run --archive`'s folder).
-pub(crate) async fn keeps(path: &Path, store: &Store, sweep: &SweepInfo, ours: &Archive) -> anyhow::Result<()> {
+/// [`keeps_the_archive`] for one archive `path`.
+async fn keeps(path: &Path, store: &Store, sweep: &SweepInfo, ours: &Archive) -> anyhow::Result<()> {
     let old = files::read(path).map_err(|e| InputError::Option(format!("{}: {e}; move it away to write a new one", path.display())))?;
+    keeps_read(path, &old, store, sweep, ours).await
+}
+
+/// [`keeps`] on the archive `old` already read from `path` (also `sweep run --archive`'s folder).
+pub(crate) async fn keeps_read(path: &Path, old: &Archive, store: &Store, sweep: &SweepInfo, ours: &Archive) -> anyhow::Result<()> {
     if old.sweep.name != sweep.name {
         return Ok(());
     }
@@ -119,15 +124,7 @@ pub(crate) async fn keeps(path: &Path, store: &Store, sweep: &SweepInfo, ours: &
     let in_db: HashSet<String> = store.finished_job_hashes().await?.into_iter().collect();
     let (dropped, missing): (Vec<_>, Vec<_>) = absent.into_iter().partition(|j| in_db.contains(&j.hash));
     if !missing.is_empty() {
-        return Err(InputError::Option(format!(
-            "{} holds {} finished jobs of sweep {} that {} lacks: `sweep import {}` first (or move it away)",
-            path.display(),
-            missing.len(),
-            sweep.name,
-            store.path().display(),
-            path.display()
-        ))
-        .into());
+        return Err(lacks(path, missing.len(), &sweep.name, store));
     }
     if !dropped.is_empty() {
         eprintln!(
@@ -139,6 +136,17 @@ pub(crate) async fn keeps(path: &Path, store: &Store, sweep: &SweepInfo, ours: &
         );
     }
     Ok(())
+}
+
+/// The refusal to replace an archive holding `n` finished jobs that the database lacks.
+pub(crate) fn lacks(path: &Path, n: usize, sweep: &str, store: &Store) -> anyhow::Error {
+    InputError::Option(format!(
+        "{} holds {n} finished jobs of sweep {sweep} that {} lacks: `sweep import {}` first (or move it away)",
+        path.display(),
+        store.path().display(),
+        path.display()
+    ))
+    .into()
 }
 
 /// Everything after the database is open; returns the files written.

@@ -205,17 +205,10 @@ async fn check_archive(store: &Store, name: &str, dir: &Path) -> anyhow::Result<
     match store.sweep_by_name(name).await? {
         Some(sweep) => {
             let ours = store.export(sweep.id).await?;
-            crate::report_command::keeps(dir, store, &sweep, &ours).await
+            crate::report_command::keeps_read(dir, &old, store, &sweep, &ours).await
         }
         None if old.finished().next().is_none() => Ok(()),
-        None => Err(InputError::Option(format!(
-            "{} holds {} finished jobs of sweep {name} that {} lacks: `sweep import {}` first (or move it away)",
-            dir.display(),
-            old.finished().count(),
-            store.path().display(),
-            dir.display()
-        ))
-        .into()),
+        None => Err(crate::report_command::lacks(dir, old.finished().count(), name, store)),
     }
 }
 

@@ -63,7 +63,7 @@ pub const RULES: [(&str, &str); 8] = [
     ),
     (
         "C",
-        "per-cell value: with n ≥ 2 impacts our value is mean ± standard error and agrees if its Student-t 95 % interval (mean ± t·SE) overlaps the paper's band; for crater geometry (d/r) of one cell the SE is |mean|·s/√n with s the relative scatter pooled over every cell with two or more impacts (as rows 38a–c; the paper too quotes one scatter for all cells [P §2.2]) and t of its degrees of freedom, where that pools more degrees of freedom than the cell's own n − 1 — two impacts alone give t = 12.7; counts and what derives from them (yield, ejecta energies, depth of origin) keep their own SE, since their scatter goes with the number of ejecta and differs from cell to cell (its stated ± error, or the physics.md §10 tolerance: ±15 % for #6, ±10 % for #17; otherwise the value itself); with one impact it agrees if it is within max(band, 15 %) of the paper's value — the paper's single-run scatter is 3–15 % [P §2.2]. For fitted U the 95 % bootstrap interval of the pooled fit takes the place of mean ± t·SE",
+        "per-cell value: with n ≥ 2 impacts our value is mean ± standard error and agrees if its Student-t 95 % interval (mean ± t·SE) overlaps the paper's band (its stated ± error, or the physics.md §10 tolerance: ±15 % for #6, ±10 % for #17; otherwise the value itself); for crater geometry (d/r) of one cell the SE is |mean|·s/√n with s the relative scatter pooled over every cell with two or more impacts (as rows 38a–c; the paper too quotes one scatter for all cells [P §2.2]) and t of its degrees of freedom, where that pools more degrees of freedom than the cell's own n − 1 — two impacts alone give t = 12.7; counts and what derives from them (yield, ejecta energies, depth of origin) keep their own SE, since their scatter goes with the number of ejecta and differs from cell to cell; with one impact it agrees if it is within max(band, 15 %) of the paper's value — the paper's single-run scatter is 3–15 % [P §2.2]. For fitted U the 95 % bootstrap interval of the pooled fit takes the place of mean ± t·SE",
     ),
     ("P", "constant: agrees if ours, rounded to the paper's printed precision, equals the paper's value"),
     ("T", "tolerance: agrees if |ours − paper| is within the band stated in the row"),
@@ -510,15 +510,19 @@ impl<'a> Data<'a> {
         // where it has more degrees of freedom. Not for samples of several cells, whose spread is
         // not one cell's.
         let mut pooled_note = String::new();
-        if scatter == Scatter::PooledGeometry && cells.len() == 1 && e.n >= 2 {
-            if let Some(p) = self.pooled_scatter(&get).filter(|p| p.dof > e.dof) {
+        if scatter == Scatter::PooledGeometry && cells.len() == 1 {
+            // `with_pooled_scatter` keeps the cell's own SE unless the pool has more degrees of freedom.
+            if let Some(p) = self.pooled_scatter(&get) {
+                let own_dof = e.dof;
                 e = e.with_pooled_scatter(p.rel_sd, p.dof);
-                pooled_note = format!(
-                    "; SE from the relative scatter {} % pooled over {}, {} of freedom",
-                    sig(100.0 * p.rel_sd, 2),
-                    plural(p.cells, "cell"),
-                    plural(p.dof, "degree")
-                );
+                if e.dof > own_dof {
+                    pooled_note = format!(
+                        "; SE from the relative scatter {} % pooled over {}, {} of freedom",
+                        sig(100.0 * p.rel_sd, 2),
+                        plural(p.cells, "cell"),
+                        plural(p.dof, "degree")
+                    );
+                }
             }
         }
         c.value = Some(e.mean);
