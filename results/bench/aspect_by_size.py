@@ -5,7 +5,10 @@ The paper studied N_p = 100–500 at 10 and 25 m/s and found d/r "not to change 
 large impactor sizes", fixed at around 0.8 (10 m/s) and 1.6 (25 m/s) [P §3.3]; rows 19a/19b pool
 those cells. This prints, per speed, each cell's d/r (mean over its impacts, resolved craters, as
 the report reads them) and the least-squares slope of ln(d/r) against
-ln N_p over the cells, which is 0 if d/r stays fixed.
+ln N_p over the cells, which is 0 if d/r stays fixed. Then it splits d/r into its two lengths: the
+slopes of ln d and of ln r against ln N_p (the paper draws d ∝ N_p^{1/3} [P Fig. 6b]; a fixed d/r
+needs r to follow), and each against the projectile's radius r_p = R (N_p/φ)^{1/3} (physics.md §2,
+φ = 0.36): d/r_p, and r − r_p, the crater's reach beyond the projectile's own width.
 
     python3 results/bench/aspect_by_size.py results/paper.sqlite
 """
@@ -14,6 +17,21 @@ import sqlite3
 import sys
 
 GRAIN_RADIUS_M = 0.76e-6
+PROJECTILE_FILLING = 0.36
+
+
+def slope(xs, ys):
+    """Least-squares slope of ys against xs and its standard error (nan below 3 points)."""
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    sxx = sum((x - mx) ** 2 for x in xs)
+    b = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
+    res = [y - my - b * (x - mx) for x, y in zip(xs, ys)]
+    se = math.sqrt(sum(e * e for e in res) / (len(xs) - 2) / sxx) if len(xs) > 2 else float("nan")
+    return b, se
+
+
+def mean(xs):
+    return sum(xs) / len(xs)
 
 
 def main():
@@ -28,20 +46,21 @@ def main():
         # (no crater at these speeds is box-limited: the report lists those).
         if "--monomer-radius" in params or ar is None or not (r > 0 and d >= 2 * GRAIN_RADIUS_M):
             continue
-        by.setdefault(v, {}).setdefault(np_, []).append(ar)
+        by.setdefault(v, {}).setdefault(np_, []).append((ar, d, r))
     for v in sorted(by):
         cells = sorted(by[v].items())
-        print(f"v = {v:g} m/s: " + ", ".join(f"N_p = {n}: {sum(a) / len(a):.3f} ({len(a)} impact{'s' if len(a) > 1 else ''})" for n, a in cells))
-        xs = [math.log(n) for n, a in cells]
-        ys = [math.log(sum(a) / len(a)) for n, a in cells]
-        mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
-        sxx = sum((x - mx) ** 2 for x in xs)
-        b = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
-        res = [y - my - b * (x - mx) for x, y in zip(xs, ys)]
-        se = math.sqrt(sum(e * e for e in res) / (len(xs) - 2) / sxx) if len(xs) > 2 else float("nan")
-        every = [x for n, a in cells for x in a]
-        print(f"  pooled d/r {sum(every) / len(every):.3f} over {len(every)} impacts; slope d ln(d/r) / d ln N_p = {b:.3f} ± {se:.3f} over {len(cells)} cells")
-
+        print(f"v = {v:g} m/s: " + ", ".join(f"N_p = {n}: {mean([a for a, _, _ in runs]):.3f} ({len(runs)} impact{'s' if len(runs) > 1 else ''})" for n, runs in cells))
+        xs = [math.log(n) for n, _ in cells]
+        b, se = slope(xs, [math.log(mean([a for a, _, _ in runs])) for _, runs in cells])
+        every = [a for _, runs in cells for a, _, _ in runs]
+        print(f"  pooled d/r {mean(every):.3f} over {len(every)} impacts; slope d ln(d/r) / d ln N_p = {b:.3f} ± {se:.3f} over {len(cells)} cells")
+        bd, sed = slope(xs, [math.log(mean([d for _, d, _ in runs])) for _, runs in cells])
+        br, ser = slope(xs, [math.log(mean([r for _, _, r in runs])) for _, runs in cells])
+        print(f"  slope of ln d {bd:.3f} ± {sed:.3f}, of ln r {br:.3f} ± {ser:.3f} (cell means)")
+        for n, runs in cells:
+            rp = GRAIN_RADIUS_M * (n / PROJECTILE_FILLING) ** (1 / 3)
+            d, r = mean([d for _, d, _ in runs]), mean([r for _, _, r in runs])
+            print(f"    N_p = {n:3d}: r_p {rp * 1e6:5.2f} µm, d {d * 1e6:5.2f} µm = {d / rp:.2f} r_p, r {r * 1e6:5.2f} µm = r_p + {(r - rp) * 1e6:5.2f} µm")
 
 if __name__ == "__main__":
     main()

@@ -215,12 +215,15 @@ pub const LEADS: &[Cause] = &[
     },
     Cause {
         rows: &["19b"],
-        text: "d/r of the large projectiles at 25 m/s still grows with their size. The paper found it \"not to change further\" over N_p = \
-               100–500, \"fixed at values of around [...] 1.6\" [P §3.3]; the row pools those cells. At 91 of 128 jobs ours rises from 1.36 \
-               (N_p = 100) through 1.38 (150, 2 impacts), 1.43 (200) and 1.51 (300) to 1.65 (500): d ln(d/r) / d ln N_p = 0.124 ± 0.017 over the \
-               5 cells, so the pool's 1.45 lies below the paper's value, which ours reaches only at N_p = 500. At 10 m/s ours is fixed, as the \
-               paper has it (0.84–0.94, slope −0.03 ± 0.05; row 19a's excess is the height where r is measured, the lead above). Why our \
-               d/r keeps growing at 25 m/s is not measured yet",
+        text: "d/r of the large projectiles at 25 m/s still grows with their size, because r does not keep up with d. The paper found d/r \
+               \"not to change further\" over N_p = 100–500, \"fixed at values of around [...] 1.6\" [P §3.3]; the row pools those cells. At 95 \
+               of 128 jobs ours rises from 1.36 (N_p = 100) through 1.38 (150, 2 impacts), 1.45 (200, 2 impacts) and 1.51 (300) to 1.65 (500): \
+               d ln(d/r) / d ln N_p = 0.124 ± 0.016 over the 5 cells, so the pool's 1.45 lies below the paper's value, which ours reaches only at \
+               N_p = 500. The depth scales with the projectile, d ∝ N_p^0.306±0.012 (the paper's 1/3, row 16c), d = 3.5–3.7 r_p with r_p = R \
+               (N_p/φ)^{1/3}; the radius grows as N_p^0.182±0.018, as r_p plus a reach of 8.6–10.0 µm that hardly depends on size. A fixed d/r \
+               needs r ∝ N_p^{1/3} as well. At 10 m/s ours is fixed, as the paper has it (0.84–0.94, slope −0.03 ± 0.05; d and r grow alike, as \
+               N_p^0.23 and N_p^0.26; row 19a's excess is the height where r is measured, the lead above). Why the reach beyond the projectile \
+               stays the same at 25 m/s is not measured yet",
         evidence: &["results/bench/aspect_by_size.py", "results/bench/aspect-by-size-2026-12-25.log"],
         applies: always,
     },
