@@ -8,7 +8,8 @@ the report reads them) and the least-squares slope of ln(d/r) against
 ln N_p over the cells, which is 0 if d/r stays fixed. Then it splits d/r into its two lengths: the
 slopes of ln d and of ln r against ln N_p (the paper draws d ∝ N_p^{1/3} [P Fig. 6b]; a fixed d/r
 needs r to follow), and each against the projectile's radius r_p = R (N_p/φ)^{1/3} (physics.md §2,
-φ = 0.36): d/r_p, and r − r_p, the crater's reach beyond the projectile's own width.
+φ = 0.36): d/r_p, and r − r_p, the crater's reach beyond the projectile's own width. Speeds 5–75 m/s:
+from 100 m/s on N_p = 500 digs a box-limited crater (the report leaves it out).
 
     python3 results/bench/aspect_by_size.py results/paper.sqlite
 """
@@ -38,7 +39,7 @@ def main():
     con = sqlite3.connect(sys.argv[1] if len(sys.argv) > 1 else "results/paper.sqlite")
     rows = con.execute(
         "SELECT j.np, j.v_m_s, r.depth_m, r.radius_m, r.aspect_ratio, j.params_json FROM jobs j JOIN results r ON r.job_hash = j.hash "
-        "JOIN sweep_jobs sj ON sj.job_hash = j.hash WHERE sj.snapshot = 0 AND j.np >= 100 AND j.v_m_s IN (10, 25)"
+        "JOIN sweep_jobs sj ON sj.job_hash = j.hash WHERE sj.snapshot = 0 AND j.np >= 100 AND j.v_m_s <= 75"
     ).fetchall()
     by = {}
     for np_, v, d, r, ar, params in rows:

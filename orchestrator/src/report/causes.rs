@@ -221,9 +221,10 @@ pub const LEADS: &[Cause] = &[
                d ln(d/r) / d ln N_p = 0.124 ± 0.016 over the 5 cells, so the pool's 1.45 lies below the paper's value, which ours reaches only at \
                N_p = 500. The depth scales with the projectile, d ∝ N_p^0.306±0.012 (the paper's 1/3, row 16c), d = 3.5–3.7 r_p with r_p = R \
                (N_p/φ)^{1/3}; the radius grows as N_p^0.182±0.018, as r_p plus a reach of 8.6–10.0 µm that hardly depends on size. A fixed d/r \
-               needs r ∝ N_p^{1/3} as well. At 10 m/s ours is fixed, as the paper has it (0.84–0.94, slope −0.03 ± 0.05; d and r grow alike, as \
-               N_p^0.23 and N_p^0.26; row 19a's excess is the height where r is measured, the lead above). Why the reach beyond the projectile \
-               stays the same at 25 m/s is not measured yet",
+               needs r ∝ N_p^{1/3} as well. The same holds at 50 and 75 m/s (d ∝ N_p^0.31, N_p^0.26; r ∝ N_p^0.15, N_p^0.14; reach 11–15 µm), so \
+               d/r grows with the size at every speed from 25 m/s (slope 0.12–0.15). At 10 m/s ours is fixed, as the paper has it (0.84–0.94, slope \
+               −0.03 ± 0.05; d and r grow alike, as N_p^0.23 and N_p^0.26; row 19a's excess is the height where r is measured, the lead above). \
+               Why the reach beyond the projectile hardly depends on its size is not measured yet",
         evidence: &["results/bench/aspect_by_size.py", "results/bench/aspect-by-size-2026-12-25.log"],
         applies: always,
     },
