@@ -12,7 +12,14 @@ needs r to follow), and each against the projectile's radius r_p = R (N_p/φ)^{1
 from 100 m/s on N_p = 500 digs a box-limited crater (the report leaves it out).
 
     python3 results/bench/aspect_by_size.py results/paper.sqlite
+
+With `--compare A/results.csv B/results.csv` it reads two committed reports instead (every finished,
+non-snapshot, non-monomer impact; box-limited ones left out) and prints, for each cell both ran,
+d, r, d/r and the reach r − r_p side by side, and per speed the slope of ln(d/r) against ln N_p
+over the common cells with N_p ≥ 50: the grid with Eq. 3's sliding limit as printed
+(results/paper-printed-slide-2026-12-22/) against the study's reading (results/paper/).
 """
+import csv
 import math
 import sqlite3
 import sys
@@ -35,7 +42,45 @@ def mean(xs):
     return sum(xs) / len(xs)
 
 
+def cells_of_csv(path):
+    """{(v, N_p): [(d/r, d, r)]} of a report's results.csv, as `main` reads the database."""
+    by = {}
+    for row in csv.DictReader(open(path)):
+        if row["state"] != "done" or row["snapshot"] == "true" or row["monomer_radius_factor"] or row.get("box_limited") == "true":
+            continue
+        d, r = float(row["depth_m"]), float(row["radius_m"])
+        if not row["aspect_ratio"] or not (r > 0 and d >= 2 * GRAIN_RADIUS_M):
+            continue
+        by.setdefault((float(row["v_m_s"]), int(row["np"])), []).append((d / r, d, r))
+    return by
+
+
+def compare(path_a, path_b):
+    a, b = cells_of_csv(path_a), cells_of_csv(path_b)
+    common = sorted(set(a) & set(b))
+    print(f"A = {path_a}, B = {path_b}: {len(common)} cells in common")
+    print("   v   N_p | A: d (µm)  r (µm)   d/r  reach | B: d (µm)  r (µm)   d/r  reach | d/r B/A")
+    for v, n in common:
+        rp = GRAIN_RADIUS_M * (n / PROJECTILE_FILLING) ** (1 / 3)
+        line = f"{v:5g} {n:5d}"
+        for runs in (a[(v, n)], b[(v, n)]):
+            d, r = mean([x[1] for x in runs]), mean([x[2] for x in runs])
+            line += f" |   {d * 1e6:6.2f}  {r * 1e6:6.2f} {mean([x[0] for x in runs]):5.3f} {(r - rp) * 1e6:6.2f}"
+        line += f" | {mean([x[0] for x in b[(v, n)]]) / mean([x[0] for x in a[(v, n)]]):.3f}"
+        print(line)
+    for v in sorted({v for v, _ in common}):
+        sizes = [n for w, n in common if w == v and n >= 50]
+        if len(sizes) < 2:
+            continue
+        xs = [math.log(n) for n in sizes]
+        fa = slope(xs, [math.log(mean([x[0] for x in a[(v, n)]])) for n in sizes])[0]
+        fb = slope(xs, [math.log(mean([x[0] for x in b[(v, n)]])) for n in sizes])[0]
+        print(f"v = {v:g} m/s, N_p = {', '.join(map(str, sizes))}: slope d ln(d/r) / d ln N_p A {fa:.3f}, B {fb:.3f}")
+
+
 def main():
+    if len(sys.argv) == 4 and sys.argv[1] == "--compare":
+        return compare(sys.argv[2], sys.argv[3])
     con = sqlite3.connect(sys.argv[1] if len(sys.argv) > 1 else "results/paper.sqlite")
     rows = con.execute(
         "SELECT j.np, j.v_m_s, r.depth_m, r.radius_m, r.aspect_ratio, j.params_json FROM jobs j JOIN results r ON r.job_hash = j.hash "

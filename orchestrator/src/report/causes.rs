@@ -224,8 +224,10 @@ pub const LEADS: &[Cause] = &[
                needs r ∝ N_p^{1/3} as well. The same holds at 50 and 75 m/s (d ∝ N_p^0.31, N_p^0.26; r ∝ N_p^0.15, N_p^0.14; reach 11–15 µm), so \
                d/r grows with the size at every speed from 25 m/s (slope 0.12–0.15). At 10 m/s ours is fixed, as the paper has it (0.84–0.94, slope \
                −0.03 ± 0.05; d and r grow alike, as N_p^0.23 and N_p^0.26; row 19a's excess is the height where r is measured, the lead above). \
-               Why the reach beyond the projectile hardly depends on its size is not measured yet",
-        evidence: &["results/bench/aspect_by_size.py", "results/bench/aspect-by-size-2026-12-25.log"],
+               Nor is it the sliding limit's reading: with Eq. 3 as printed (the grid's first jobs, results/paper-printed-slide-2026-12-22/) \
+               d/r at 25 m/s rises over N_p = 50–200 as steeply (slope 0.148 against the study's 0.139 over the same cells), the reach 0.1–1.2 µm \
+               wider. Why the reach beyond the projectile hardly depends on its size is not measured yet",
+        evidence: &["results/bench/aspect_by_size.py", "results/bench/aspect-by-size-2026-12-25.log", "results/bench/aspect-by-size-printed-slide-2026-12-25.log"],
         applies: always,
     },
     Cause {
