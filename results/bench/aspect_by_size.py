@@ -42,14 +42,24 @@ def mean(xs):
     return sum(xs) / len(xs)
 
 
+def projectile_radius_m(n):
+    """r_p = R (N_p/φ)^{1/3}, a sphere cut at φ = 0.36 (physics.md §2)."""
+    return GRAIN_RADIUS_M * (n / PROJECTILE_FILLING) ** (1 / 3)
+
+
+def resolved(d, r):
+    """A crater with an opening at the height of r and a floor at least 2R down (the report's rule)."""
+    return r > 0 and d >= 2 * GRAIN_RADIUS_M
+
+
 def cells_of_csv(path):
-    """{(v, N_p): [(d/r, d, r)]} of a report's results.csv, as `main` reads the database."""
+    """{(v, N_p): [(d/r, d, r)]} of a report's results.csv, as `cells_of_db` reads the database."""
     by = {}
     for row in csv.DictReader(open(path)):
         if row["state"] != "done" or row["snapshot"] == "true" or row["monomer_radius_factor"] or row.get("box_limited") == "true":
             continue
         d, r = float(row["depth_m"]), float(row["radius_m"])
-        if not row["aspect_ratio"] or not (r > 0 and d >= 2 * GRAIN_RADIUS_M):
+        if not row["aspect_ratio"] or not resolved(d, r):
             continue
         by.setdefault((float(row["v_m_s"]), int(row["np"])), []).append((d / r, d, r))
     return by
@@ -61,7 +71,7 @@ def compare(path_a, path_b):
     print(f"A = {path_a}, B = {path_b}: {len(common)} cells in common")
     print("   v   N_p | A: d (µm)  r (µm)   d/r  reach | B: d (µm)  r (µm)   d/r  reach | d/r B/A")
     for v, n in common:
-        rp = GRAIN_RADIUS_M * (n / PROJECTILE_FILLING) ** (1 / 3)
+        rp = projectile_radius_m(n)
         line = f"{v:5g} {n:5d}"
         for runs in (a[(v, n)], b[(v, n)]):
             d, r = mean([x[1] for x in runs]), mean([x[2] for x in runs])
@@ -78,10 +88,9 @@ def compare(path_a, path_b):
         print(f"v = {v:g} m/s, N_p = {', '.join(map(str, sizes))}: slope d ln(d/r) / d ln N_p A {fa:.3f}, B {fb:.3f}")
 
 
-def main():
-    if len(sys.argv) == 4 and sys.argv[1] == "--compare":
-        return compare(sys.argv[2], sys.argv[3])
-    con = sqlite3.connect(sys.argv[1] if len(sys.argv) > 1 else "results/paper.sqlite")
+def cells_of_db(path):
+    """{(v, N_p): [(d/r, d, r)]} of the grid's database, N_p ≥ 100 at 5–75 m/s."""
+    con = sqlite3.connect(path)
     rows = con.execute(
         "SELECT j.np, j.v_m_s, r.depth_m, r.radius_m, r.aspect_ratio, j.params_json FROM jobs j JOIN results r ON r.job_hash = j.hash "
         "JOIN sweep_jobs sj ON sj.job_hash = j.hash WHERE sj.snapshot = 0 AND j.np >= 100 AND j.v_m_s <= 75"
@@ -90,11 +99,18 @@ def main():
     for np_, v, d, r, ar, params in rows:
         # Monomer runs (`--monomer-radius`) are another projectile; an unresolved crater has no d/r
         # (no crater at these speeds is box-limited: the report lists those).
-        if "--monomer-radius" in params or ar is None or not (r > 0 and d >= 2 * GRAIN_RADIUS_M):
+        if "--monomer-radius" in params or ar is None or not resolved(d, r):
             continue
-        by.setdefault(v, {}).setdefault(np_, []).append((ar, d, r))
-    for v in sorted(by):
-        cells = sorted(by[v].items())
+        by.setdefault((v, np_), []).append((ar, d, r))
+    return by
+
+
+def main():
+    if len(sys.argv) == 4 and sys.argv[1] == "--compare":
+        return compare(sys.argv[2], sys.argv[3])
+    by = cells_of_db(sys.argv[1] if len(sys.argv) > 1 else "results/paper.sqlite")
+    for v in sorted({v for v, _ in by}):
+        cells = sorted((n, runs) for (w, n), runs in by.items() if w == v)
         print(f"v = {v:g} m/s: " + ", ".join(f"N_p = {n}: {mean([a for a, _, _ in runs]):.3f} ({len(runs)} impact{'s' if len(runs) > 1 else ''})" for n, runs in cells))
         xs = [math.log(n) for n, _ in cells]
         b, se = slope(xs, [math.log(mean([a for a, _, _ in runs])) for _, runs in cells])
@@ -104,9 +120,10 @@ def main():
         br, ser = slope(xs, [math.log(mean([r for _, _, r in runs])) for _, runs in cells])
         print(f"  slope of ln d {bd:.3f} ± {sed:.3f}, of ln r {br:.3f} ± {ser:.3f} (cell means)")
         for n, runs in cells:
-            rp = GRAIN_RADIUS_M * (n / PROJECTILE_FILLING) ** (1 / 3)
+            rp = projectile_radius_m(n)
             d, r = mean([d for _, d, _ in runs]), mean([r for _, _, r in runs])
             print(f"    N_p = {n:3d}: r_p {rp * 1e6:5.2f} µm, d {d * 1e6:5.2f} µm = {d / rp:.2f} r_p, r {r * 1e6:5.2f} µm = r_p + {(r - rp) * 1e6:5.2f} µm")
+
 
 if __name__ == "__main__":
     main()
