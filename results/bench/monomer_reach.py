@@ -18,6 +18,8 @@ N_p ≈ 45), at one of those speeds on the grid's target with the grid's model (
     python3 results/bench/monomer_reach.py [--db results/paper.sqlite] [--impact target/release/impact]
         [--radius 5] [--v 30] [--out results/cache/monomer-reach-5R-30]
 
+monomer-reach-2026-12-25.log holds two runs: `--radius 5 --v 30` and `--radius 7 --v 20`.
+
 The run is reference mode (the monomer has no fast mode), 400 000 steps of one thread: about
 35–60 min of one core, with a frame every 1 µs (`--dump-every 20000`, 20 × 14 MB), each analysed
 (≈ 10 s) for the crater's growth in time. An existing `--out` with result.json is read, not run again.

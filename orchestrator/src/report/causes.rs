@@ -226,13 +226,15 @@ pub const LEADS: &[Cause] = &[
                −0.03 ± 0.05; d and r grow alike, as N_p^0.23 and N_p^0.26; row 19a's excess is the height where r is measured, the lead above). \
                Nor is it the sliding limit's reading: with Eq. 3 as printed (the grid's first jobs, results/paper-printed-slide-2026-12-22/) \
                d/r at 25 m/s rises over N_p = 50–200 as steeply (slope 0.148 against the study's 0.139 over the same cells), the reach 0.1–1.2 µm \
-               wider. Nor is it the aggregate breaking up, nor the probe: a rigid sphere digs the same crater. The grid's monomer of radius 3R \
-               (row 40) makes d = 18.45 µm and r = 11.87 µm at 30 m/s; one of 5R at that speed (reference mode, the grid's target and model) \
-               d = 31.07 µm, the 3R's scaled by 5/3 to within 1 %, but r = 13.87 µm, the 3R's plus the 2R by which it is wider (13.39 µm; \
-               scaled by 5/3 it would be 19.78 µm, and it lies 0.07 of the way there). Its opening is 93 % of its final width at 5 µs, when the \
-               depth has reached its final value. Re-measured with probe spheres of 1.5 and 4.5 µm instead of 3 µm, r of that crater and of the \
+               wider. Nor is it the aggregate breaking up, nor the probe: rigid spheres dig craters with the same reach. The grid's monomer of \
+               radius 3R (row 40) makes r = 9.87 and 11.87 µm at 20 and 30 m/s; one of 5R at 30 m/s (reference mode, the grid's target and model) \
+               makes r = 13.87 µm, one of 7R at 20 m/s 14.05 µm: the 3R's plus the 2R and 4R by which they are wider (13.39 and 12.91 µm), not \
+               the 3R's scaled with the radius (19.78 and 23.03 µm; they lie 0.07 and 0.11 of the way there). The depth follows neither rule \
+               alone: d = 31.07 µm for 5R at 30 m/s, the 3R's 18.45 µm scaled by 5/3 to within 1 %, but 53.83 µm for 7R at 20 m/s, 1.68 times \
+               the 3R's 13.72 µm scaled by 7/3. The opening is set first, 93–95 % of its final width at 5 µs, while the 7R's depth grows until \
+               11 µs (their 1 µs frames). Re-measured with probe spheres of 1.5 and 4.5 µm instead of 3 µm, r of those craters and of the \
                kept aggregate craters at 25 m/s with r ≥ 11 µm moves by −0.8 to +2.5 µm: the reach stays. So the reach is a length of the \
-               bed's, the same under a rigid sphere as under the breaking aggregate; what sets it (the bed's cohesion, the width of its \
+               bed's, the same under rigid spheres as under the breaking aggregates; what sets it (the bed's cohesion, the width of its \
                sheared zone) is not measured yet",
         evidence: &["results/bench/aspect_by_size.py", "results/bench/aspect-by-size-2026-12-25.log", "results/bench/aspect-by-size-printed-slide-2026-12-25.log",
                     "results/bench/monomer_reach.py", "results/bench/monomer-reach-2026-12-25.log"],
