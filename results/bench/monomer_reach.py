@@ -29,9 +29,11 @@ import json
 import os
 import sqlite3
 import subprocess
+import sys
 
-GRAIN_RADIUS_M = 0.76e-6
-PROJECTILE_FILLING = 0.36
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from aspect_by_size import GRAIN_RADIUS_M, projectile_radius_m, resolved  # noqa: E402
+
 PROBES_UM = [1.5, 3.0, 4.5]
 
 
@@ -70,15 +72,19 @@ def run(impact, target, out, k, v, extra):
         return json.load(f)
 
 
+def analyze(impact, run_dir, final, *options):
+    """The `crater` object of `impact analyze` of a run's initial.dump against `final`."""
+    text = subprocess.run([impact, "analyze", "--initial", os.path.join(run_dir, "initial.dump"), "--final", final,
+                           "--json", *options], check=True, capture_output=True, text=True).stdout
+    return json.loads(text)["crater"]
+
+
 def history(impact, out):
     """(t, r, d) of every 1 µs frame of the run: when the opening is set against the penetration."""
     frames = sorted(f for f in os.listdir(os.path.join(out, "frames")) if f.endswith(".dump"))
     rows = []
     for f in frames:
-        text = subprocess.run([impact, "analyze", "--initial", os.path.join(out, "initial.dump"),
-                               "--final", os.path.join(out, "frames", f), "--json"],
-                              check=True, capture_output=True, text=True).stdout
-        c = json.loads(text)["crater"]
+        c = analyze(impact, out, os.path.join(out, "frames", f))
         rows.append((int(f.split("-")[1].split(".")[0]) * 5e-11, c["radius_m"], c["depth_m"]))
     return rows
 
@@ -86,11 +92,8 @@ def history(impact, out):
 def radius_with_probe(impact, run_dir, res, probe_m):
     """r of a finished run's final state re-measured with another probe-sphere radius."""
     axis = res["analysis"]["surface"]["impact_xy_m"]
-    text = subprocess.run([impact, "analyze", "--initial", os.path.join(run_dir, "initial.dump"),
-                           "--final", os.path.join(run_dir, "final.dump"), "--json", "--impact-x", repr(axis[0]),
-                           "--impact-y", repr(axis[1]), "--probe-radius", repr(probe_m)],
-                          check=True, capture_output=True, text=True).stdout
-    return json.loads(text)["crater"]["radius_m"]
+    return analyze(impact, run_dir, os.path.join(run_dir, "final.dump"), "--impact-x", repr(axis[0]),
+                   "--impact-y", repr(axis[1]), "--probe-radius", repr(probe_m))["radius_m"]
 
 
 def kept_runs_at(db, v):
@@ -160,7 +163,7 @@ def main():
           "(the study's 3 µm), this run and the grid's kept runs at 25 m/s")
     print(f"{'run':>12} {'N_p':>4} {'r_p µm':>7} " + " ".join(f"{'r(' + format(p, 'g') + ' µm)':>10}" for p in PROBES_UM))
     checks = [("this run", None, a.radius * GRAIN_RADIUS_M, out, new)]
-    checks += [("grid " + os.path.basename(d)[:6], n, GRAIN_RADIUS_M * (n / PROJECTILE_FILLING) ** (1 / 3), d, res)
+    checks += [("grid " + os.path.basename(d)[:6], n, projectile_radius_m(n), d, res)
                for n, d, res in kept_runs_at(a.db, 25.0)]
     for label, n, rp, d, res in checks:
         rs = [radius_with_probe(a.impact, d, res, p * 1e-6) for p in PROBES_UM]
@@ -173,9 +176,9 @@ def main():
         print(f"\n# the grid's aggregates at {v:g} m/s (mean over impacts): r_p = R (N_p/φ)^(1/3), the reach r − r_p")
         print(f"{'N_p':>5} {'n':>2} {'r_p µm':>7} {'r µm':>6} {'d µm':>6} {'r−r_p':>6} {'r/r_p':>6} {'d/r_p':>6}")
         for n, (r, d, count) in cells.items():
-            if r <= 0.0:
+            if not resolved(d, r):
                 continue  # no crater resolved (N_p = 1 at 25 m/s)
-            rp = GRAIN_RADIUS_M * (n / PROJECTILE_FILLING) ** (1 / 3)
+            rp = projectile_radius_m(n)
             print(f"{n:5d} {count:2d} {rp * 1e6:7.2f} {r * 1e6:6.2f} {d * 1e6:6.2f} {(r - rp) * 1e6:6.2f} {r / rp:6.2f} {d / rp:6.2f}")
 
 
