@@ -4,8 +4,9 @@
 The paper says "We fitted our energy distributions to this law" and gives U for three cells, but
 not how it fitted. physics.md §9 [R] recommends the maximum likelihood of the normalised pdf
 p(E) = 2U E/(E+U)³ on the raw energies, which is what `sweep fit` and the report use. This script
-reads the ejecta energies of every finished run in a sweep database (result.json's
-ejecta.energies_j, at t_end) and fits U in the ways a reader of Fig. 10a might have:
+reads the ejecta energies of every finished run in a sweep database (at t_end, in the frame the
+report reads them: the lab frame's list where the engine measured in the bed's, spectrum_tail.py's
+`energies`) and fits U in the ways a reader of Fig. 10a might have:
 
   ml            maximum likelihood on the raw energies (ours; N/U = 3 Σ 1/(E_k+U))
   ml_binned     Poisson maximum likelihood on counts in log bins (10 per decade), same pdf
@@ -30,6 +31,7 @@ from collections import defaultdict
 
 import numpy as np
 from scipy.optimize import brentq, minimize
+from spectrum_tail import energies
 
 PAPER_U_J = {(50, 25.0): 1.4e-15, (150, 25.0): 2.0e-15, (50, 150.0): 8.0e-15}
 # RBU12b's monomer at 30 m/s, quoted by the paper [P §4.2] (physics.md §10 #40).
@@ -108,18 +110,18 @@ def main():
     rows = db.execute(
         "select json_extract(result_json,'$.np'), json_extract(result_json,'$.v_m_s'), "
         "json_extract(result_json,'$.monomer_radius_factor'), json_extract(result_json,'$.run.simulated_s'), "
-        "json_extract(result_json,'$.ejecta.energies_j'), instr(jobs.params_json, '\"--fast\"') > 0 "
+        "result_json, instr(jobs.params_json, '\"--fast\"') > 0 "
         "from results join jobs on jobs.hash = results.job_hash"
     ).fetchall()
     cells = defaultdict(list)
-    for np_, v, mono, sim, energies, fast in rows:
+    for np_, v, mono, sim, result, fast in rows:
         # The end state of each impact: fast runs (`--fast` among the job's engine arguments,
         # projected to 20 µs whether they stopped early or not) and 20 µs reference runs;
         # snapshots at other times and the run-length run are left out; a reference-mode run of an
         # impact whose fast run is also here is left out too (the same impact twice).
         if abs(sim - 20e-6) > 1e-9 and not fast:
             continue
-        cells[(np_, v, mono)].append((fast, json.loads(energies or "[]")))
+        cells[(np_, v, mono)].append((fast, energies(json.loads(result))))
     print(f"# U of Eq. 13 by fit method; energies at t_end, pooled per cell; log bins {PER_DECADE} per decade")
     print(f"# command: python3 results/bench/spectrum_fit_method.py {sys.argv[1] if len(sys.argv) > 1 else 'results/paper.sqlite'}")
     names = None
