@@ -4,7 +4,9 @@ ln Y, every run alike, with a bootstrap over cells).
 
 At 5 m/s the grid's yields are counts of 0-8 grains, whose ln Y scatters by 1/√Y (35-100 %) from
 counting alone, while the fast cells count hundreds. Prints, over the finished grid runs with Y > 0
-(results/paper/archive; no simulation), ε and ζ from:
+(results/paper/archive; no simulation), the yield counted in the fixed frame as the report counts
+it (`analysis.frames.other`, orchestrator/src/frame.rs; the logs before 2026-12-25 read the bed
+frame's, which the free bottom's drift inflates after the largest impacts), ε and ζ from:
   - ordinary least squares of ln Y (the report's estimator), all speeds and without 5 m/s;
   - weighted least squares with σ²(ln Y) = 1/Y + 0.15² (counting noise and the paper's 15 %
     run-to-run scatter of Y [P §2.2]; the weights of the report's monomer row 40c);
@@ -22,19 +24,22 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from yield_frame import grid_runs  # noqa: E402
 
 
+Y = "Y_lab"  # the fixed frame's yield, the report's (yield_frame.py has both)
+
+
 def design(rows):
     return np.c_[np.ones(len(rows)), np.log([r["v"] for r in rows]), np.log([r["np"] for r in rows])]
 
 
 def least_squares(rows, weights=None):
-    X, y = design(rows), np.log([r["Y_bed"] for r in rows])
+    X, y = design(rows), np.log([r[Y] for r in rows])
     w = np.ones(len(rows)) if weights is None else np.sqrt(weights)
     return np.linalg.lstsq(X * w[:, None], y * w, rcond=None)[0][1:]
 
 
 def poisson(rows):
     """Maximum likelihood of Y ~ Poisson(exp(X b)) by Newton's method (iteratively reweighted)."""
-    X, y = design(rows), np.array([r["Y_bed"] for r in rows], float)
+    X, y = design(rows), np.array([r[Y] for r in rows], float)
     b = np.linalg.lstsq(X, np.log(y + 0.5), rcond=None)[0]
     for _ in range(100):
         mu = np.exp(X @ b)
@@ -47,15 +52,15 @@ def poisson(rows):
 
 def main():
     rows = grid_runs(sys.argv[1] if len(sys.argv) > 1 else "results/paper/archive")
-    positive = [r for r in rows if r["Y_bed"] > 0]
+    positive = [r for r in rows if r[Y] > 0]
     fast = [r for r in positive if r["v"] > 5]
     print("# %d finished grid runs, %d with Y > 0 (%d of them at 5 m/s: Y = %s)"
-          % (len(rows), len(positive), len(positive) - len(fast), " ".join(str(r["Y_bed"]) for r in positive if r["v"] == 5)))
+          % (len(rows), len(positive), len(positive) - len(fast), " ".join(str(r[Y]) for r in positive if r["v"] == 5)))
     print("# estimator | runs | ε | ζ   (the paper: 1, 1/3)")
     for name, sel, f in [
         ("ordinary least squares of ln Y (the report's)", positive, least_squares),
         ("ordinary least squares of ln Y, without 5 m/s", fast, least_squares),
-        ("weighted least squares, σ² = 1/Y + 0.15²", positive, lambda s: least_squares(s, 1.0 / (1.0 / np.array([r["Y_bed"] for r in s]) + 0.15 ** 2))),
+        ("weighted least squares, σ² = 1/Y + 0.15²", positive, lambda s: least_squares(s, 1.0 / (1.0 / np.array([r[Y] for r in s]) + 0.15 ** 2))),
         ("Poisson maximum likelihood (Y = 0 kept)", rows, poisson),
     ]:
         eps, zeta = f(sel)
