@@ -187,16 +187,16 @@ pub const LEADS: &[Cause] = &[
         applies: always,
     },
     Cause {
-        rows: &["35c"],
-        text: "one depth shift, common to both speeds. Below the highest grain centre our ejecta start 0.29 ± 0.11 µm (N_p = 50 at 25 m/s: \
-               50 target ejecta of one impact; the error combines both standard errors) and 0.19 ± 0.07 µm (150 m/s: 324 ejecta) shallower than \
-               the paper's, each 2.6σ off but within 0.8σ of each other; one common shift, −0.22 ± 0.06 µm (χ² 0.56 for one degree of freedom), \
-               brings both to the paper (1.03 and 1.56 µm), and their increase agrees (row 35e). Where the shift comes from is not settled: the \
-               paper counts the depth from \"the original surface\" without saying how it places it (its reference would lie ≈ 0.2 µm, 0.3 R, \
-               above our highest grain centre), and the model's sliding limit moves the depth as much — with Eq. 3 as printed the exemplary \
-               impact's ejecta started 1.69 µm below the highest grain (Y 541), 0.35 µm deeper than with the study's reading. Numbers of the \
-               grid at 81 of 128 jobs, one impact per spectrum cell",
-        evidence: &["results/bench/origin_offset.py", "results/bench/origin-offset-2026-12-24.log", "results/bench/surface-reading-2026-12-14.log"],
+        rows: &["35c", "35d"],
+        text: "one depth shift, common to both speeds. Below the highest grain centre our ejecta start 0.28 ± 0.09 µm (N_p = 50 at 25 m/s: \
+               152 target ejecta of 4 impacts; the error combines both standard errors) and 0.16 ± 0.06 µm (150 m/s: 1312 ejecta of 4 impacts) \
+               shallower than the paper's, 3.2σ and 2.8σ off but within 1.2σ of each other; one common shift, −0.20 ± 0.05 µm (χ² 1.35 for one \
+               degree of freedom), brings both to the paper (1.01 and 1.57 µm), and their increase agrees (row 35e). Where the shift comes from \
+               is not settled: the paper counts the depth from \"the original surface\" without saying how it places it (its reference would lie \
+               ≈ 0.2 µm, 0.3 R, above our highest grain centre), and the model's sliding limit moves the depth as much — with Eq. 3 as printed \
+               the exemplary impact's ejecta started 1.69 µm below the highest grain (Y 541), 0.35 µm deeper than with the study's reading. \
+               Numbers of the grid at 109 of 128 jobs (with three impacts per cell the rows' Student-t intervals still reached the paper's)",
+        evidence: &["results/bench/origin_offset.py", "results/bench/origin-offset-2026-12-25-109jobs.log", "results/bench/surface-reading-2026-12-14.log"],
         applies: always,
     },
     Cause {
@@ -277,12 +277,14 @@ pub const LEADS: &[Cause] = &[
     },
     Cause {
         rows: &["25a", "25b"],
-        text: "the fit's weights. The joint fit of Eq. 11 weighs every cell alike in ln Y (one point per cell; one run each then), and the five runs at 5 m/s count 1–8 ejecta, whose \
-               ln Y scatters by 35–100 % from counting alone. Over the grid's first 43 finished jobs (before N_p = 500 at 150 m/s, see the frame lead), ordinary least squares gives ε = 1.42, ζ = 0.49; \
-               without 5 m/s ε = 1.21, ζ = 0.56; weighted by σ² = 1/Y + 0.15² (counting noise and the paper's 15 % scatter) ε = 1.29, \
-               ζ = 0.55; Poisson maximum likelihood of the counts ε = 1.28, ζ = 0.60. No estimator gives the paper's ε = 1 or ζ = 1/3: the \
-               yield rises faster than linearly with v and faster than N_p^{1/3} whichever way the runs are weighed",
-        evidence: &["results/bench/yield-exponent-2026-12-24.log"],
+        text: "the fit's weights. The joint fit of Eq. 11 weighs every cell alike in ln Y (one point per cell), and the eight runs at 5 m/s with Y > 0 count \
+               1–7 ejecta, whose ln Y scatters by 38–100 % from counting alone. Over the 95 grid runs of 109 of 128 jobs (the yield in the fixed frame, as the \
+               report counts it; every run a point), ordinary least squares gives ε = 1.44, ζ = 0.48; without 5 m/s ε = 1.37, ζ = 0.50; weighted by \
+               σ² = 1/Y + 0.15² (counting noise and the paper's 15 % scatter) ε = 1.24, ζ = 0.47; Poisson maximum likelihood of the counts (Y = 0 kept) \
+               ε = 1.17, ζ = 0.45 (over the first 43 jobs 1.42/0.49, 1.21/0.56, 1.29/0.55 and 1.28/0.60). No estimator gives the paper's ε = 1 or \
+               ζ = 1/3: the yield rises faster than linearly with v and faster than N_p^{1/3} whichever way the runs are weighed, though the \
+               weights that follow the counting noise bring ε down by 0.2–0.3",
+        evidence: &["results/bench/yield-exponent-2026-12-25-109jobs.log", "results/bench/yield-exponent-2026-12-24.log"],
         applies: always,
     },
     Cause {
@@ -307,29 +309,33 @@ pub const LEADS: &[Cause] = &[
     Cause {
         rows: &["33b"],
         text: "the spectra's tail is lighter than Eq. 13's, not only steeper than its E⁻² limit. Eq. 13 puts 1 − (10/11)² = 17.4 % of the ejecta \
-               above 10 U, and the row's estimator reads α = 1.93 on its tail (E⁻² is reached only asymptotically). At 88 of 128 jobs the exemplary \
-               cell's two pooled impacts have 11.5 ± 1.5 % above 10 U (4.0σ below the law) with α = 2.37 ± 0.16 (2.8σ above 1.93), and the two slow \
-               spectrum cells, with too few ejecta above 10 U for a slope, 10.4 % and 5.3 % (1.8σ and 2.8σ below): fewer fast ejecta than Eq. 13 \
-               with our own U, in every cell. With one impact the exemplary cell's tail (37 ejecta) still met 2",
-        evidence: &["results/bench/spectrum_tail.py", "results/bench/spectrum-tail-2026-12-25.log"],
+               above 10 U, and the row's estimator reads α = 1.93 on its tail (E⁻² is reached only asymptotically). At 109 of 128 jobs the exemplary \
+               cell's four pooled impacts have 11.4 ± 1.1 % above 10 U (5.6σ below the law) with α = 2.29 ± 0.11 (3.3σ above 1.93), and the two slow \
+               spectrum cells (4 and 3 impacts), with too few ejecta above 10 U for a slope, 10.4 % and 6.8 % (2.3σ and 4.2σ below): fewer fast \
+               ejecta than Eq. 13 with our own U, in every cell, and more clearly so with every impact pooled (at 88 jobs, two impacts: 11.5 ± 1.5 %, \
+               α = 2.37 ± 0.16). With one impact the exemplary cell's tail (37 ejecta) still met 2",
+        evidence: &["results/bench/spectrum_tail.py", "results/bench/spectrum-tail-2026-12-25-109jobs.log"],
         applies: always,
     },
     Cause {
         rows: &["33a", "34a", "34b", "34c", "39", "40b"],
-        text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is a nearly constant \
-               multiple of our maximum-likelihood U (physics.md §9's fit): 2.18 (N_p = 50, 25 m/s), 2.34 (50, 150 m/s), 2.16 (150, 25 m/s), 2.20 (monomer, 30 m/s). \
-               Other fit methods on the same energies do not give such a factor: least squares on log-binned densities gives 0.30–0.89× our U, on log-binned \
-               counts (E·f(E) taken for f(E)) 4.4–8.2×, twice the highest log bin 3.0–14×, each varying from cell to cell. A different energy definition would \
-               scale U alike in every cell: with the ejecta's rotational energy ½Iω² added, U rises ×1.22 at the exemplary case (rotation carries 25 % of the \
+        text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is 1.6–2.4 times our \
+               maximum-likelihood U (physics.md §9's fit; at 109 of 128 jobs): 1.59 (N_p = 50, 25 m/s, 4 impacts pooled), 2.39 (50, 150 m/s, 4 impacts), \
+               2.15 (150, 25 m/s, 3 impacts), 2.20 (monomer, 30 m/s, 1 run); with one impact per cell the factor was 2.16–2.34. \
+               No other fit method on the same energies gives the paper's U in every cell: least squares on log-binned densities gives 0.30–1.17× our U, \
+               on log-binned counts (E·f(E) taken for f(E)) 4.7–8.2×, twice the highest log bin 3.0–14×, each varying from cell to cell. A different energy \
+               definition would scale U alike in every cell: with the ejecta's rotational energy ½Iω² added, U rises ×1.22 at the exemplary case (rotation carries 25 % of the \
                ejecta's energy there); m|v|² without the ½ would double it — but the ejecta energy fraction (row 36), a sum of the same energies, agrees with \
                the paper's 0.3 % as we define E. A low U means many slow ejecta, and the slow ejecta are the ones a higher ejection cut misses (row 39): \
                at the exemplary case the 26 grains that a 10 µm cut would not count have a median energy of 8.0e-16 J against 9.5e-15 J for the rest; \
-               Eq. 13 puts 13 % of the ejecta of N_p = 50 at 25 m/s below 8.0e-16 J with the paper's U, 31 % with ours, and a 10 µm cut loses 35 % of them there. \
+               Eq. 13 puts 13 % of the ejecta of N_p = 50 at 25 m/s below 8.0e-16 J with the paper's U, 23 % with ours, and a 10 µm cut lost 35 % of them \
+               in that cell's first impact. \
                The slow ejecta are not the target's loosely bound surface grains (23 % of the grains in its top 2 µm hang by one contact): by the ejecta's \
                contacts before the impact (1, 2, ≥ 3) U is 1.87, 2.13, 2.01e-15 J at N_p = 50, 100 m/s and 1.26, 1.21, 1.18e-15 J at N_p = 200, 150 m/s. \
                Nor does an open model choice produce the factor: on a 30 µm stand-in (N_p = 20, 150 m/s, two impact points) the choices of physics.md §6 \
                and §11 change U by ×0.77–1.27 (Eq. 3 as printed ×1.27, with the yield ×1.87), and even half of Eq. 1's damping only by ×1.32 (yield ×1.87)",
         evidence: &[
+            "results/bench/spectrum-fit-method-2026-12-25-109jobs.log",
             "results/bench/spectrum-fit-method-2026-12-24.log",
             "results/bench/ejecta-coordination-2026-12-24.log",
             "results/bench/spectrum-sensitivity-2026-12-24.log",
