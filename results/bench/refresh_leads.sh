@@ -8,8 +8,9 @@
 #   defaults: results/paper.sqlite results/paper results/bench (paths from the repository root,
 #   where the script runs wherever it is called from)
 #
-# Runs on a consistent copy of the database (sqlite3 .backup), so the grid may keep running. The
-# size exponents read the report's results.csv: regenerate the report first (`sweep report`). Each
+# Runs on a consistent copy of the database (sqlite3 .backup), so the grid may keep running.
+# Regenerate the report on DB first (`sweep report --db DB --out REPORT_DIR`): the size exponents
+# read its results.csv, and the spectrum tail the fitted U that it stores in the database. Each
 # log is written whole to OUT_DIR/<name>-<UTC date>-<N>jobs.log, never half: a script that fails
 # leaves its earlier log alone and the run exits non-zero after trying the rest.
 set -uo pipefail

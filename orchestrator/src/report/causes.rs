@@ -188,15 +188,15 @@ pub const LEADS: &[Cause] = &[
     },
     Cause {
         rows: &["35c", "35d"],
-        text: "one depth shift, common to both speeds. Below the highest grain centre our ejecta start 0.28 ± 0.09 µm (N_p = 50 at 25 m/s: \
-               152 target ejecta of 4 impacts; the error combines both standard errors) and 0.16 ± 0.06 µm (150 m/s: 1312 ejecta of 4 impacts) \
-               shallower than the paper's, 3.2σ and 2.8σ off but within 1.2σ of each other; one common shift, −0.20 ± 0.05 µm (χ² 1.35 for one \
-               degree of freedom), brings both to the paper (1.01 and 1.57 µm), and their increase agrees (row 35e). Where the shift comes from \
+        text: "one depth shift, common to both speeds. Below the highest grain centre our ejecta start 0.30 ± 0.08 µm (N_p = 50 at 25 m/s: \
+               201 target ejecta of 5 impacts; the error combines both standard errors) and 0.16 ± 0.06 µm (150 m/s: 1624 ejecta of 5 impacts) \
+               shallower than the paper's, 3.6σ and 2.9σ off but within 1.4σ of each other; one common shift, −0.20 ± 0.05 µm (χ² 1.95 for one \
+               degree of freedom), brings both to the paper (1.00 and 1.57 µm), and their increase agrees (row 35e). Where the shift comes from \
                is not settled: the paper counts the depth from \"the original surface\" without saying how it places it (its reference would lie \
                ≈ 0.2 µm, 0.3 R, above our highest grain centre), and the model's sliding limit moves the depth as much — with Eq. 3 as printed \
                the exemplary impact's ejecta started 1.69 µm below the highest grain (Y 541), 0.35 µm deeper than with the study's reading. \
-               Numbers of the grid at 109 of 128 jobs (with three impacts per cell the rows' Student-t intervals still reached the paper's)",
-        evidence: &["results/bench/origin_offset.py", "results/bench/origin-offset-2026-12-25-109jobs.log", "results/bench/surface-reading-2026-12-14.log"],
+               Both cells complete (5 impacts each); with three impacts per cell the rows' Student-t intervals still reached the paper's",
+        evidence: &["results/bench/origin_offset.py", "results/bench/origin-offset-2026-12-25-113jobs.log", "results/bench/surface-reading-2026-12-14.log"],
         applies: always,
     },
     Cause {
@@ -216,13 +216,13 @@ pub const LEADS: &[Cause] = &[
     Cause {
         rows: &["19b"],
         text: "d/r of the large projectiles at 25 m/s still grows with their size, because r does not keep up with d. The paper found d/r \
-               \"not to change further\" over N_p = 100–500, \"fixed at values of around [...] 1.6\" [P §3.3]; the row pools those cells. At 95 \
-               of 128 jobs ours rises from 1.36 (N_p = 100) through 1.38 (150, 2 impacts), 1.45 (200, 2 impacts) and 1.51 (300) to 1.65 (500): \
-               d ln(d/r) / d ln N_p = 0.124 ± 0.016 over the 5 cells, so the pool's 1.45 lies below the paper's value, which ours reaches only at \
-               N_p = 500. The depth scales with the projectile, d ∝ N_p^0.306±0.012 (the paper's 1/3, row 16c), d = 3.5–3.7 r_p with r_p = R \
-               (N_p/φ)^{1/3}; the radius grows as N_p^0.182±0.018, as r_p plus a reach of 8.6–10.0 µm that hardly depends on size. A fixed d/r \
+               \"not to change further\" over N_p = 100–500, \"fixed at values of around [...] 1.6\" [P §3.3]; the row pools those cells. With \
+               every impact of those cells finished ours rises from 1.36 (N_p = 100) through 1.42 (150, 5 impacts), 1.48 (200, 3 impacts) and 1.52 (300) \
+               to 1.65 (500): d ln(d/r) / d ln N_p = 0.115 ± 0.011 over the 5 cells, so the pool's 1.46 lies below the paper's value, which ours reaches only at \
+               N_p = 500. The depth scales with the projectile, d ∝ N_p^0.303±0.011 (the paper's 1/3, row 16c), d = 3.5–3.7 r_p with r_p = R \
+               (N_p/φ)^{1/3}; the radius grows as N_p^0.187±0.016, as r_p plus a reach of 8.6–10.0 µm that hardly depends on size. A fixed d/r \
                needs r ∝ N_p^{1/3} as well. The same holds at 50 and 75 m/s (d ∝ N_p^0.31, N_p^0.26; r ∝ N_p^0.15, N_p^0.14; reach 11–15 µm), so \
-               d/r grows with the size at every speed from 25 m/s (slope 0.12–0.15). At 10 m/s ours is fixed, as the paper has it (0.84–0.94, slope \
+               d/r grows with the size at every speed from 25 m/s (slope 0.11–0.15). At 10 m/s ours is fixed, as the paper has it (0.84–0.94, slope \
                −0.03 ± 0.05; d and r grow alike, as N_p^0.23 and N_p^0.26; row 19a's excess is the height where r is measured, the lead above). \
                Nor is it the sliding limit's reading: with Eq. 3 as printed (the grid's first jobs, results/paper-printed-slide-2026-12-22/) \
                d/r at 25 m/s rises over N_p = 50–200 as steeply (slope 0.148 against the study's 0.139 over the same cells), the reach 0.1–1.2 µm \
@@ -236,7 +236,7 @@ pub const LEADS: &[Cause] = &[
                kept aggregate craters at 25 m/s with r ≥ 11 µm moves by −0.8 to +2.5 µm: the reach stays. So the reach is a length of the \
                bed's, the same under rigid spheres as under the breaking aggregates; what sets it (the bed's cohesion, the width of its \
                sheared zone) is not measured yet",
-        evidence: &["results/bench/aspect_by_size.py", "results/bench/aspect-by-size-2026-12-25.log", "results/bench/aspect-by-size-printed-slide-2026-12-25.log",
+        evidence: &["results/bench/aspect_by_size.py", "results/bench/aspect-by-size-2026-12-25-113jobs.log", "results/bench/aspect-by-size-printed-slide-2026-12-25.log",
                     "results/bench/monomer_reach.py", "results/bench/monomer-reach-2026-12-25.log"],
         applies: always,
     },
@@ -278,13 +278,13 @@ pub const LEADS: &[Cause] = &[
     Cause {
         rows: &["25a", "25b"],
         text: "the fit's weights. The joint fit of Eq. 11 weighs every cell alike in ln Y (one point per cell), and the eight runs at 5 m/s with Y > 0 count \
-               1–7 ejecta, whose ln Y scatters by 38–100 % from counting alone. Over the 95 grid runs of 109 of 128 jobs (the yield in the fixed frame, as the \
-               report counts it; every run a point), ordinary least squares gives ε = 1.44, ζ = 0.48; without 5 m/s ε = 1.37, ζ = 0.50; weighted by \
-               σ² = 1/Y + 0.15² (counting noise and the paper's 15 % scatter) ε = 1.24, ζ = 0.47; Poisson maximum likelihood of the counts (Y = 0 kept) \
+               1–7 ejecta, whose ln Y scatters by 38–100 % from counting alone. Over the 99 grid runs of 113 of 128 jobs (the yield in the fixed frame, as the \
+               report counts it; every run a point), ordinary least squares gives ε = 1.43, ζ = 0.48; without 5 m/s ε = 1.36, ζ = 0.50; weighted by \
+               σ² = 1/Y + 0.15² (counting noise and the paper's 15 % scatter) ε = 1.23, ζ = 0.48; Poisson maximum likelihood of the counts (Y = 0 kept) \
                ε = 1.17, ζ = 0.45 (over the first 43 jobs 1.42/0.49, 1.21/0.56, 1.29/0.55 and 1.28/0.60). No estimator gives the paper's ε = 1 or \
                ζ = 1/3: the yield rises faster than linearly with v and faster than N_p^{1/3} whichever way the runs are weighed, though the \
                weights that follow the counting noise bring ε down by 0.2–0.3",
-        evidence: &["results/bench/yield-exponent-2026-12-25-109jobs.log", "results/bench/yield-exponent-2026-12-24.log"],
+        evidence: &["results/bench/yield-exponent-2026-12-25-113jobs.log", "results/bench/yield-exponent-2026-12-24.log"],
         applies: always,
     },
     Cause {
@@ -309,33 +309,34 @@ pub const LEADS: &[Cause] = &[
     Cause {
         rows: &["33b"],
         text: "the spectra's tail is lighter than Eq. 13's, not only steeper than its E⁻² limit. Eq. 13 puts 1 − (10/11)² = 17.4 % of the ejecta \
-               above 10 U, and the row's estimator reads α = 1.93 on its tail (E⁻² is reached only asymptotically). At 109 of 128 jobs the exemplary \
-               cell's four pooled impacts have 11.4 ± 1.1 % above 10 U (5.6σ below the law) with α = 2.29 ± 0.11 (3.3σ above 1.93), and the two slow \
-               spectrum cells (4 and 3 impacts), with too few ejecta above 10 U for a slope, 10.4 % and 6.8 % (2.3σ and 4.2σ below): fewer fast \
-               ejecta than Eq. 13 with our own U, in every cell, and more clearly so with every impact pooled (at 88 jobs, two impacts: 11.5 ± 1.5 %, \
-               α = 2.37 ± 0.16). With one impact the exemplary cell's tail (37 ejecta) still met 2",
-        evidence: &["results/bench/spectrum_tail.py", "results/bench/spectrum-tail-2026-12-25-109jobs.log"],
+               above 10 U, and the row's estimator reads α = 1.93 on its tail (E⁻² is reached only asymptotically). At 113 of 128 jobs, every spectrum cell \
+               complete (5 impacts each), the exemplary cell has 11.5 ± 1.0 % of its ejecta above 10 U (6.1σ below the law) with α = 2.25 ± 0.09 \
+               (3.4σ above 1.93), N_p = 150 at 25 m/s 7.0 ± 2.0 % (5.2σ below) with α = 3.61 ± 0.51 (3.3σ above; 26 ejecta above 10 U), and \
+               N_p = 50 at 25 m/s, with too few ejecta above 10 U for a slope (17), 8.4 ± 2.7 % (3.4σ below): fewer fast ejecta than Eq. 13 with \
+               our own U, in every cell, and more clearly so with every impact pooled (at 88 jobs, two impacts: 11.5 ± 1.5 %, α = 2.37 ± 0.16). \
+               With one impact the exemplary cell's tail (37 ejecta) still met 2",
+        evidence: &["results/bench/spectrum_tail.py", "results/bench/spectrum-tail-2026-12-25-113jobs.log"],
         applies: always,
     },
     Cause {
         rows: &["33a", "34a", "34b", "34c", "39", "40b"],
-        text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is 1.6–2.4 times our \
-               maximum-likelihood U (physics.md §9's fit; at 109 of 128 jobs): 1.59 (N_p = 50, 25 m/s, 4 impacts pooled), 2.39 (50, 150 m/s, 4 impacts), \
-               2.15 (150, 25 m/s, 3 impacts), 2.20 (monomer, 30 m/s, 1 run); with one impact per cell the factor was 2.16–2.34. \
-               No other fit method on the same energies gives the paper's U in every cell: least squares on log-binned densities gives 0.30–1.17× our U, \
-               on log-binned counts (E·f(E) taken for f(E)) 4.7–8.2×, twice the highest log bin 3.0–14×, each varying from cell to cell. A different energy \
+        text: "the fitted U. The paper does not say how it fitted Eq. 13. In every spectrum cell and at the monomer its U is 1.7–2.4 times our \
+               maximum-likelihood U (physics.md §9's fit): 1.69 (N_p = 50, 25 m/s), 2.36 (50, 150 m/s), 2.09 (150, 25 m/s), each with its 5 impacts \
+               pooled, and 2.20 (monomer, 30 m/s, 1 run); with one impact per cell the factor was 2.16–2.34. No other fit method on the same \
+               energies gives the paper's U in every cell: least squares on log-binned densities gives 0.30–0.98× our U, on log-binned counts \
+               (E·f(E) taken for f(E)) 4.8–8.2×, twice the highest log bin 2.6–14×, each varying from cell to cell. A different energy \
                definition would scale U alike in every cell: with the ejecta's rotational energy ½Iω² added, U rises ×1.22 at the exemplary case (rotation carries 25 % of the \
                ejecta's energy there); m|v|² without the ½ would double it — but the ejecta energy fraction (row 36), a sum of the same energies, agrees with \
                the paper's 0.3 % as we define E. A low U means many slow ejecta, and the slow ejecta are the ones a higher ejection cut misses (row 39): \
                at the exemplary case the 26 grains that a 10 µm cut would not count have a median energy of 8.0e-16 J against 9.5e-15 J for the rest; \
-               Eq. 13 puts 13 % of the ejecta of N_p = 50 at 25 m/s below 8.0e-16 J with the paper's U, 23 % with ours, and a 10 µm cut lost 35 % of them \
+               Eq. 13 puts 13 % of the ejecta of N_p = 50 at 25 m/s below 8.0e-16 J with the paper's U, 24 % with ours, and a 10 µm cut lost 35 % of them \
                in that cell's first impact. \
                The slow ejecta are not the target's loosely bound surface grains (23 % of the grains in its top 2 µm hang by one contact): by the ejecta's \
                contacts before the impact (1, 2, ≥ 3) U is 1.87, 2.13, 2.01e-15 J at N_p = 50, 100 m/s and 1.26, 1.21, 1.18e-15 J at N_p = 200, 150 m/s. \
                Nor does an open model choice produce the factor: on a 30 µm stand-in (N_p = 20, 150 m/s, two impact points) the choices of physics.md §6 \
                and §11 change U by ×0.77–1.27 (Eq. 3 as printed ×1.27, with the yield ×1.87), and even half of Eq. 1's damping only by ×1.32 (yield ×1.87)",
         evidence: &[
-            "results/bench/spectrum-fit-method-2026-12-25-109jobs.log",
+            "results/bench/spectrum-fit-method-2026-12-25-113jobs.log",
             "results/bench/spectrum-fit-method-2026-12-24.log",
             "results/bench/ejecta-coordination-2026-12-24.log",
             "results/bench/spectrum-sensitivity-2026-12-24.log",
