@@ -10,7 +10,8 @@
 #
 # Runs on a consistent copy of the database (sqlite3 .backup), so the grid may keep running.
 # Regenerate the report on DB first (`sweep report --db DB --out REPORT_DIR`): the size exponents
-# read its results.csv, and the spectrum tail the fitted U that it stores in the database. Each
+# read its results.csv, and the spectrum tail the fitted U that it stores in the database; a report
+# of fewer finished jobs than the database holds is refused (exit 2). Each
 # log is written whole to OUT_DIR/<name>-<UTC date>-<N>jobs.log, never half: a script that fails
 # leaves its earlier log alone and the run exits non-zero after trying the rest.
 set -uo pipefail
@@ -27,7 +28,11 @@ sqlite3 "$db" ".backup $work/snapshot.sqlite" || { echo "refresh_leads: cannot c
 snap=$work/snapshot.sqlite
 done_jobs=$(sqlite3 "$snap" "select count(*) from jobs where state = 'done'")
 all_jobs=$(sqlite3 "$snap" "select count(*) from jobs")
-csv_jobs=$(($(grep -c ',done,' "$report/results.csv")))
+csv_jobs=$(grep -c ',done,' "$report/results.csv")
+if [ "$csv_jobs" != "$done_jobs" ]; then
+  echo "refresh_leads: $report/results.csv has $csv_jobs finished jobs, $db $done_jobs: regenerate the report first (sweep report --db $db --out $report)" >&2
+  exit 2
+fi
 day=$(date -u +%F)
 commit=$(git rev-parse --short HEAD 2>/dev/null || echo unknown)
 status=0
@@ -48,7 +53,7 @@ for entry in "${leads[@]}"; do
   cmd=${entry#*|}
   log="$out/$name-$day-${done_jobs}jobs.log"
   {
-    echo "# $day $(date -u +%H:%M) UTC: $db at $done_jobs of $all_jobs jobs (the report's results.csv: $csv_jobs finished jobs), commit $commit; no simulation"
+    echo "# $day $(date -u +%H:%M) UTC: $db at $done_jobs of $all_jobs jobs (the report regenerated at the same), commit $commit; no simulation"
     echo "# command: results/bench/refresh_leads.sh $db $report $out, which ran"
     echo "#   ${cmd//$snap/$db}"
   } > "$work/$name.log"
